@@ -1,0 +1,161 @@
+"""Healey & Lienard (1993) nonlinear 6-DOF model of the 5.3 m NPS vehicle, as in Fossen's MSS ``npsauv.m``.
+
+We follow the current MSS version (Fossen 2024-06-03, revised 2025-06-05): rho = 1025 kg/m^3, g = 9.81 m/s^2,
+m = W/g, five inputs (rudder, stern planes, port and starboard bow planes, propeller in rpm), first-order
+actuator lags of 0.1 s. All coefficients are non-dimensional (prime system, ``r_k = rho/2 L^k``).
+
+Everything is in Fossen's FRD body frame, about CO (= centre of buoyancy). MSS's ``X_h .. N_h`` contain the
+rigid-body Coriolis terms; MuJoCo computes those itself, so they are left out here, and the rest is kept
+term by term. Three deliberate, documented choices (model README):
+
+* propulsion ``r2 u^2 X_prop`` written as ``r2 Cd0 (a|a| - u|u|)`` with ``a = 0.012 n``: equal for ``u > 0``,
+  finite at ``u = 0`` and dissipative in reverse;
+* ``prop = 0.012 n / u`` and ``epsilon(n)`` use ``u`` bounded away from zero by 1e-9 m/s (MSS adds 1e-10);
+* the crossflow pitch moment is the moment of the strip forces, ``+(rho/2) sum term (w - x q) x dx``; MSS writes
+  ``(w + x q)`` there. The two agree when ``q = 0`` (the ``w`` part vanishes by symmetry); ours is dissipative.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from auv_mujoco.hydro.plant import Plant
+
+#: Every coefficient the model reads (non-dimensional), grouped as in the paper's appendix.
+COEFFICIENTS = (
+    "Xpp Xqq Xrr Xpr Xudot Xwq Xvp Xvr Xqds Xqdb2 Xrdr Xvv Xww Xvdr Xwds Xwdb2 Xdsds Xdrdr Xqdsn Xwdsn Xdsdsn "
+    "Ypdot Yrdot Ypq Yqr Yvdot Yp Yr Yvq Ywp Ywr Yv Yvw Ydr "
+    "Zqdot Zpp Zpr Zrr Zwdot Zq Zvp Zvr Zw Zvv Zds Zdb2 Zqn Zwn Zdsn "
+    "Kpdot Krdot Kpq Kqr Kvdot Kp Kr Kvq Kwp Kwr Kv Kvw Kdb2 Kpn Kprop "
+    "Mqdot Mpp Mpr Mrr Mwdot Muq Mvp Mvr Muw Mvv Mds Mdb2 Mqn Mwn Mdsn "
+    "Npdot Nrdot Npq Nqr Nvdot Np Nr Nvq Nwp Nwr Nv Nvw Ndr Nprop"
+).split()
+
+#: Propulsion and crossflow constants the model reads besides the coefficients.
+CONSTANTS = ("L", "rho", "Cd0", "prop_speed_ratio", "Ct_coeff", "Cdy", "Cdz", "crossflow_height",
+             "crossflow_width", "crossflow_strips")
+
+_U_MIN = 1e-9  # m/s, keeps prop = 0.012 n / u finite
+
+
+def added_mass(c: dict, L: float, rho: float) -> np.ndarray:
+    """Dimensional ``M_A`` (FRD) from the acceleration derivatives: ``r3 Tinv MA' Tinv``."""
+    MA = -np.array([
+        [c["Xudot"], 0, 0, 0, 0, 0],
+        [0, c["Yvdot"], 0, c["Ypdot"], 0, c["Yrdot"]],
+        [0, 0, c["Zwdot"], 0, c["Zqdot"], 0],
+        [0, c["Kvdot"], 0, c["Kpdot"], 0, c["Krdot"]],
+        [0, 0, c["Mwdot"], 0, c["Mqdot"], 0],
+        [0, c["Nvdot"], 0, c["Npdot"], 0, c["Nrdot"]],
+    ], dtype=float)
+    Tinv = np.diag([1, 1, 1, L, L, L])
+    return 0.5 * rho * L**3 * Tinv @ MA @ Tinv
+
+
+class HealeyPlant(Plant):
+    """NPS AUV plant. ``coeffs``: the :data:`COEFFICIENTS`; ``act`` = (dr, ds, dbp, dbs rad, n rpm)."""
+
+    def __init__(self, *, coeffs: dict, L, rho, buoyancy, r_bb, Cd0, prop_speed_ratio, Ct_coeff, Cdy, Cdz,
+                 crossflow_height, crossflow_width, crossflow_strips, controls):
+        missing = [k for k in COEFFICIENTS if k not in coeffs]
+        if missing:
+            raise ValueError(f"Healey model: missing coefficients {missing}")
+        super().__init__(added_mass(coeffs, L, rho), buoyancy, r_bb)
+        self.controls = tuple(controls)
+        if len(self.controls) != 5:
+            raise ValueError("HealeyPlant needs 5 controls: rudder, stern planes, bow port, bow starboard, propeller")
+        self.c = dict(coeffs)
+        self.L, self.rho, self.Cd0 = float(L), float(rho), float(Cd0)
+        self.prop_speed_ratio = float(prop_speed_ratio)  # m/s per rad/s of shaft speed (0.012)
+        n = int(crossflow_strips)
+        if n < 2:
+            raise ValueError("crossflow_strips must be >= 2")
+        dx = L / (n - 1)
+        self._strips = tuple(-0.5 * L + k * dx for k in range(n))
+        self._cf = (0.5 * rho * dx, Cdy * crossflow_height, Cdz * crossflow_width)
+        self._Ct_gain = 0.5 * Ct_coeff * L**2
+        self._eps_den = math.sqrt(self._Ct_gain + 1.0) - 1.0
+        r2, r3, r4, r5 = (0.5 * rho * L**k for k in (2, 3, 4, 5))
+        g = self.c
+        # Pre-scaled coefficients: every term below is (scale * coefficient) * state product.
+        self._k = {k: g[k] * s for s, keys in (
+            (r2, "Xvv Xww Xvdr Xwds Xwdb2 Xdsds Xdrdr Xwdsn Xdsdsn Yv Yvw Ydr Zw Zvv Zds Zdb2 Zwn Zdsn"),
+            (r3, "Xvr Xwq Xvp Xrdr Xqds Xqdb2 Xqdsn Yp Yr Yvq Ywp Ywr Zq Zvp Zvr Zqn Kv Kvw Kprop Kdb2 Muw Mvv "
+                 "Mwn Mdsn Mds Mdb2 Nv Nvw Nprop Ndr"),
+            (r4, "Xqq Xrr Xpr Xpp Ypq Yqr Zpp Zpr Zrr Kp Kr Kvq Kwp Kwr Kpn Muq Mvp Mvr Mqn Np Nr Nvq Nwp Nwr"),
+            (r5, "Kpq Kqr Mpp Mpr Mrr Npq Nqr"),
+        ) for k in keys.split()}
+        self._r2Cd0 = r2 * Cd0
+
+    def propulsion(self, u, n_rpm):
+        """``(X_prop, epsilon)``: propeller surge force (N) and the efficiency term ``epsilon(n)``."""
+        n = n_rpm * (2.0 * math.pi / 60.0)  # MSS converts rpm to rad/s
+        a = self.prop_speed_ratio * n
+        ue = u if abs(u) >= _U_MIN else math.copysign(_U_MIN, u)
+        prop = a / ue
+        Ct = self._Ct_gain * abs(prop) * prop
+        sn = (n > 0) - (n < 0)
+        su = 1.0 if ue > 0 else -1.0
+        # sign(n)/sign(u) (sqrt(Ct+1)-1)/(sqrt(Ct1+1)-1); Ct+1 >= 0 whenever sign(n) != 0 and sign(u) match.
+        eps = -1.0 + (sn / su) * (math.sqrt(max(Ct + 1.0, 0.0)) - 1.0) / self._eps_den
+        return self._r2Cd0 * (a * abs(a) - u * abs(u)), eps
+
+    def crossflow(self, v, w, q, r):
+        """Crossflow drag (Y, Z, M, N) by strip theory."""
+        k0, ky, kz = self._cf
+        Y = Z = M = N = 0.0
+        for x in self._strips:
+            vk = v + x * r
+            wk = w - x * q
+            ucf = math.sqrt(vk * vk + wk * wk) + 1e-6
+            term = k0 * (ky * vk * vk + kz * wk * wk) / ucf
+            dY = -term * vk
+            dZ = -term * wk
+            Y += dY
+            Z += dZ
+            M -= x * dZ
+            N += x * dY
+        return Y, Z, M, N
+
+    def tau_hydro(self, nu_r, act):
+        u, v, w, p, q, r = nu_r
+        dr, ds, dbp, dbs, n_rpm = act
+        k = self._k
+        Xp, eps = self.propulsion(u, n_rpm)
+        uu = u * u
+        X = (k["Xvv"] * v * v + k["Xww"] * w * w
+             + k["Xvr"] * v * r + k["Xwq"] * w * q + k["Xvp"] * v * p
+             + k["Xqq"] * q * q + k["Xrr"] * r * r + k["Xpr"] * p * r + k["Xpp"] * p * p
+             + k["Xrdr"] * u * r * dr + (k["Xqds"] * ds + k["Xqdb2"] * (dbp + dbs)) * u * q
+             + k["Xvdr"] * u * v * dr + (k["Xwds"] * ds + k["Xwdb2"] * (dbs + dbp)) * u * w
+             + (k["Xdsds"] * ds * ds + k["Xdrdr"] * dr * dr) * uu
+             + (k["Xqdsn"] * u * q * ds + k["Xwdsn"] * u * w * ds + k["Xdsdsn"] * uu * ds * ds) * eps + Xp)
+        Y = (k["Yv"] * u * v + k["Yvw"] * v * w
+             + k["Yp"] * u * p + k["Yr"] * u * r + k["Yvq"] * v * q + k["Ywp"] * w * p + k["Ywr"] * w * r
+             + k["Ypq"] * p * q + k["Yqr"] * q * r + k["Ydr"] * uu * dr)
+        Z = (k["Zw"] * u * w + k["Zvv"] * v * v
+             + k["Zq"] * u * q + k["Zvp"] * v * p + k["Zvr"] * v * r
+             + k["Zpp"] * p * p + k["Zpr"] * p * r + k["Zrr"] * r * r
+             + uu * (k["Zds"] * ds + k["Zdb2"] * (dbs + dbp))
+             + (k["Zqn"] * u * q + k["Zwn"] * u * w + k["Zdsn"] * uu * ds) * eps)
+        K = (k["Kv"] * u * v + k["Kvw"] * v * w
+             + k["Kp"] * u * p + k["Kr"] * u * r + k["Kvq"] * v * q + k["Kwp"] * w * p + k["Kwr"] * w * r
+             + k["Kpq"] * p * q + k["Kqr"] * q * r
+             + k["Kpn"] * u * p * eps + k["Kprop"] * uu * u + k["Kdb2"] * uu * (dbp + dbs))
+        M = (k["Muw"] * u * w + k["Mvv"] * v * v
+             + k["Muq"] * u * q + k["Mvp"] * v * p + k["Mvr"] * v * r
+             + k["Mpp"] * p * p + k["Mpr"] * p * r + k["Mrr"] * r * r
+             + (k["Mqn"] * u * q + k["Mwn"] * u * w + k["Mdsn"] * uu * ds) * eps
+             + uu * (k["Mds"] * ds + k["Mdb2"] * (dbp + dbs)))
+        N = (k["Nv"] * u * v + k["Nvw"] * v * w
+             + k["Np"] * u * p + k["Nr"] * u * r + k["Nvq"] * v * q + k["Nwp"] * w * p + k["Nwr"] * w * r
+             + k["Npq"] * p * q + k["Nqr"] * q * r
+             + k["Nprop"] * uu + k["Ndr"] * uu * dr)
+        cY, cZ, cM, cN = self.crossflow(v, w, q, r)
+        return [X, Y + cY, Z + cZ, K, M + cM, N + cN]
+
+    def steady_speed(self, n_rpm: float) -> float:
+        """Straight-line steady surge speed (m/s) at shaft speed ``n_rpm``: ``u = 0.012 n`` (n in rad/s)."""
+        return self.prop_speed_ratio * n_rpm * 2.0 * math.pi / 60.0

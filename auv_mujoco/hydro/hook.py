@@ -1,0 +1,221 @@
+"""The MuJoCo side of the hydrodynamics: gather state, call the plant, write forces and added mass.
+
+MuJoCo's passive callback is process-global, so one dispatcher serves every attached ``MjData``. Per
+evaluation (once per ``mj_step`` with Euler / implicitfast, four times with RK4, once per ``mj_forward``):
+
+1. ``nu_r`` from the hull's free joint and the current, in FRD; actuator states from ``data.act``;
+2. ``tau`` from the plant, mapped to the free joint (world force, body torque) into ``qfrc_passive``;
+3. ``J^T M_A J`` added to the hull's block of ``data.M`` and the factorisation redone, so that ``-M_A nu_r_dot``
+   is implicit and stays stable when added mass exceeds the body mass.
+
+While attached, the MuJoCo fluid model, the buoyancy ``gravcomp`` and the plain-MuJoCo thrust gain of the
+model are switched off (the plant replaces them) and the current is written to ``opt.wind``; ``detach()``
+restores all of it.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import mujoco
+import numpy as np
+
+from auv_mujoco.hydro.current import OceanCurrent
+from auv_mujoco.hydro.fossen import T6
+from auv_mujoco.hydro.params import ParameterError, build_plant, text
+
+_HANDLES: dict[int, "Hydrodynamics"] = {}
+_MODELS: dict[int, list] = {}  # id(model) -> [handle count, saved model fields]
+_previous_callback = None
+
+
+class MujocoWarning(RuntimeWarning):
+    """A warning MuJoCo raised in an attached simulation (bad qacc, contact overflow, ...)."""
+
+
+def _dispatch(m, d):
+    if _previous_callback is not None:
+        _previous_callback(m, d)
+    h = _HANDLES.get(id(d))
+    if h is not None:
+        h._apply(m, d)
+
+
+class Hydrodynamics:
+    """Fossen hydrodynamics attached to one ``(MjModel, MjData)``. Use :func:`attach`; ``detach()`` undoes it."""
+
+    #: MuJoCo warnings are checked every this many steps, on every reset and on ``detach()``.
+    WARNING_CHECK_INTERVAL = 100
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
+        self.model, self.data = model, data
+        body = text(model, "hydro/body")
+        self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if self.body_id < 0:
+            raise ParameterError(f"'hydro/body' names body '{body}', which the model does not have")
+        jnt = model.body_jntadr[self.body_id]
+        if jnt < 0 or model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ParameterError(f"hull body '{body}' must have a free joint as its first joint")
+        if model.body_simple[self.body_id]:
+            raise ParameterError(f"hull body '{body}' needs simple=\"false\" (added mass enters its mass matrix)")
+        self.dof = int(model.jnt_dofadr[jnt])
+        self.plant, self.actuator_ids = build_plant(model, self.body_id)
+        self.act_adr = [int(model.actuator_actadr[a]) for a in self.actuator_ids]
+        self.current = current if current is not None else OceanCurrent()
+        self._MA = T6 @ self.plant.M_A @ T6  # FLU
+        self._G = np.eye(6)
+        self._tril = np.tril_indices(6)
+        self._M_index = self._mass_matrix_index()
+        self._t_current = data.time
+        self._warnings = data.warning
+        self._warn_counts = [self._warnings[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
+        self._steps = 0
+        self._subtree = [b for b in range(model.nbody) if self._in_subtree(b)]
+        self.attached = False
+
+    def _in_subtree(self, b):
+        while b > 0:
+            if b == self.body_id:
+                return True
+            b = self.model.body_parentid[b]
+        return False
+
+    def _mass_matrix_index(self):
+        """Addresses in the sparse ``data.M`` of the hull's 6x6 lower-triangular block, in ``tril`` order."""
+        m = self.model
+        idx = []
+        for i, j in zip(*self._tril):
+            row = self.dof + i
+            adr = m.M_rowadr[row]
+            cols = list(m.M_colind[adr:adr + m.M_rownnz[row]])
+            idx.append(adr + cols.index(self.dof + j))
+        return np.array(idx)
+
+    # -- lifecycle ------------------------------------------------------------------------------------------
+    def attach(self) -> "Hydrodynamics":
+        global _previous_callback
+        key = id(self.data)
+        if key in _HANDLES:
+            raise RuntimeError("hydrodynamics are already attached to this MjData")
+        m = self.model
+        entry = _MODELS.get(id(m))
+        if entry is None:
+            thrust = [a for a in self.actuator_ids if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_SITE]
+            saved = dict(density=m.opt.density, viscosity=m.opt.viscosity, wind=m.opt.wind.copy(),
+                         gravcomp={b: m.body_gravcomp[b] for b in self._subtree},
+                         gain={a: m.actuator_gainprm[a].copy() for a in thrust})
+            m.opt.density = 0.0
+            m.opt.viscosity = 0.0
+            for b in self._subtree:
+                m.body_gravcomp[b] = 0.0
+            for a in thrust:
+                m.actuator_gainprm[a, :] = 0.0
+            entry = _MODELS[id(m)] = [0, saved]
+        entry[0] += 1
+        if not _HANDLES:
+            _previous_callback = mujoco.get_mjcb_passive()
+            mujoco.set_mjcb_passive(_dispatch)
+        _HANDLES[key] = self
+        m.opt.wind[:] = self.current.velocity
+        self.attached = True
+        return self
+
+    def detach(self) -> None:
+        """Restore plain MuJoCo for this data (and the model's fields once no handle uses it)."""
+        global _previous_callback
+        if not self.attached:
+            return
+        self._surface_warnings(self.data)
+        del _HANDLES[id(self.data)]
+        entry = _MODELS[id(self.model)]
+        entry[0] -= 1
+        if entry[0] == 0:
+            m, saved = self.model, entry[1]
+            m.opt.density, m.opt.viscosity = saved["density"], saved["viscosity"]
+            m.opt.wind[:] = saved["wind"]
+            for b, g in saved["gravcomp"].items():
+                m.body_gravcomp[b] = g
+            for a, gain in saved["gain"].items():
+                m.actuator_gainprm[a, :] = gain
+            del _MODELS[id(m)]
+        if not _HANDLES:
+            mujoco.set_mjcb_passive(_previous_callback)
+            _previous_callback = None
+        self.attached = False
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.detach()
+
+    # -- per evaluation -------------------------------------------------------------------------------------
+    def _advance_time(self, m, d):
+        t = d.time
+        if t < self._t_current:  # reset by the user, or by MuJoCo after a bad state (with a warning)
+            self.current.reset()
+            self._t_current = t
+            self._surface_warnings(d)
+        elif t - self._t_current >= 0.999 * m.opt.timestep:
+            self.current.step(t - self._t_current)
+            self._t_current = t
+            self._steps += 1
+            if self._steps % self.WARNING_CHECK_INTERVAL == 0:
+                self._surface_warnings(d)
+        m.opt.wind[:] = self.current.velocity
+
+    def _surface_warnings(self, d):
+        """Re-raise MuJoCo's warnings as Python :class:`MujocoWarning` (reading them costs ~1 us each)."""
+        counts = [self._warnings[i].number for i in range(len(self._warn_counts))]
+        for i, (new, old) in enumerate(zip(counts, self._warn_counts)):
+            if new > old:
+                name = mujoco.mjtWarning(i).name
+                warnings.warn(MujocoWarning(f"MuJoCo {name} x{new - old} by t={d.time:.4f} s "
+                                            f"(info {self._warnings[i].lastinfo})"), stacklevel=3)
+        self._warn_counts = counts
+
+    def _apply(self, m, d):
+        ctrl = d.ctrl.tolist()
+        s = math.fsum(ctrl)
+        if not math.isfinite(s):
+            bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i)
+                   for i, c in enumerate(ctrl) if not math.isfinite(c)]
+            raise ValueError(f"non-finite control for actuator(s) {bad}: {[ctrl[i] for i in range(len(ctrl))]}")
+        if d.time != self._t_current:
+            self._advance_time(m, d)
+        R = d.xmat[self.body_id]
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = R.tolist()
+        dof = self.dof
+        vx, vy, vz, p, q, r = d.qvel[dof:dof + 6].tolist()
+        cx, cy, cz = self.current.velocity
+        wx, wy, wz = vx - cx, vy - cy, vz - cz
+        ax, ay, az = self.current.rate
+        act = d.act.tolist()
+        tau = self.plant.tau(
+            (r0 * wx + r3 * wy + r6 * wz, -(r1 * wx + r4 * wy + r7 * wz), -(r2 * wx + r5 * wy + r8 * wz),
+             p, -q, -r),
+            (-r6, r7, r8),  # world z-down axis in body FRD
+            [act[i] for i in self.act_adr],
+            (r0 * ax + r3 * ay + r6 * az, -(r1 * ax + r4 * ay + r7 * az), -(r2 * ax + r5 * ay + r8 * az)))
+        fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
+        d.qfrc_passive[dof:dof + 6] += (r0 * fx + r1 * fy + r2 * fz, r3 * fx + r4 * fy + r5 * fz,
+                                        r6 * fx + r7 * fy + r8 * fz, tau[3], -tau[4], -tau[5])
+        G = self._G
+        G[:3, :3] = R.reshape(3, 3)
+        d.M[self._M_index] += (G @ self._MA @ G.T)[self._tril]
+        mujoco.mj_factorM(m, d)
+        if d.nefc:
+            mujoco.mj_projectConstraint(m, d)
+
+    # -- conveniences ---------------------------------------------------------------------------------------
+    def body_velocity_relative(self):
+        """``nu_r`` (FLU: u, v, w, p, q, r) of the hull now, relative to the current."""
+        R = self.data.xmat[self.body_id].reshape(3, 3)
+        qv = self.data.qvel[self.dof:self.dof + 6]
+        return np.concatenate([R.T @ (qv[:3] - np.asarray(self.current.velocity)), qv[3:]])
+
+
+def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None) -> Hydrodynamics:
+    """Attach the hydrodynamics plugin to ``(model, data)``; returns the handle (also a context manager)."""
+    return Hydrodynamics(model, data, current).attach()

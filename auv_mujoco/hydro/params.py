@@ -1,0 +1,125 @@
+"""Build a plant from the model's ``<custom>`` block, the single source of truth for hydrodynamic parameters.
+
+Conventions (also in each model README): names start with ``hydro/``; positions are in the hull body's MuJoCo
+frame (FLU, metres, from the body origin CO); coefficient matrices are in Fossen's FRD frame as published.
+Fin and thruster geometry is read from the MJCF kinematics (fin body frames, thruster site), not duplicated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from auv_mujoco.hydro.healey import COEFFICIENTS, CONSTANTS, HealeyPlant
+from auv_mujoco.hydro.uuvsim import UUVSimPlant
+
+T3 = np.diag([1.0, -1.0, -1.0])
+
+
+class ParameterError(ValueError):
+    """A ``<custom>`` hydrodynamic parameter is missing or malformed."""
+
+
+def text(model: mujoco.MjModel, name: str) -> str:
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, name)
+    if i < 0:
+        raise ParameterError(f"model has no <custom><text name='{name}'> parameter")
+    adr, size = model.text_adr[i], model.text_size[i]
+    return bytes(model.text_data[adr:adr + size]).split(b"\0", 1)[0].decode()
+
+
+def numeric(model: mujoco.MjModel, name: str, size: int = 1):
+    """The ``<numeric>`` called ``name`` with exactly ``size`` finite values (a float when ``size`` is 1)."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if i < 0:
+        raise ParameterError(f"model has no <custom><numeric name='{name}'> parameter")
+    adr, n = model.numeric_adr[i], model.numeric_size[i]
+    data = np.array(model.numeric_data[adr:adr + n], dtype=float)
+    if n != size:
+        raise ParameterError(f"<custom> parameter '{name}' has {n} values, expected {size}")
+    if not np.all(np.isfinite(data)):
+        raise ParameterError(f"<custom> parameter '{name}' has non-finite values: {data.tolist()}")
+    return float(data[0]) if size == 1 else data
+
+
+def _positive(model, name):
+    value = numeric(model, name)
+    if value <= 0:
+        raise ParameterError(f"<custom> parameter '{name}' must be > 0, got {value}")
+    return value
+
+
+def _id(model, obj, name, what):
+    i = mujoco.mj_name2id(model, obj, name)
+    if i < 0:
+        raise ParameterError(f"'hydro/controls' names {what} '{name}', which the model does not have")
+    return i
+
+
+def _frame(pos, quat):
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    return np.asarray(pos, dtype=float), R.reshape(3, 3)
+
+
+def _fin_geometry(model, body_id, actuator_id):
+    """(position, chord, normal) in FRD of the fin body moved by this actuator's hinge joint."""
+    if model.actuator_trntype[actuator_id] != mujoco.mjtTrn.mjTRN_JOINT:
+        raise ParameterError(f"fin actuator {actuator_id} must drive a hinge joint")
+    fin_body = model.jnt_bodyid[model.actuator_trnid[actuator_id, 0]]
+    if model.body_parentid[fin_body] != body_id:
+        raise ParameterError("fin bodies must be children of the hull body")
+    p, R = _frame(model.body_pos[fin_body], model.body_quat[fin_body])
+    return T3 @ p, T3 @ R[:, 0], T3 @ R[:, 1]
+
+
+def _thruster_geometry(model, actuator_id):
+    """(axis, position) in FRD of a site-transmission thruster (gear 1 0 0 0 0 0: along the site's x)."""
+    if model.actuator_trntype[actuator_id] != mujoco.mjtTrn.mjTRN_SITE:
+        raise ParameterError("the thruster actuator must use a site transmission")
+    site = model.actuator_trnid[actuator_id, 0]
+    p, R = _frame(model.site_pos[site], model.site_quat[site])
+    return T3 @ R[:, 0], T3 @ p
+
+
+def build_plant(model: mujoco.MjModel, body_id: int):
+    """Plant named by ``hydro/model`` (``uuvsim`` or ``healey1993``) with its parameters from ``model``."""
+    kind = text(model, "hydro/model")
+    controls = text(model, "hydro/controls").split()
+    g = float(np.linalg.norm(model.opt.gravity))
+    rho = _positive(model, "hydro/rho")
+    r_bb = T3 @ numeric(model, "hydro/cob", 3)
+    act_ids = [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, c, "actuator") for c in controls]
+    if kind == "uuvsim":
+        fins = [_fin_geometry(model, body_id, a) for a in act_ids[:-1]]
+        axis, pos = _thruster_geometry(model, act_ids[-1])
+        plant = UUVSimPlant(
+            M_A=numeric(model, "hydro/added_mass", 36).reshape(6, 6),
+            D_fwd=numeric(model, "hydro/damping_forward_speed", 36).reshape(6, 6),
+            buoyancy=rho * g * _positive(model, "hydro/volume"), r_bb=r_bb, rho=rho, fins=fins,
+            fin_area=_positive(model, "hydro/fin_area"), lift_slope=numeric(model, "hydro/fin_lift_slope"),
+            stall_angle=_positive(model, "hydro/fin_stall_angle"),
+            rotor_constant=numeric(model, "hydro/rotor_constant"), thrust_axis=axis, thrust_pos=pos,
+            controls=controls)
+    elif kind == "healey1993":
+        coeffs = {k: numeric(model, f"hydro/coef/{k}") for k in COEFFICIENTS}
+        consts = {k: numeric(model, f"hydro/{k}") for k in CONSTANTS if k != "rho"}
+        for k in ("L", "crossflow_strips"):
+            if consts[k] <= 0:
+                raise ParameterError(f"<custom> parameter 'hydro/{k}' must be > 0, got {consts[k]}")
+        strips = consts["crossflow_strips"]
+        if not math.isclose(strips, round(strips)):
+            raise ParameterError(f"<custom> parameter 'hydro/crossflow_strips' must be an integer, got {strips}")
+        consts["crossflow_strips"] = int(round(strips))
+        plant = HealeyPlant(coeffs=coeffs, rho=rho, buoyancy=_positive(model, "hydro/buoyancy"), r_bb=r_bb,
+                            controls=controls, **consts)
+    else:
+        raise ParameterError(f"unknown hydro/model '{kind}'; valid: uuvsim, healey1993")
+    if len(act_ids) != len(plant.controls):
+        raise ParameterError(f"'hydro/controls' must name {len(plant.controls)} actuators")
+    for a, name in zip(act_ids, controls):
+        if model.actuator_actadr[a] < 0:
+            raise ParameterError(f"actuator '{name}' needs first-order dynamics (dyntype='filterexact')")
+    return plant, act_ids

@@ -1,0 +1,71 @@
+"""Common part of every vehicle plant: added-mass bookkeeping and buoyancy, in Fossen's FRD body frame.
+
+A plant is a pure object: built from parameters, it maps ``(nu_r, down, act, dVc)`` to the generalised force
+``tau`` (FRD, about the body origin CO) that MuJoCo does not compute itself. MuJoCo supplies the rigid-body
+dynamics ``M_RB nu_dot + C_RB(nu) nu`` and the weight ``W`` at the centre of gravity; the plant supplies
+``-M_A nu_r_dot`` (through the mass matrix plus :meth:`added_mass_bias`), buoyancy, and the vehicle's own
+hydrodynamic, control-surface and propulsion terms (:meth:`tau_hydro`).
+
+Hot path: these methods run at every physics evaluation, so they work on Python floats with precomputed
+sparse coefficient lists; numpy versions of the same terms live in :mod:`auv_mujoco.hydro.fossen` and the
+tests check one against the other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def sparse_entries(A, tol: float = 0.0) -> tuple[tuple[int, int, float], ...]:
+    """Non-zero ``(row, col, value)`` entries of a matrix, for cheap scalar mat-vecs."""
+    A = np.asarray(A, dtype=float)
+    return tuple((int(i), int(j), float(A[i, j])) for i, j in zip(*np.nonzero(np.abs(A) > tol)))
+
+
+class Plant:
+    """Base plant: added mass ``M_A`` (6x6 FRD, kg / kg m / kg m^2), buoyancy ``B`` (N) at ``r_bb`` (m, FRD).
+
+    Subclasses set :attr:`controls` (the actuator names they read, in order) and implement :meth:`tau_hydro`.
+    """
+
+    controls: tuple[str, ...] = ()
+
+    def __init__(self, M_A, buoyancy: float, r_bb):
+        M_A = np.asarray(M_A, dtype=float)
+        if M_A.shape != (6, 6) or not np.allclose(M_A, M_A.T, atol=1e-9 * max(1.0, np.abs(M_A).max())):
+            raise ValueError("added mass M_A must be a symmetric 6x6 matrix")
+        if np.linalg.eigvalsh(M_A).min() < -1e-9:
+            raise ValueError("added mass M_A must be positive semi-definite")
+        self.M_A = M_A
+        self.B = float(buoyancy)
+        self.r_bb = tuple(float(x) for x in r_bb)
+        # Only the first three columns enter the frame bias (linear acceleration terms).
+        self._MA_lin = tuple((i, j, a) for i, j, a in sparse_entries(M_A) if j < 3)
+
+    def added_mass_bias(self, omega, v_r, dVc_body):
+        """``M_A [omega x v_r + R^T dV_c/dt; 0]`` (see :func:`fossen.added_mass_frame_bias`)."""
+        p, q, r = omega
+        u, v, w = v_r
+        a = (q * w - r * v + dVc_body[0], r * u - p * w + dVc_body[1], p * v - q * u + dVc_body[2])
+        out = [0.0] * 6
+        for i, j, m in self._MA_lin:
+            out[i] += m * a[j]
+        return out
+
+    def buoyancy_force(self, down):
+        """``-g(eta)`` of the buoyancy alone: ``f_b = -B down`` at ``r_bb``; ``down`` = world z-down axis in FRD."""
+        B = self.B
+        fx, fy, fz = -B * down[0], -B * down[1], -B * down[2]
+        x, y, z = self.r_bb
+        return [fx, fy, fz, y * fz - z * fy, z * fx - x * fz, x * fy - y * fx]
+
+    def tau_hydro(self, nu_r, act):  # pragma: no cover - abstract
+        """Hydrodynamic, control and propulsion forces (FRD) from ``nu_r`` and actuator states ``act``."""
+        raise NotImplementedError
+
+    def tau(self, nu_r, down, act, dVc_body=(0.0, 0.0, 0.0)):
+        """Everything the plant adds to MuJoCo's equations, FRD, about CO."""
+        t = self.tau_hydro(nu_r, act)
+        b = self.buoyancy_force(down)
+        a = self.added_mass_bias(nu_r[3:], nu_r[:3], dVc_body)
+        return [t[i] + b[i] + a[i] for i in range(6)]

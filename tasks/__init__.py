@@ -1,0 +1,1 @@
+"""dm-control tasks and Gymnasium environments (installed as ``auv_mujoco.tasks``)."""
