@@ -55,7 +55,7 @@ def _cosine(n: int) -> np.ndarray:
 
 
 def myring_profile(length, diameter, nose_length, tail_length, n=32,
-                   nose_exponent=2.0, tail_angle_rad=math.radians(20.0)):
+                   nose_exponent=2.0, tail_angle_rad=0.3490658503988659):  # 20 deg
     """Myring (1976) hull profile; returns (x, r), x ascending tail -> nose.
 
     x = 0 is the midpoint of the overall length, nose toward +x.  ``n`` is
@@ -274,10 +274,12 @@ def generate_all(out_root, write=True) -> dict:
 
 def format_report(report: dict) -> str:
     """Small text table of the report."""
-    f3 = lambda v: "(" + ", ".join(f"{c:+.4f}" for c in v) + ")"
+    def f3(v):
+        return "(" + ", ".join(f"{c:+.4f}" for c in v) + ")"
+
     lines = [f"{'file':28s} {'verts':>6s} {'faces':>6s} {'wt':>3s} {'volume m3':>11s}"
              f" {'mujoco m3':>11s}  centroid m                    bbox min -> max m"]
-    for vehicle, rep in report.items():
+    for rep in report.values():
         for e in rep["meshes"].values():
             lines.append(f"{e['file']:28s} {e['vertices']:6d} {e['faces']:6d} "
                          f"{'yes' if e['watertight'] else 'NO':>3s} {e['volume']:11.6f} "

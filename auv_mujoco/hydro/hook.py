@@ -15,6 +15,7 @@ restores all of it.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import warnings
 
@@ -25,21 +26,23 @@ from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6
 from auv_mujoco.hydro.params import ParameterError, build_plant, text
 
-_HANDLES: dict[int, "Hydrodynamics"] = {}
+_HANDLES: dict[int, Hydrodynamics] = {}  # address of the mjData -> handle
 _MODELS: dict[int, list] = {}  # id(model) -> [handle count, saved model fields]
-_previous_callback = None
+_PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
 class MujocoWarning(RuntimeWarning):
     """A warning MuJoCo raised in an attached simulation (bad qacc, contact overflow, ...)."""
 
 
-def _dispatch(m, d):
-    if _previous_callback is not None:
-        _previous_callback(m, d)
-    h = _HANDLES.get(id(d))
+@_PASSIVE
+def _dispatch(m_ptr, d_ptr):
+    # A C-level callback, called with raw pointers: MuJoCo also runs it on the temporary mjData of every model
+    # compilation, which a Python-level callback cannot receive. Exceptions cannot cross it, so controls are
+    # validated in Hydrodynamics.step() and bad states surface through MuJoCo's warnings.
+    h = _HANDLES.get(d_ptr)
     if h is not None:
-        h._apply(m, d)
+        h._apply(h.model, h.data)
 
 
 class Hydrodynamics:
@@ -93,11 +96,12 @@ class Hydrodynamics:
         return np.array(idx)
 
     # -- lifecycle ------------------------------------------------------------------------------------------
-    def attach(self) -> "Hydrodynamics":
-        global _previous_callback
-        key = id(self.data)
+    def attach(self) -> Hydrodynamics:
+        key = self.data._address
         if key in _HANDLES:
             raise RuntimeError("hydrodynamics are already attached to this MjData")
+        if not _HANDLES and mujoco.get_mjcb_passive() is not None:
+            raise RuntimeError("another mjcb_passive callback is installed; remove it before attaching")
         m = self.model
         entry = _MODELS.get(id(m))
         if entry is None:
@@ -114,7 +118,6 @@ class Hydrodynamics:
             entry = _MODELS[id(m)] = [0, saved]
         entry[0] += 1
         if not _HANDLES:
-            _previous_callback = mujoco.get_mjcb_passive()
             mujoco.set_mjcb_passive(_dispatch)
         _HANDLES[key] = self
         m.opt.wind[:] = self.current.velocity
@@ -123,11 +126,10 @@ class Hydrodynamics:
 
     def detach(self) -> None:
         """Restore plain MuJoCo for this data (and the model's fields once no handle uses it)."""
-        global _previous_callback
         if not self.attached:
             return
         self._surface_warnings(self.data)
-        del _HANDLES[id(self.data)]
+        del _HANDLES[self.data._address]
         entry = _MODELS[id(self.model)]
         entry[0] -= 1
         if entry[0] == 0:
@@ -140,8 +142,7 @@ class Hydrodynamics:
                 m.actuator_gainprm[a, :] = gain
             del _MODELS[id(m)]
         if not _HANDLES:
-            mujoco.set_mjcb_passive(_previous_callback)
-            _previous_callback = None
+            mujoco.set_mjcb_passive(None)
         self.attached = False
 
     def __enter__(self):
@@ -175,13 +176,21 @@ class Hydrodynamics:
                                             f"(info {self._warnings[i].lastinfo})"), stacklevel=3)
         self._warn_counts = counts
 
+    def check_controls(self) -> None:
+        """ValueError naming every actuator whose ``ctrl`` is NaN or infinite."""
+        ctrl = self.data.ctrl
+        if not np.all(np.isfinite(ctrl)):
+            m = self.model
+            bad = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i): float(ctrl[i])
+                   for i in np.flatnonzero(~np.isfinite(ctrl))}
+            raise ValueError(f"non-finite control: {bad}")
+
+    def step(self, nstep: int = 1) -> None:
+        """``mj_step`` after checking the controls: bad input raises before anything moves."""
+        self.check_controls()
+        mujoco.mj_step(self.model, self.data, nstep)
+
     def _apply(self, m, d):
-        ctrl = d.ctrl.tolist()
-        s = math.fsum(ctrl)
-        if not math.isfinite(s):
-            bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i)
-                   for i, c in enumerate(ctrl) if not math.isfinite(c)]
-            raise ValueError(f"non-finite control for actuator(s) {bad}: {[ctrl[i] for i in range(len(ctrl))]}")
         if d.time != self._t_current:
             self._advance_time(m, d)
         R = d.xmat[self.body_id]
@@ -192,6 +201,8 @@ class Hydrodynamics:
         wx, wy, wz = vx - cx, vy - cy, vz - cz
         ax, ay, az = self.current.rate
         act = d.act.tolist()
+        if not math.isfinite(math.fsum(act)):
+            return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
         tau = self.plant.tau(
             (r0 * wx + r3 * wy + r6 * wz, -(r1 * wx + r4 * wy + r7 * wz), -(r2 * wx + r5 * wy + r8 * wz),
              p, -q, -r),

@@ -51,6 +51,14 @@ def _positive(model, name):
     return value
 
 
+def _matrix6(model, name, symmetric=False):
+    A = numeric(model, name, 36).reshape(6, 6)
+    if symmetric and (not np.allclose(A, A.T, atol=1e-9 * max(1.0, np.abs(A).max()))
+                      or np.linalg.eigvalsh(A).min() < -1e-9):
+        raise ParameterError(f"<custom> parameter '{name}' must be a symmetric positive semi-definite 6x6 matrix")
+    return A
+
+
 def _id(model, obj, name, what):
     i = mujoco.mj_name2id(model, obj, name)
     if i < 0:
@@ -96,8 +104,8 @@ def build_plant(model: mujoco.MjModel, body_id: int):
         fins = [_fin_geometry(model, body_id, a) for a in act_ids[:-1]]
         axis, pos = _thruster_geometry(model, act_ids[-1])
         plant = UUVSimPlant(
-            M_A=numeric(model, "hydro/added_mass", 36).reshape(6, 6),
-            D_fwd=numeric(model, "hydro/damping_forward_speed", 36).reshape(6, 6),
+            M_A=_matrix6(model, "hydro/added_mass", symmetric=True),
+            D_fwd=_matrix6(model, "hydro/damping_forward_speed"),
             buoyancy=rho * g * _positive(model, "hydro/volume"), r_bb=r_bb, rho=rho, fins=fins,
             fin_area=_positive(model, "hydro/fin_area"), lift_slope=numeric(model, "hydro/fin_lift_slope"),
             stall_angle=_positive(model, "hydro/fin_stall_angle"),

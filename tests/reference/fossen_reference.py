@@ -405,7 +405,9 @@ def simulate(vehicle, t_end, ctrl_fn, *, pos0, quat0, nu0, act0=None,
         ys.append((1, x.copy()))
     for a, b in zip(edges[:-1], edges[1:]):
         lo, hi = a + 1e-9 * (b - a), b - 1e-9 * (b - a)
-        ctrl = (lambda t, lo=lo, hi=hi: ctrl_fn(min(max(t, lo), hi)))
+        def ctrl(t, lo=lo, hi=hi):
+            return ctrl_fn(min(max(t, lo), hi))
+
         mask = (t_eval > a) & (t_eval <= b)
         te = np.union1d(t_eval[mask], [b])
         sol = solve_ivp(_rhs, (a, b), x, method=method, t_eval=te, rtol=rtol, atol=atol,
