@@ -1,0 +1,19 @@
+"""Gymnasium ids, registered on ``import auv_mujoco`` (entry points are imported lazily by ``gymnasium.make``)."""
+
+from __future__ import annotations
+
+import gymnasium
+
+#: Gymnasium id -> (domain, task) of :mod:`auv_mujoco.tasks`.
+GYM_IDS = {
+    "auv_mujoco/SeafloorFollowing-v0": ("seafloor_following", "paper"),
+    "auv_mujoco/SeafloorFollowingFast-v0": ("seafloor_following", "fast"),
+    "auv_mujoco/SeafloorFollowingTerrain-v0": ("seafloor_following", "terrain"),
+}
+
+
+def register_all() -> None:
+    for env_id, (domain, task) in GYM_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point="auv_mujoco.tasks.gym_env:AUVEnv",
+                               kwargs=dict(domain=domain, task=task), disable_env_checker=False)

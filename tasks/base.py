@@ -1,0 +1,224 @@
+"""Shared pieces of every AUV task: a dm_control ``Physics`` with the hydrodynamics attached and named
+accessors, and a ``Task`` base that handles control steps, divergence and reward-term bookkeeping.
+
+Conventions: world z up (sea surface z = 0), body FLU; angles in rad; ``pitch`` is bow-up positive and
+``yaw`` counter-clockwise from world +x (East-North-Up), ``roll`` starboard-down positive.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+
+import mujoco
+import numpy as np
+from dm_control import mujoco as dm_mujoco
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_env import specs
+
+from auv_mujoco import hydro
+
+_SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
+class AUVPhysics(dm_mujoco.Physics):
+    """dm_control physics of one vehicle with :mod:`auv_mujoco.hydro` attached.
+
+    Sensors (rangefinders are the expensive part) are computed once per control step, not per substep: the
+    physics substeps run with ``mjDSBL_SENSOR`` and a single ``mj_forward`` at the end brings every derived
+    quantity and sensor up to date. A MuJoCo warning or a non-finite state sets :attr:`diverged` instead of
+    raising, so the task can end the episode with a flag.
+    """
+
+    legacy_step = False
+
+    @classmethod
+    def from_model(cls, model, current: hydro.OceanCurrent | None = None):
+        physics = super().from_model(model)
+        physics.hydro = hydro.attach(physics.model.ptr, physics.data.ptr, current)
+        physics.diverged = False
+        return physics
+
+    # -- stepping ---------------------------------------------------------------------------------------
+    def step(self, nstep: int = 1) -> None:
+        m, d = self.model.ptr, self.data.ptr
+        self.hydro.check_controls()
+        m.opt.disableflags |= _SENSOR_OFF
+        try:
+            with self.check_invalid_state():
+                mujoco.mj_step(m, d, nstep)
+        except control.PhysicsError:
+            self.diverged = True
+        finally:
+            m.opt.disableflags &= ~_SENSOR_OFF
+        mujoco.mj_forward(m, d)
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            self.diverged = True
+
+    def after_reset(self):
+        self.diverged = False
+        super().after_reset()
+
+    def free(self):
+        """Detach the hydrodynamics (the process-global callback forgets this physics)."""
+        if getattr(self, "hydro", None) is not None:
+            self.hydro.detach()
+        super().free()
+
+    # -- named accessors --------------------------------------------------------------------------------
+    @property
+    def _hull(self):
+        return self.hydro.body_id
+
+    def position(self) -> np.ndarray:
+        """World position of the body origin CO (m)."""
+        return self.data.xpos[self._hull].copy()
+
+    def depth(self) -> float:
+        """Depth of CO below the surface (m)."""
+        return -float(self.data.xpos[self._hull, 2])
+
+    def rotation(self) -> np.ndarray:
+        """Body-to-world rotation matrix."""
+        return self.data.xmat[self._hull].reshape(3, 3).copy()
+
+    def euler(self) -> tuple[float, float, float]:
+        """(roll, pitch, yaw) in rad, ZYX, pitch bow-up positive."""
+        R = self.data.xmat[self._hull].reshape(3, 3)
+        pitch = math.asin(max(-1.0, min(1.0, R[2, 0])))
+        roll = math.atan2(R[2, 1], R[2, 2])
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        return roll, pitch, yaw
+
+    def body_velocity(self) -> np.ndarray:
+        """``nu`` = (u, v, w, p, q, r) in the body frame FLU, over ground (m/s, rad/s)."""
+        R = self.data.xmat[self._hull].reshape(3, 3)
+        dof = self.hydro.dof
+        return np.concatenate([R.T @ self.data.qvel[dof:dof + 3], self.data.qvel[dof + 3:dof + 6]])
+
+    def relative_velocity(self) -> np.ndarray:
+        """``nu_r``: body velocity relative to the current (FLU)."""
+        return self.hydro.body_velocity_relative()
+
+    def speed(self) -> float:
+        return float(np.linalg.norm(self.relative_velocity()[:3]))
+
+    def actuator_states(self) -> np.ndarray:
+        """Lagged actuator states (rad, rad/s or rpm) in the vehicle's control order."""
+        return self.data.act[self.hydro.act_adr].copy()
+
+
+class AUVTask(base.Task):
+    """Base task: physical action spec for the controlled actuators, divergence handling, reward terms.
+
+    Subclasses define ``ACTUATED`` (actuator names the agent drives, in action order), implement
+    :meth:`reward_terms` (an ordered dict whose sum is the reward) and :meth:`features` (observations), and
+    may fix other actuators in :meth:`fixed_controls`.
+    """
+
+    ACTUATED: tuple[str, ...] = ()
+    #: observation name -> (low, high) physical bounds, per element; the Gymnasium box (values are clipped).
+    OBS_BOUNDS: dict = {}
+
+    def __init__(self, random=None, action_limits=None):
+        super().__init__(random=random)
+        self._action_limits = action_limits  # optional (lo, hi) per actuated control, physical units
+        self._last_obs = None
+        self.terms: dict = {}
+        self.last_action = None
+
+    # -- actions ----------------------------------------------------------------------------------------
+    def _ids(self, physics):
+        return [physics.model.name2id(n, "actuator") for n in self.ACTUATED]
+
+    def action_spec(self, physics):
+        ids = self._ids(physics)
+        lo, hi = physics.model.actuator_ctrlrange[ids].T
+        if self._action_limits is not None:
+            lo, hi = np.asarray(self._action_limits, dtype=float).T
+        return specs.BoundedArray((len(ids),), float, lo, hi, name="\t".join(self.ACTUATED))
+
+    def fixed_controls(self, physics) -> dict:
+        """Actuator name -> constant command for the actuators the agent does not drive."""
+        return {}
+
+    def before_step(self, action, physics):
+        action = np.asarray(action, dtype=float)
+        if getattr(self, "_spec", None) is None:
+            self._spec = self.action_spec(physics)
+            self._actuated_ids = self._ids(physics)
+            self._fixed_ids = {physics.model.name2id(n, "actuator"): n for n in self.fixed_controls(physics)}
+        spec = self._spec
+        if action.shape != spec.shape:
+            raise ValueError(f"action has shape {action.shape}, expected {spec.shape} ({', '.join(self.ACTUATED)})")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action has non-finite entries: {action.tolist()}")
+        action = np.clip(action, spec.minimum, spec.maximum)
+        self.previous_action = self.last_action if self.last_action is not None else action
+        self.last_action = action
+        ctrl = physics.data.ctrl
+        ctrl[self._actuated_ids] = self.map_action(action, physics)
+        fixed = self.fixed_controls(physics)
+        for i, name in self._fixed_ids.items():
+            ctrl[i] = fixed[name]
+
+    def map_action(self, action, physics):
+        """Task action (physical units) -> commands of ``ACTUATED``; identity by default."""
+        return action
+
+    # -- episodes ---------------------------------------------------------------------------------------
+    def initialize_episode(self, physics):
+        self.last_action = None
+        self.previous_action = None
+        self._last_obs = None
+        self.terms = {}
+        super().initialize_episode(physics)
+
+    def get_observation(self, physics):
+        if physics.diverged and self._last_obs is not None:
+            return self._last_obs  # never NaN: the last finite observation, with the episode ending
+        obs = collections.OrderedDict(
+            (k, np.atleast_1d(np.asarray(v, dtype=float))) for k, v in self.features(physics).items())
+        if not all(np.all(np.isfinite(v)) for v in obs.values()):
+            physics.diverged = True
+            if self._last_obs is not None:
+                return self._last_obs
+            obs = collections.OrderedDict((k, np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0))
+                                          for k, v in obs.items())
+        self._last_obs = obs
+        return obs
+
+    def get_reward(self, physics):
+        self.terms = self.reward_terms(physics)
+        return float(sum(self.terms.values()))
+
+    def get_termination(self, physics):
+        if physics.diverged:
+            return 0.0
+        return self.termination(physics)
+
+    def termination(self, physics):
+        """Discount 0.0 to end the episode (task failure or success), ``None`` to continue."""
+        return None
+
+    def features(self, physics) -> dict:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def reward_terms(self, physics) -> dict:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def info(self, physics) -> dict:
+        """Per-step diagnostics for the Gymnasium ``info``: every reward term and the divergence flag."""
+        return dict(self.terms, diverged=bool(physics.diverged))
+
+
+def make_environment(physics, task, time_limit, control_timestep, environment_kwargs=None):
+    """A dm_control ``control.Environment`` with the task's control step."""
+    kwargs = dict(environment_kwargs or {})
+    return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_timestep, **kwargs)
+
+
+def wrap_angle(a):
+    """Angle into [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -1,0 +1,80 @@
+"""One Gymnasium adapter for every dm_control task: flat float32 observations, actions in [-1, 1]."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from auv_mujoco import tasks
+
+
+class AUVEnv(gymnasium.Env):
+    """A :mod:`auv_mujoco.tasks` environment behind the Gymnasium API.
+
+    Actions in ``[-1, 1]`` map linearly to the task's physical action bounds. Observations are the task's
+    observation dict flattened in key order (float32). ``info`` holds every reward term and ``diverged``.
+    Episodes end as the task says: ``terminated`` on failure or success, ``truncated`` at the task's time limit.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, domain: str, task: str, task_kwargs=None, environment_kwargs=None, render_mode=None,
+                 width: int = 640, height: int = 480, camera: str = "chase"):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.domain, self.task_name = domain, task
+        self._task_kwargs = dict(task_kwargs or {})
+        self.env = tasks.load(domain, task, self._task_kwargs, environment_kwargs)
+        self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
+        spec = self.env.action_spec()
+        self._lo, self._hi = spec.minimum.astype(float), spec.maximum.astype(float)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=spec.shape, dtype=np.float32)
+        bounds = self.env.task.OBS_BOUNDS
+        lo, hi = [], []
+        for name, s in self.env.observation_spec().items():
+            if name not in bounds:
+                raise ValueError(f"task {domain}/{task} gives no bounds for observation '{name}'")
+            n = int(np.prod(s.shape))
+            lo += [bounds[name][0]] * n
+            hi += [bounds[name][1]] * n
+        self.observation_space = spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.env.control_timestep())))
+
+    @property
+    def physics(self):
+        return self.env.physics
+
+    def _flat(self, obs) -> np.ndarray:
+        flat = np.concatenate([np.ravel(v) for v in obs.values()]).astype(np.float32)
+        return np.clip(flat, self.observation_space.low, self.observation_space.high)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if seed is not None:  # the task's generator is the only source of randomness
+            self.env.task._random = np.random.RandomState(seed)
+        ts = self.env.reset()
+        return self._flat(ts.observation), dict(self.env.task.info(self.env.physics))
+
+    def step(self, action):
+        a = np.asarray(action, dtype=float)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action has shape {a.shape}, expected {self.action_space.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action has non-finite entries: {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        ts = self.env.step(self._lo + (a + 1.0) * 0.5 * (self._hi - self._lo))
+        info = dict(self.env.task.info(self.env.physics))
+        terminated = bool(ts.last() and ts.discount == 0.0)
+        truncated = bool(ts.last() and not terminated)
+        return self._flat(ts.observation), float(ts.reward), terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        return self.env.physics.render(height=self.height, width=self.width, camera_id=self.camera)
+
+    def close(self):
+        physics = getattr(self.env, "physics", None)
+        if physics is not None:
+            physics.free()

@@ -1,0 +1,77 @@
+"""Scene building for tasks: vehicle scenes edited through ``mujoco.MjSpec`` (seafloor heightfields,
+obstacles), and state placement helpers."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+import auv_mujoco
+
+
+def seafloor_spec(vehicle: str, x_range=(-50.0, 850.0), y_half=30.0, z_range=(-50.0, -30.0), dx=1.0):
+    """The vehicle's scene with its flat seafloor replaced by a heightfield ``seafloor``.
+
+    The heightfield spans ``x_range`` x ``[-y_half, y_half]`` with ``dx`` m spacing along x (the terrain
+    varies along track) and elevations in ``z_range``; its samples are written by :func:`set_heightfield`.
+    """
+    spec = auv_mujoco.load_spec(vehicle)
+    spec.delete(spec.geom("seafloor"))
+    nx = int(round((x_range[1] - x_range[0]) / dx)) + 1
+    hf = spec.add_hfield(name="seafloor", nrow=7, ncol=nx,
+                         size=[(x_range[1] - x_range[0]) / 2, y_half, z_range[1] - z_range[0], 1.0])
+    hf.userdata = [0.5] * (7 * nx)
+    spec.worldbody.add_geom(name="seafloor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="seafloor",
+                            pos=[(x_range[0] + x_range[1]) / 2, 0.0, z_range[0]], material="seafloor")
+    return spec
+
+
+def set_heightfield(physics, name: str, surface) -> None:
+    """Sample ``surface(x) -> (z, slope)`` into the heightfield ``name`` (rows along y, columns along x)."""
+    m = physics.model.ptr
+    hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_HFIELD, name)
+    gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+    nrow, ncol = m.hfield_nrow[hid], m.hfield_ncol[hid]
+    rx, _, rz, _ = m.hfield_size[hid]
+    x0, _, z0 = m.geom_pos[gid]
+    xs = x0 + np.linspace(-rx, rx, ncol)
+    z = np.array([surface(x)[0] for x in xs])
+    h = (z - z0) / rz
+    if h.min() < 0 or h.max() > 1:
+        raise ValueError(f"terrain leaves the heightfield's elevation range [{z0}, {z0 + rz}] m")
+    adr = m.hfield_adr[hid]
+    m.hfield_data[adr:adr + nrow * ncol] = np.tile(h, nrow).astype(np.float32)
+
+
+def place_vehicle(physics, pos, roll=0.0, pitch=0.0, yaw=0.0, speed=0.0, act=None) -> None:
+    """Put the hull at ``pos`` with ZYX attitude (pitch bow-up), moving ahead at ``speed`` m/s.
+
+    ``act`` maps actuator names to initial lag states (e.g. the propeller already at cruise).
+    """
+    m, d = physics.model.ptr, physics.data.ptr
+    h = physics.hydro
+    jnt = m.body_jntadr[h.body_id]
+    qadr = m.jnt_qposadr[jnt]
+    quat = _zyx_quat(roll, -pitch, yaw)  # FLU: bow-up pitch is a negative rotation about +y (port)
+    d.qpos[qadr:qadr + 3] = pos
+    d.qpos[qadr + 3:qadr + 7] = quat
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, quat)
+    d.qvel[h.dof:h.dof + 3] = R.reshape(3, 3) @ np.array([speed, 0.0, 0.0])
+    d.qvel[h.dof + 3:h.dof + 6] = 0.0
+    for name, value in (act or {}).items():
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        d.act[m.actuator_actadr[a]] = value
+        d.ctrl[a] = value
+    mujoco.mj_forward(m, d)
+
+
+def _zyx_quat(roll, pitch_about_y, yaw):
+    """Quaternion (w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch_about_y / 2), math.sin(pitch_about_y / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
