@@ -27,6 +27,7 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_hydro.py
+	$(PY) benchmarks/bench_sonar.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

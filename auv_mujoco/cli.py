@@ -1,4 +1,4 @@
-"""``auv-mujoco`` command line: list vehicles, validate the hydrodynamics, regenerate meshes."""
+"""``auv-mujoco`` command line: list vehicles and tasks, validate the hydrodynamics, sonar scans, meshes."""
 
 from __future__ import annotations
 
@@ -11,9 +11,16 @@ from auv_mujoco.vehicles import VEHICLES
 
 
 def _cmd_list(args) -> int:
+    from auv_mujoco import tasks
+    from auv_mujoco.registration import GYM_IDS
+
     print("vehicles:")
     for name, desc in VEHICLES.items():
         print(f"  {name:10s} {desc}")
+    print("tasks (domain task  gymnasium id):")
+    ids = {v: k for k, v in GYM_IDS.items()}
+    for domain, task in tasks.ALL_TASKS:
+        print(f"  {domain:20s} {task:12s} {ids.get((domain, task), '')}")
     return 0
 
 
@@ -107,6 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the table as JSON")
     p.add_argument("--plot", metavar="FILE", help="draw the table (PNG)")
     p.set_defaults(func=_cmd_validate)
+    from auv_mujoco.sensors import cli as sensors_cli
+
+    sensors_cli.add_parser(sub)
     p = sub.add_parser("meshes", help="regenerate the hull and fin STL files (trimesh)")
     p.add_argument("--check", action="store_true", help="only report, write nothing")
     p.set_defaults(func=_cmd_meshes)

@@ -37,3 +37,10 @@ def load(domain: str, task: str, task_kwargs=None, environment_kwargs=None):
 
 
 ALL_TASKS = all_tasks()
+
+
+def hook_free_count() -> int:
+    """Number of MjData with hydrodynamics attached in this process (for leak checks)."""
+    from auv_mujoco.hydro import hook
+
+    return len(hook._HANDLES)

@@ -12,11 +12,12 @@ from auv_mujoco.hydro import OceanCurrent, build_plant, fossen
 from auv_mujoco.hydro.healey import HealeyPlant
 
 vec6 = st.lists(st.floats(-3, 3, allow_nan=False), min_size=6, max_size=6)
+PLANTS = {v: build_plant(auv_mujoco.load_model(v), 1)[0] for v in auv_mujoco.VEHICLES}
 
 
 @pytest.fixture(scope="module")
 def plants():
-    return {v: build_plant(auv_mujoco.load_model(v), 1)[0] for v in auv_mujoco.VEHICLES}
+    return PLANTS
 
 
 def test_skew_is_cross_product():
@@ -44,7 +45,7 @@ def test_uuvsim_coriolis_matches_matrix_form(plants):
 @settings(max_examples=100, deadline=None)
 @given(vec6)
 def test_eca_damping_is_dissipative_in_both_directions(nu):
-    p = auv_mujoco.hydro.build_plant(auv_mujoco.load_model("eca_a9"), 1)[0]
+    p = PLANTS["eca_a9"]
     nu = np.asarray(nu)
     assert nu @ (abs(nu[0]) * p.D_fwd @ nu) <= 1e-12
 
@@ -99,7 +100,7 @@ def _rot_zyx(phi, theta, psi):
 @given(st.lists(st.floats(-2, 2, allow_nan=False), min_size=3, max_size=3),
        st.lists(st.floats(-2, 2, allow_nan=False), min_size=3, max_size=3))
 def test_added_mass_bias_matches_numpy(omega, v):
-    p = auv_mujoco.hydro.build_plant(auv_mujoco.load_model("nps_auv"), 1)[0]
+    p = PLANTS["nps_auv"]
     dv = (0.1, -0.2, 0.05)
     assert np.allclose(p.added_mass_bias(omega, v, dv), fossen.added_mass_frame_bias(p.M_A, omega, v, dv))
 
@@ -127,8 +128,7 @@ def test_nps_propulsion_self_propulsion_point(plants):
 @settings(max_examples=100, deadline=None)
 @given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5))
 def test_nps_crossflow_is_dissipative(v, w, q, r):
-    p = auv_mujoco.hydro.build_plant(auv_mujoco.load_model("nps_auv"), 1)[0]
-    Y, Z, M, N = p.crossflow(v, w, q, r)
+    Y, Z, M, N = PLANTS["nps_auv"].crossflow(v, w, q, r)
     assert v * Y + w * Z + q * M + r * N <= 1e-9
 
 

@@ -1,0 +1,459 @@
+"""Multibeam sonar (paper 002 II.B): geometry against analytic ray casts, processing, noise, schedule, bad input."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import auv_mujoco
+from auv_mujoco.sensors import (
+    Multibeam,
+    MultibeamReader,
+    NavigationReader,
+    SensorSchedule,
+    add_multibeam,
+    add_navigation_sensors,
+    add_range_noise,
+    beam_influence,
+    compute_sensors,
+    disable_sensors,
+    max_pool,
+    normalise,
+    pooled_size,
+)
+from auv_mujoco.sensors.scenes import add_heightfield, add_spheres, heightfield_grid
+
+Q_TILTED = np.array([0.9, 0.1, -0.2, 0.35]) / np.linalg.norm([0.9, 0.1, -0.2, 0.35])
+
+
+def open_water(vehicle="eca_a9", sonar=None, nav=False):
+    """Vehicle scene with the sonar and without its seafloor plane."""
+    spec = auv_mujoco.load_spec(vehicle)
+    spec.delete(spec.geom("seafloor"))
+    add_multibeam(spec, sonar)
+    if nav:
+        add_navigation_sensors(spec)
+    return spec
+
+
+def posed(spec, pos=None, quat=(1, 0, 0, 0)):
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    if pos is not None:
+        d.qpos[:3] = pos
+    d.qpos[3:7] = quat
+    mujoco.mj_forward(m, d)
+    return m, d
+
+
+def analytic_rays(m, d, sonar):
+    """World origins and directions from the sonar description and the hull pose (not from the beam sites)."""
+    hull = m.body("hull").id
+    R = d.xmat[hull].reshape(3, 3)
+    origin = d.xpos[hull] + R @ m.site(sonar.mount_name).pos
+    return origin, sonar.directions().reshape(-1, 3) @ R.T
+
+
+def ray_sphere(o, d, c, r):
+    """Nearest t >= 0 where o + t d meets the sphere, or inf."""
+    oc = o - c
+    b = d @ oc
+    disc = b * b - (oc @ oc - r * r)
+    if disc < 0:
+        return math.inf
+    for t in (-b - math.sqrt(disc), -b + math.sqrt(disc)):
+        if t >= 0:
+            return t
+    return math.inf
+
+
+# -- description and model -----------------------------------------------------------------------------------
+def test_default_is_paper_002():
+    s = Multibeam()
+    assert s.shape == (15, 15) and s.max_range == 40.0
+    np.testing.assert_allclose(s.azimuths, np.arange(70, -71, -10))
+    np.testing.assert_allclose(s.elevations, np.arange(70, -71, -10))
+    d = s.directions()
+    np.testing.assert_allclose(np.linalg.norm(d, axis=-1), 1.0)
+    np.testing.assert_allclose(d[7, 7], [1, 0, 0], atol=1e-15)
+    c = math.cos(math.radians(70))
+    np.testing.assert_allclose(d[0, 0], [c * c, c * math.sin(math.radians(70)), math.sin(math.radians(70))])
+    assert d[7, 0, 1] > 0 and d[7, 14, 1] < 0 and d[0, 7, 2] > 0  # column 0 = port, row 0 = up
+
+
+def _names(m):
+    objs = [(mujoco.mjtObj.mjOBJ_SENSOR, m.nsensor), (mujoco.mjtObj.mjOBJ_SITE, m.nsite),
+            (mujoco.mjtObj.mjOBJ_NUMERIC, m.nnumeric), (mujoco.mjtObj.mjOBJ_TEXT, m.ntext)]
+    return [mujoco.mj_id2name(m, t, i) for t, n in objs for i in range(n)]
+
+
+def test_adds_nothing_unless_asked():
+    add_navigation_sensors(add_multibeam(auv_mujoco.load_spec("eca_a9")))  # nothing global is left behind
+    for vehicle in ("eca_a9", "nps_auv"):
+        m = auv_mujoco.load_model(vehicle)
+        assert not [n for n in _names(m) if n and n.startswith(("sonar/", "nav/"))]
+        assert not [s for s in range(m.nsensor) if m.sensor_type[s] == mujoco.mjtSensor.mjSENS_RANGEFINDER]
+
+
+def test_named_sites_and_rangefinders_in_the_mjcf():
+    spec = auv_mujoco.load_spec("eca_a9")
+    n0 = spec.compile().nsensor
+    add_multibeam(spec)
+    m = spec.compile()
+    assert m.nsensor - n0 == 225
+    s = m.sensor("sonar/beam_07_07")
+    assert s.type[0] == mujoco.mjtSensor.mjSENS_RANGEFINDER and s.cutoff[0] == 40.0
+    assert m.site_bodyid[m.site("sonar/beam_03_11").id] == m.body("hull").id
+    np.testing.assert_allclose(m.site("sonar/mount").pos, [0.99, 0, 0], atol=1e-6)  # the ECA A9 nose
+    xml = spec.to_xml()
+    assert '<rangefinder name="sonar/beam_14_14" site="sonar/beam_14_14" cutoff="40"' in xml or \
+           ('name="sonar/beam_14_14"' in xml and 'cutoff="40"' in xml)
+    # A vehicle written to MJCF and read back keeps its sonar.
+    toy = mujoco.MjSpec()
+    toy.worldbody.add_body(name="hull").add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0])
+    sonar = Multibeam(5, 3, 60, 30, 12.5, range_noise=0.01, dropout=0.02)
+    add_multibeam(toy, sonar)
+    again = mujoco.MjModel.from_xml_string(toy.to_xml())
+    assert Multibeam.from_model(again) == Multibeam(5, 3, 60, 30, 12.5, site="sonar/mount", range_noise=0.01,
+                                                    dropout=0.02)
+    MultibeamReader(again)
+
+
+def test_second_sonar_needs_its_own_name():
+    spec = auv_mujoco.load_spec("eca_a9")
+    add_multibeam(spec)
+    with pytest.raises(ValueError, match="'sonar'"):
+        add_multibeam(spec)
+    add_multibeam(spec, Multibeam(3, 3, name="aft"))
+    assert MultibeamReader(spec.compile(), name="aft").shape == (3, 3)
+
+
+# -- geometry ------------------------------------------------------------------------------------------------
+def test_spheres_match_analytic_ray_sphere_intersection():
+    rng = np.random.default_rng(3)
+    spec = open_water()
+    sonar = Multibeam()
+    start = np.array([0.0, 0.0, -50.0])
+    centres = start + rng.uniform([-10, -35, -35], [45, 35, 35], (60, 3))
+    radii = rng.uniform(1.0, 6.0, 60)
+    keep = np.linalg.norm(centres - start, axis=1) > radii + 2.0  # not around the vehicle
+    centres, radii = centres[keep], radii[keep]
+    add_spheres(spec, centres, radii)
+    m, d = posed(spec, start, Q_TILTED)
+    reader = MultibeamReader(m)
+    origin, dirs = analytic_rays(m, d, sonar)
+    expected = np.array([min([ray_sphere(origin, u, c, r) for c, r in zip(centres, radii)] + [math.inf])
+                         for u in dirs])
+    expected = np.minimum(expected, sonar.max_range).reshape(sonar.shape)
+    got = reader.ranges(d)
+    assert np.abs(got - expected).max() < 1e-6
+    assert 40 < (expected < sonar.max_range).sum() < 200  # many hits, many misses: the comparison has teeth
+    o, u = reader.rays(d)
+    np.testing.assert_allclose(o, np.broadcast_to(origin, o.shape), atol=1e-12)
+    np.testing.assert_allclose(u, dirs, atol=1e-12)
+
+
+def test_hit_beyond_range_and_no_hit_read_max_range():
+    spec = open_water()
+    # One sphere 30 m dead ahead of the nose, one whose near side is 44 m away along beam (row 6, col 7) (+10 deg).
+    up = np.array([math.cos(math.radians(10)), 0.0, math.sin(math.radians(10))])
+    add_spheres(spec, [[0.99 + 32.0, 0, -50], np.array([0.99, 0, -50]) + 46.0 * up], [2.0, 2.0])
+    m, d = posed(spec)
+    reader = MultibeamReader(m)
+    r = reader.ranges(d)
+    assert abs(r[7, 7] - 30.0) < 1e-6
+    assert r[6, 7] == 40.0                                    # a hit beyond range reads the range
+    assert (np.delete(r.ravel(), 7 * 15 + 7) == 40.0).all()
+    raw = d.sensordata[reader.sensor_adr].reshape(15, 15)
+    assert raw[6, 7] == 40.0 and (raw == -1).sum() == 223     # MuJoCo: cutoff clamps the hit; misses read -1
+
+
+def test_own_geoms_never_hit_at_any_fin_angle():
+    for vehicle in ("eca_a9", "nps_auv"):
+        spec = open_water(vehicle, nav=True)
+        m, d = posed(spec)
+        reader = MultibeamReader(m)
+        nav = NavigationReader(m)
+        for angle in (-1.3963, 0.0, 1.3963):
+            for j in range(m.njnt):
+                if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
+                    d.qpos[m.jnt_qposadr[j]] = angle * (1 if j % 2 else -1)
+            mujoco.mj_forward(m, d)
+            assert (reader.ranges(d) == reader.max_range).all(), vehicle
+            assert math.isnan(nav.read(d).altitude)
+
+
+def test_mount_whose_rays_cross_the_fins_is_refused():
+    spec = open_water(sonar=Multibeam(site="thruster"))
+    m, d = posed(spec)
+    raw = d.sensordata[[m.sensor(f"sonar/beam_{r:02d}_{c:02d}").adr[0] for r in range(15) for c in range(15)]]
+    assert ((raw > 0) & (raw < 1.0)).any()  # the stern mount really sees its own fins
+    with pytest.raises(ValueError, match="own geom 'fin"):
+        MultibeamReader(m)
+
+
+def _surface(x, y):
+    """Sinusoidal seafloor (m, world z) and its gradient."""
+    kx, ky, a = 2 * np.pi / 30, 2 * np.pi / 40, 3.0
+    px, py = kx * x + 0.3, ky * y + 0.7  # phases: no mirror symmetry, so a flipped grid shows
+    z = -60.0 + a * np.sin(px) * np.cos(py)
+    return z, np.array([a * kx * np.cos(px) * np.cos(py), -a * ky * np.sin(px) * np.sin(py)])
+
+
+def _flat(x, y):
+    return np.full(np.shape(x), -61.5), np.zeros((2,) + np.shape(x))
+
+
+def _first_crossing(surface, origin, u, length):
+    """Distance along the ray ``origin + t u`` (t <= length) to its first crossing of ``surface``, or None."""
+    def gap(t):
+        p = origin + t * u
+        return p[2] - surface(p[0], p[1])[0]
+    ts = np.linspace(0.0, length, 801)
+    p = origin + ts[:, None] * u
+    below = np.flatnonzero(p[:, 2] - surface(p[:, 0], p[:, 1])[0] < 0)
+    return brentq(gap, ts[below[0] - 1], ts[below[0]], xtol=1e-12) if below.size else None
+
+
+@pytest.mark.parametrize("kind", ["flat", "sinusoidal"])
+def test_heightfield_seafloor_altimeter_and_downward_beams(kind):
+    spec = auv_mujoco.load_spec("eca_a9")
+    spec.delete(spec.geom("seafloor"))
+    add_multibeam(spec)
+    add_navigation_sensors(spec)
+    half, step = (50.0, 50.0), 0.25
+    shape = (int(2 * half[1] / step) + 1, int(2 * half[0] / step) + 1)
+    X, Y = np.meshgrid(*heightfield_grid(half, shape))
+    if kind == "flat":
+        surface, tol_z = _flat, 1e-9
+    else:
+        # Linear interpolation over a triangle of legs dx, dy errs by at most |Hessian| (dx^2 + dy^2) / 2.
+        a, kx, ky = 3.0, 2 * np.pi / 30, 2 * np.pi / 40
+        surface, tol_z = _surface, a * (kx ** 2 + ky ** 2) * (2 * step ** 2) / 2
+        assert tol_z < 0.05  # far below the 3 m relief: a mirrored or shifted grid fails
+    add_heightfield(spec, surface(X, Y)[0], half)
+    m, d = posed(spec, [3.13, -2.71, -50.0], Q_TILTED)
+    sonar, ranges = Multibeam(), MultibeamReader(m).ranges(d)
+    origin, dirs = analytic_rays(m, d, sonar)
+    checked = 0
+    for u, r in zip(dirs, ranges.ravel()):
+        t = _first_crossing(surface, origin, u, sonar.max_range)
+        if t is None:
+            assert r == sonar.max_range
+            continue
+        slope = abs(u[2] - surface(*(origin[:2] + t * u[:2]))[1] @ u[:2])  # vertical gap closed per metre of ray
+        if slope < 0.3 or t > sonar.max_range - 1.0:
+            continue  # grazing or at the range limit: a tiny height error moves the hit a long way
+        assert abs(r - t) <= tol_z / slope + 1e-9, (r, t)
+        checked += 1
+    assert checked >= 40
+    site = m.site("nav/altimeter").id
+    down = d.site_xmat[site].reshape(3, 3)[:, 2]
+    expected = _first_crossing(surface, d.site_xpos[site], down, 40.0)
+    assert abs(NavigationReader(m).read(d).altitude - expected) <= tol_z / abs(down[2]) + 1e-9
+
+
+# -- processing ----------------------------------------------------------------------------------------------
+def test_normalise_by_hand():
+    np.testing.assert_allclose(normalise([[0.0, 10.0], [40.0, 20.0]], 40.0), [[1.0, 0.75], [0.0, 0.5]])
+    for bad in ([-1.0], [40.5], [math.nan]):
+        with pytest.raises(ValueError, match="ranges"):
+            normalise(bad, 40.0)
+    with pytest.raises(ValueError, match="max_range.*0"):
+        normalise([1.0], 0)
+
+
+def test_max_pool_by_hand():
+    x = np.array([[1, 2, 3, 4, 5],
+                  [6, 7, 8, 9, 0],
+                  [0, 0, 9, 1, 1],
+                  [4, 0, 0, 2, 8],
+                  [3, 1, 7, 6, 2]], float)
+    np.testing.assert_array_equal(max_pool(x), [[7, 9, 5], [4, 9, 8], [3, 7, 2]])
+    y = np.array([[1, 0, 0, 0],
+                  [0, 0, 0, 0],
+                  [0, 0, 0, 5],
+                  [0, 7, 0, 0]], float)
+    np.testing.assert_array_equal(max_pool(y, size=3, stride=2), [[1, 5], [7, 5]])  # windows 0:3 and 2:5
+    np.testing.assert_array_equal(max_pool(x[:3, :3], size=2, stride=1), [[7, 8], [7, 9]])
+    neg = -np.ones((3, 3))
+    np.testing.assert_array_equal(max_pool(neg), -np.ones((2, 2)))  # padding never wins
+    assert max_pool(np.zeros((15, 15))).shape == (8, 8) and pooled_size(15) == 8 and pooled_size(16) == 8
+    img = np.arange(225.0).reshape(15, 15)
+    assert max_pool(img)[7, 7] == 224.0 and max_pool(img)[0, 0] == 16.0 and max_pool(img)[7, 0] == 211.0
+    for kw in ({"size": 0}, {"stride": -1}, {"size": 1.5}):
+        with pytest.raises(ValueError, match=list(kw)[0]):
+            max_pool(x, **kw)
+
+
+def test_beam_influence_is_eq7():
+    s = Multibeam()
+    w = beam_influence(s.azimuths, s.elevations)
+    for i, el in enumerate(s.elevations):
+        for j, az in enumerate(s.azimuths):
+            assert w[i, j] == pytest.approx((1 - abs(az) / 70) * (1 - abs(el) / 70) + 0.05, abs=1e-15)
+    assert w[7, 7] == pytest.approx(1.05) and w[0, 0] == pytest.approx(0.05) and w[7, 0] == pytest.approx(0.05)
+    assert w[7, 6] == pytest.approx(6 / 7 + 0.05) and w[6, 8] == pytest.approx(36 / 49 + 0.05)
+    np.testing.assert_allclose(beam_influence([0, 35], [0], 70, 70, xi=0.0), [[1.0, 0.5]])
+    with pytest.raises(ValueError, match="80"):
+        beam_influence([80], [0])
+
+
+# -- noise ---------------------------------------------------------------------------------------------------
+def enclosed(sonar):
+    """The vehicle inside a 20 m sphere centred on the sonar: every beam's echo is at 20 m exactly."""
+    spec = open_water(sonar=sonar)
+    add_spheres(spec, [[0.99, 0, -50]], [20.0])
+    m, d = posed(spec)
+    return MultibeamReader(m), d
+
+
+def test_noise_statistics_and_seed():
+    reader, d = enclosed(Multibeam(range_noise=0.02))
+    scans = np.array([reader.ranges(d, np.random.default_rng(s)) for s in range(40)])
+    assert abs(scans.mean() - 20.0) < 4 * 0.4 / math.sqrt(scans.size)
+    assert scans.std() == pytest.approx(0.4, rel=0.05)
+    rng1, rng2 = np.random.default_rng(7), np.random.default_rng(7)
+    a = [reader.ranges(d, rng1) for _ in range(3)]
+    b = [reader.ranges(d, rng2) for _ in range(3)]
+    assert all(np.array_equal(x, y) for x, y in zip(a, b)) and not np.array_equal(a[0], a[1])
+    with pytest.raises(ValueError, match="Generator"):
+        reader.ranges(d)
+
+
+def test_dropout_rate_and_clipping():
+    reader, d = enclosed(Multibeam(dropout=0.1))
+    scans = np.array([reader.ranges(d, np.random.default_rng(s)) for s in range(40)])
+    assert np.all(np.isclose(scans, 20.0, atol=1e-6) | (scans == 40.0))
+    assert abs((scans == 40.0).mean() - 0.1) < 4 * math.sqrt(0.09 / scans.size)
+    wild = add_range_noise(np.array([1.0, 39.0, 40.0]), 40.0, 5.0, 0.0, np.random.default_rng(0))
+    assert ((wild >= 0) & (wild <= 40)).all() and wild[2] == 40.0  # no echo stays no echo
+
+
+def test_noise_off_by_default_draws_nothing():
+    reader, d = enclosed(None)
+    rng = np.random.default_rng(0)
+    state = rng.bit_generator.state
+    np.testing.assert_array_equal(reader.ranges(d, rng), reader.ranges(d))
+    assert rng.bit_generator.state == state
+    np.testing.assert_allclose(reader.ranges(d), 20.0, atol=1e-9)
+
+
+# -- sensors at control steps only ---------------------------------------------------------------------------
+def _scene_pair():
+    out = []
+    for _ in range(2):
+        spec = auv_mujoco.load_spec("eca_a9")
+        add_multibeam(spec)
+        add_navigation_sensors(spec)
+        add_spheres(spec, [[12, 1, -50], [20, -4, -47]], [3.0, 4.0])
+        m, d = posed(spec)
+        d.ctrl[:] = [0.1, -0.1, 0.05, 0.0, 900.0]
+        out.append((m, d, auv_mujoco.hydro.attach(m, d)))
+    return out
+
+
+def test_control_step_sensors_equal_every_step_sensors():
+    (ma, da, ha), (mb, db, hb) = _scene_pair()
+    schedule = SensorSchedule(mb, substeps=5)
+    try:
+        for _ in range(6):
+            for _ in range(5):
+                mujoco.mj_step(ma, da)            # reference: sensors at every physics step
+            schedule.step(db)
+            assert np.array_equal(da.qpos, db.qpos) and np.array_equal(da.sensordata, db.sensordata)
+        # For the current state: one forward pass with sensors on, whichever way the steps ran.
+        disable_sensors(mb)
+        mujoco.mj_step(mb, db)
+        before = db.sensordata.copy()
+        mujoco.mj_step(mb, db)
+        assert np.array_equal(before, db.sensordata)  # the flag really stops the sensors
+        mujoco.mj_step(ma, da)
+        mujoco.mj_step(ma, da)
+        mujoco.mj_forward(ma, da)
+        sonar = MultibeamReader(mb).sensor_adr
+        compute_sensors(mb, db, "pos")
+        assert np.array_equal(da.sensordata[sonar], db.sensordata[sonar])
+        compute_sensors(mb, db)
+        assert np.array_equal(da.sensordata, db.sensordata) and mb.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
+        assert not np.array_equal(before, db.sensordata)
+    finally:
+        ha.detach()
+        hb.detach()
+    with pytest.raises(ValueError, match="substeps"):
+        SensorSchedule(mb, 0)
+    with pytest.raises(ValueError, match="stage"):
+        compute_sensors(mb, db, "jerk")
+
+
+# -- bad input -----------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kw, match", [
+    ({"n_horizontal": 0}, "n_horizontal.*0"), ({"n_vertical": -3}, "n_vertical.*-3"),
+    ({"n_horizontal": 2.5}, "n_horizontal.*2.5"), ({"max_range": 0}, "max_range.*0"),
+    ({"max_range": -5.0}, "max_range.*-5"), ({"fov_horizontal": 180}, "fov_horizontal.*180"),
+    ({"fov_vertical": 200.0}, "fov_vertical.*200"), ({"fov_vertical": 0}, "fov_vertical.*0"),
+    ({"range_noise": -0.1}, "range_noise.*-0.1"), ({"dropout": 1.5}, "dropout.*1.5"),
+    ({"max_range": math.inf}, "max_range.*inf")])
+def test_bad_description(kw, match):
+    with pytest.raises(ValueError, match=match):
+        Multibeam(**kw)
+
+
+def test_unknown_mount():
+    with pytest.raises(ValueError, match="'nose_cone'"):
+        add_multibeam(auv_mujoco.load_spec("eca_a9"), Multibeam(site="nose_cone"))
+    with pytest.raises(ValueError, match="'bow'"):
+        add_multibeam(auv_mujoco.load_spec("eca_a9"), Multibeam(body="bow"))
+    with pytest.raises(ValueError, match="no multibeam sonar named 'sonar'"):
+        MultibeamReader(auv_mujoco.load_model("eca_a9"))
+
+
+# -- drawing and command line --------------------------------------------------------------------------------
+def test_draw_beams_adds_rays_and_echo_spheres():
+    from auv_mujoco.sensors.draw import draw_beams
+
+    spec = open_water()
+    add_spheres(spec, [[12.0, 0.0, -50.0]], [4.0])
+    m, d = posed(spec)
+    reader = MultibeamReader(m)
+    origins, dirs = reader.rays(d)
+    ranges = reader.ranges(d)
+    hits = int((ranges < 40).sum())
+    scene = mujoco.MjvScene(m, maxgeom=1000)
+    assert draw_beams(scene, origins, dirs, ranges, 40.0) == 225 + hits and scene.ngeom == 225 + hits
+    spheres = [g for g in scene.geoms[:scene.ngeom] if g.type == mujoco.mjtGeom.mjGEOM_SPHERE]
+    expected = (origins + ranges.reshape(-1, 1) * dirs)[ranges.ravel() < 40]
+    np.testing.assert_allclose([g.pos for g in spheres], expected, atol=1e-6)
+    assert 0 < hits < 225
+    with pytest.raises(ValueError, match="room"):
+        draw_beams(mujoco.MjvScene(m, maxgeom=100), origins, dirs, ranges, 40.0)
+
+
+def test_cli_writes_picture_and_json(tmp_path):
+    import argparse
+    import json
+
+    import imageio.v3 as iio
+
+    from auv_mujoco.sensors import cli
+
+    parser = argparse.ArgumentParser()
+    cli.add_parser(parser.add_subparsers(dest="command"))
+    png, js = tmp_path / "scan.png", tmp_path / "scan.json"
+    args = parser.parse_args(["sonar", "--vehicle", "eca_a9", "--seed", "0", "--out", str(png), "--json", str(js)])
+    assert args.func(args) == 0
+    img = iio.imread(png)
+    assert img.shape[0] >= 400 and img.shape[1] >= 1200 and img.std() > 10
+    out = json.loads(js.read_text())
+    ranges = np.array(out["ranges_m"])
+    assert ranges.shape == (15, 15) and ((ranges > 0) & (ranges <= 40)).all() and (ranges < 40).sum() > 20
+    assert np.array(out["pooled"]).shape == (8, 8) and len(out["obstacles"]) == 10
+    model, data, reader, _ = cli.scan("eca_a9", 0)  # same seed, same scene and scan
+    np.testing.assert_array_equal(reader.ranges(data), ranges)
+    model, data, reader, _ = cli.scan("eca_a9", 1)
+    assert not np.array_equal(reader.ranges(data), ranges)
+    with pytest.raises(ValueError, match="unknown vehicle 'orca'"):
+        cli.scan("orca", 0)

@@ -1,0 +1,222 @@
+"""dm_control suite-style checks over every task, the Gymnasium adapter, and seafloor-following specifics."""
+
+import gc
+import math
+import os
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from dm_env import StepType
+
+import auv_mujoco
+from auv_mujoco import tasks
+from auv_mujoco.registration import GYM_IDS
+from auv_mujoco.tasks import hook_free_count, seafloor_following
+
+ALL = tasks.ALL_TASKS
+IDS = [f"{d}-{t}" for d, t in ALL]
+
+
+def _rollout(env, n, seed):
+    rng = np.random.default_rng(seed)
+    spec = env.action_spec()
+    ts = env.reset()
+    obs, rewards, actions = [ts.observation], [], []
+    for _ in range(n):
+        a = rng.uniform(spec.minimum, spec.maximum)
+        ts = env.step(a)
+        obs.append(ts.observation)
+        rewards.append(ts.reward)
+        actions.append(a)
+        if ts.last():
+            break
+    return obs, rewards, actions
+
+
+@pytest.mark.parametrize("domain, task", ALL, ids=IDS)
+def test_specs_match_observations_and_terms_sum_to_reward(domain, task):
+    env = tasks.load(domain, task, {"random": 0})
+    obs_spec = env.observation_spec()
+    obs, rewards, _ = _rollout(env, 40, 0)
+    for o in obs:
+        assert list(o) == list(obs_spec)
+        for k, v in o.items():
+            assert v.shape == obs_spec[k].shape and v.dtype == obs_spec[k].dtype and np.all(np.isfinite(v)), k
+    lo, hi = env.task.reward_bounds(env.physics)
+    assert all(lo <= r <= hi for r in rewards)
+    assert sum(env.task.terms.values()) == pytest.approx(rewards[-1])
+    # no observation element stays constant along a random episode
+    flat = np.array([np.concatenate([np.ravel(v) for v in o.values()]) for o in obs])
+    assert np.all(flat.std(axis=0) > 0), [k for k in obs_spec]
+    env.physics.free()
+
+
+@pytest.mark.parametrize("domain, task", ALL, ids=IDS)
+def test_same_seed_same_trajectory_different_seeds_differ(domain, task):
+    runs = {}
+    for seed in (1, 1, 2):
+        env = tasks.load(domain, task, {"random": seed})
+        obs, rewards, _ = _rollout(env, 15, 0)
+        runs.setdefault(seed, []).append((obs, rewards))
+        env.physics.free()
+    (o1, r1), (o1b, r1b) = runs[1]
+    assert r1 == r1b and all(np.array_equal(a[k], b[k]) for a, b in zip(o1, o1b) for k in a)
+    o2 = runs[2][0][0]
+    assert any(not np.array_equal(o1[0][k], o2[0][k]) for k in o1[0])
+
+
+@pytest.mark.parametrize("domain, task", ALL, ids=IDS)
+def test_bad_actions_are_named_errors(domain, task):
+    env = tasks.load(domain, task, {"random": 0})
+    env.reset()
+    n = env.action_spec().shape[0]
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(n + 1))
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.full(n, np.nan))
+    env.physics.free()
+
+
+@pytest.mark.parametrize("domain, task", ALL, ids=IDS)
+def test_divergence_ends_the_episode_with_a_flag_and_finite_observations(domain, task):
+    env = tasks.load(domain, task, {"random": 0})
+    env.reset()
+    ts = env.step(np.zeros(env.action_spec().shape))
+    env.physics.data.qvel[:] = 1e15  # MuJoCo flags it, dm_control's check turns it into divergence
+    ts = env.step(np.zeros(env.action_spec().shape))
+    assert ts.step_type == StepType.LAST and ts.discount == 0.0
+    assert env.task.info(env.physics)["diverged"]
+    assert all(np.all(np.isfinite(v)) for v in ts.observation.values())
+    assert env.step(np.zeros(env.action_spec().shape)).step_type == StepType.FIRST  # auto-reset works
+    env.physics.free()
+
+
+def test_every_task_has_a_gymnasium_id():
+    assert sorted(GYM_IDS.values()) == sorted(ALL)
+
+
+@pytest.mark.parametrize("env_id", list(GYM_IDS))
+def test_gymnasium_and_sb3_env_checkers_pass_without_warnings(env_id):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gymnasium.make(env_id, render_mode="rgb_array", width=64, height=48)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped)
+    obs, info = env.reset(seed=3)
+    obs2, *_ = gymnasium.make(env_id).reset(seed=3)
+    assert np.array_equal(obs, obs2)
+    _, reward, _, _, info = env.step(env.action_space.sample())
+    assert "diverged" in info and reward == pytest.approx(sum(v for k, v in info.items() if k != "diverged"))
+    assert env.render().shape == (48, 64, 3)
+    env.close()
+
+
+def test_unknown_domain_and_task():
+    with pytest.raises(ValueError, match="valid domains"):
+        tasks.load("nope", "paper")
+    with pytest.raises(ValueError, match="valid tasks: paper, fast, terrain"):
+        tasks.load("seafloor_following", "nope")
+
+
+def _rss_bytes():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_ten_thousand_resets_leak_nothing():
+    """Resident memory and attached-callback count are flat over 10,000 resets (one task per domain)."""
+    envs = [tasks.load(d, tasks.tasks_of(d)[0], {"random": 0}) for d in sorted({d for d, _ in ALL})]
+    for env in envs:
+        for _ in range(300):
+            env.reset()
+    gc.collect()
+    rss, handles = _rss_bytes(), hook_free_count()
+    for env in envs:
+        for _ in range(10_000 // len(envs)):
+            env.reset()
+    gc.collect()
+    assert _rss_bytes() - rss < 8 * 2**20
+    assert hook_free_count() == handles
+    for env in envs:
+        env.physics.free()
+    assert hook_free_count() == handles - len(envs)
+
+
+# -- seafloor following ---------------------------------------------------------------------------------
+def _seafloor_env(variant="paper", seed=0):
+    env = tasks.load("seafloor_following", variant, {"random": seed})
+    env.reset()
+    return env
+
+
+def test_seafloor_surface_and_seabed_terminations():
+    env = _seafloor_env()
+    ph, task = env.physics, env.task
+    from auv_mujoco.tasks.scenes import place_vehicle
+
+    assert task.get_termination(ph) is None
+    place_vehicle(ph, (100.0, 0.0, seafloor_following.paper_seafloor(100.0)[0] + 0.5), speed=1.25)
+    assert task.get_termination(ph) == 0.0 and task.reward_terms(ph)["crash"] == -10000.0
+    place_vehicle(ph, (100.0, 0.0, -0.3), speed=1.25)
+    assert task.get_termination(ph) == 0.0
+    ph.free()
+
+
+def test_seafloor_observation_is_the_papers_and_heightfield_matches_the_function():
+    env = _seafloor_env()
+    obs = env.reset().observation
+    assert list(obs) == ["dz", "sin_dtheta", "cos_dtheta", "dtheta_rate", "sin_theta_ref", "cos_theta_ref",
+                         "w", "q", "sin_theta", "cos_theta"]
+    m = env.physics.model.ptr
+    import mujoco
+
+    hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_HFIELD, "seafloor")
+    gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "seafloor")
+    ncol = m.hfield_ncol[hid]
+    xs = m.geom_pos[gid, 0] + np.linspace(-m.hfield_size[hid, 0], m.hfield_size[hid, 0], ncol)
+    z = m.geom_pos[gid, 2] + m.hfield_size[hid, 2] * m.hfield_data[m.hfield_adr[hid]:m.hfield_adr[hid] + ncol]
+    assert np.allclose(z, [seafloor_following.paper_seafloor(x)[0] for x in xs], atol=1e-5)
+    env.physics.free()
+
+
+def test_terrain_variant_draws_a_new_seeded_seafloor_each_episode():
+    env = _seafloor_env("terrain", seed=5)
+    a = env.physics.seafloor
+    env.reset()
+    b = env.physics.seafloor
+    assert not np.allclose(a.amp, b.amp)
+    env2 = _seafloor_env("terrain", seed=5)
+    assert np.allclose(env2.physics.seafloor.amp, a.amp)
+    for e in (env, env2):
+        e.physics.free()
+
+
+def pd_controller(obs):
+    """Altitude -> pitch command -> stern planes (negative planes pitch the bow up)."""
+    theta_cmd = np.clip(0.1 * obs["dz"][0], -0.3, 0.3)
+    dtheta = math.atan2(obs["sin_dtheta"][0], obs["cos_dtheta"][0])
+    return np.clip([-(1.0 * (dtheta + theta_cmd) + 3.0 * obs["dtheta_rate"][0])], -0.349, 0.349)
+
+
+@pytest.mark.parametrize("variant", ["paper", "fast"])
+def test_pd_controller_keeps_altitude_within_a_metre_for_the_whole_episode(variant):
+    env = _seafloor_env(variant, seed=0)
+    ts = env.reset()
+    worst, steps = 0.0, 0
+    while not ts.last():
+        ts = env.step(pd_controller(ts.observation))
+        worst = max(worst, abs(ts.observation["dz"][0]))
+        steps += 1
+    assert ts.discount == 1.0 and env.physics.time() == pytest.approx(600.0, abs=1e-6)  # time limit, no crash
+    assert worst < 1.0, worst
+    env.physics.free()
+
+
+def test_gym_ids_registered_on_import():
+    assert all(i in gymnasium.registry for i in GYM_IDS)
+    assert auv_mujoco.registration.GYM_IDS is GYM_IDS
