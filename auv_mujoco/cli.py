@@ -99,6 +99,41 @@ def _cmd_meshes(args) -> int:
     return meshes.main(["--check"] if args.check else [])
 
 
+def _cmd_train(args) -> int:
+    from auv_mujoco.train.runner import train
+
+    run_dir = train(args.task, args.algo, args.config, args.arch, args.seed, args.n_envs, args.timesteps, args.out,
+                    args.resume, args.set or (), progress_bar=not args.no_progress, max_minutes=args.max_minutes,
+                    argv=["auv-mujoco"] + sys.argv[1:])
+    print(f"run directory: {run_dir}")
+    return 0
+
+
+def _cmd_evaluate(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from auv_mujoco.train.evaluate import evaluate
+
+    policy = args.run_dir if args.run_dir else args.policy
+    if policy is None:
+        raise SystemExit("evaluate: give a RUN_DIR or --policy {pid,zero,random}")
+    result = evaluate(policy, args.task, args.episodes, args.seed_start, args.json, args.plots)
+    t = Table(title=f"{result['policy']} on {result['task']}: {args.episodes} episodes from seed {args.seed_start}")
+    for col in ("metric", "mean", "std", "min", "max"):
+        t.add_column(col, justify="right" if col != "metric" else "left")
+    for key, v in result["summary"].items():
+        if isinstance(v, dict):
+            t.add_row(key, *(f"{v[k]:.4g}" for k in ("mean", "std", "min", "max")))
+        else:
+            t.add_row(key, f"{v:.3f}", "", "", "")
+    Console().print(t)
+    for path in (args.json, args.plots):
+        if path:
+            print(f"wrote {path}")
+    return 0
+
+
 def _vehicle(name: str) -> str:
     if name not in VEHICLES:
         raise argparse.ArgumentTypeError(f"unknown vehicle '{name}'; valid vehicles: {', '.join(sorted(VEHICLES))}")
@@ -114,6 +149,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the table as JSON")
     p.add_argument("--plot", metavar="FILE", help="draw the table (PNG)")
     p.set_defaults(func=_cmd_validate)
+    p = sub.add_parser("train", help="train an agent (stable-baselines3) on a task")
+    p.add_argument("task", help="domain/task (auv-mujoco list) or a Gymnasium id")
+    p.add_argument("--algo", default="ddpg", choices=["ddpg", "td3", "sac", "ppo"])
+    p.add_argument("--config", help="named configuration (e.g. paper001-ddpg) or a YAML file")
+    p.add_argument("--arch", help="hidden layers of actor and critic, e.g. 100-50-25")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=1, help="parallel environments (SubprocVecEnv above 1)")
+    p.add_argument("--timesteps", type=int, help="total environment steps (default: the configuration's)")
+    p.add_argument("--out", help="run directory (default runs/<task>-<algo>-<arch>-s<seed>)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR (steps, replay buffer, noise)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a configuration key")
+    p.add_argument("--max-minutes", type=float, help="stop cleanly after this wall-clock time")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_train)
+    p = sub.add_parser("evaluate", help="evaluate a run directory or a baseline policy on held-out seeds")
+    p.add_argument("run_dir", nargs="?", help="run directory (from auv-mujoco train)")
+    p.add_argument("--policy", choices=["pid", "zero", "random"], help="a baseline instead of a run")
+    p.add_argument("--task", help="task (required with --policy; default: the run's task)")
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--seed-start", type=int, default=100_000, help="first held-out seed")
+    p.add_argument("--json", metavar="FILE")
+    p.add_argument("--plots", metavar="DIR")
+    p.set_defaults(func=_cmd_evaluate)
     from auv_mujoco.sensors import cli as sensors_cli
 
     sensors_cli.add_parser(sub)
@@ -125,7 +183,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except ValueError as exc:  # bad names, keys or files: one clear line, no traceback
+        print(f"auv-mujoco {args.command}: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

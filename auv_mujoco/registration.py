@@ -9,6 +9,9 @@ GYM_IDS = {
     "auv_mujoco/SeafloorFollowing-v0": ("seafloor_following", "paper"),
     "auv_mujoco/SeafloorFollowingFast-v0": ("seafloor_following", "fast"),
     "auv_mujoco/SeafloorFollowingTerrain-v0": ("seafloor_following", "terrain"),
+    "auv_mujoco/Posture-v0": ("eca_a9", "posture"),
+    "auv_mujoco/Position-v0": ("eca_a9", "position"),
+    "auv_mujoco/Trajectory-v0": ("eca_a9", "trajectory"),
 }
 
 

@@ -10,6 +10,7 @@ import importlib
 #: domain name -> module that defines its ``SUITE``.
 _DOMAINS = {
     "seafloor_following": "auv_mujoco.tasks.seafloor_following",
+    "eca_a9": "auv_mujoco.tasks.eca_a9_control",
 }
 
 

@@ -208,9 +208,21 @@ class AUVTask(base.Task):
     def reward_terms(self, physics) -> dict:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def reward_bounds(self, physics) -> tuple[float, float]:  # pragma: no cover - abstract
+        """Documented (low, high) bounds of the per-step reward, checked by the suite tests."""
+        raise NotImplementedError
+
+    def signals(self, physics) -> dict:
+        """Named error signals of the task (physical units), for evaluation metrics; none by default."""
+        return {}
+
     def info(self, physics) -> dict:
-        """Per-step diagnostics for the Gymnasium ``info``: every reward term and the divergence flag."""
-        return dict(self.terms, diverged=bool(physics.diverged))
+        """Per-step diagnostics for the Gymnasium ``info``: every reward term (``reward/<term>``), the task's
+        error signals and the divergence flag."""
+        out = {f"reward/{k}": v for k, v in self.terms.items()}
+        out.update(self.signals(physics))
+        out["diverged"] = bool(physics.diverged)
+        return out
 
 
 def make_environment(physics, task, time_limit, control_timestep, environment_kwargs=None):

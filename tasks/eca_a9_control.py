@@ -18,10 +18,10 @@ Rewards: each term is ``weight * shaping`` with a bounded shaping (``TERMS`` lis
 the per-step reward lies in ``reward_bounds()``; tracking terms are non-negative so that ending an episode early
 never pays. The paper gives no constants; defaults and why are in each task's docstring. Common terms:
 ``rates = -min(|omega|^2 / (1 rad/s)^2, 1)``, ``control = -mean((da / span)^2)`` (action change) and
-``failure = -1`` (weight 10: ten steps of full reward; losing the rest of a non-negative episode return is
-the main deterrent) when the episode fails: CO within a half hull
-length (0.99 m) of the surface or of the seafloor (-100 m), more than ``region_radius`` = 300 m (beyond 3.7
-m/s x 90 s) from the start horizontally, or a task-specific loss.
+``failure = -1`` (weight 10: ten steps of full reward; losing the rest of a non-negative return is the main
+deterrent) when the episode fails: CO within a half hull length (0.99 m) of the surface or of the seafloor
+(-100 m), more than ``region_radius`` = 300 m from the start horizontally (five times the farthest target,
+beyond any 120 s path), or a task-specific loss.
 
 Randomness only from the task's generator: initial attitude (``initial_tilt`` = 0.05 rad roll/pitch), speed
 (``initial_speed`` 1-2 m/s, rotor at its steady value) and the targets or path.
@@ -58,13 +58,14 @@ class Path:
     Kinds (local frame, then turned by a random yaw): ``line`` climbing at up to +-``max_slope`` rad; ``circle``
     of radius ``radius`` m; ``helix``: the circle climbing or diving at ``climb`` rad; ``lemniscate``: Gerono's
     figure eight ``(A sin t, A/2 sin 2t, H sin t)`` with ``A`` in ``size`` m and ``|H| <= height`` m, its arc
-    length tabulated. Radii >= 20 m stay within the A9's turning ability at 10 deg of fin.
+    length tabulated. Curvature radii >= 8 m (0.21 A for the figure eight): the A9 turns on 10 m at 0.05 rad of
+    yaw fin, 3 m at 0.17 rad, so the paths leave authority for depth and disturbances.
     """
 
     KINDS = ("line", "circle", "helix", "lemniscate")
 
     def __init__(self, random, origin=START, kinds=KINDS, max_slope=0.15, radius=(20.0, 40.0),
-                 climb=(0.05, 0.15), size=(30.0, 50.0), height=5.0):
+                 climb=(0.05, 0.15), size=(40.0, 60.0), height=5.0):
         self.kind = kinds[random.randint(len(kinds))]
         self.origin = np.asarray(origin, dtype=float)
         self.R = _rot_z(random.uniform(-math.pi, math.pi))
@@ -117,15 +118,17 @@ class Physics(base.AUVPhysics):
     def from_model(cls, model, current=None):
         physics = super().from_model(model, current)
         m = physics.model.ptr
-        physics._mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "target")])
-        physics._path = [i for i in range(m.nsite) if m.site(i).name.startswith("path")]
+        body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "target")
+        physics._mocap = int(m.body_mocapid[body]) if body >= 0 else None
+        physics.path_sites = [i for i in range(m.nsite) if m.site(i).name.startswith("path")]
         return physics
 
     def set_target(self, pos):
-        self.data.mocap_pos[self._mocap] = pos
+        if self._mocap is not None:
+            self.data.mocap_pos[self._mocap] = pos
 
     def draw_path(self, points):
-        self.model.site_pos[self._path] = points
+        self.model.site_pos[self.path_sites] = points
 
 
 class _ECATask(base.AUVTask):
@@ -142,7 +145,18 @@ class _ECATask(base.AUVTask):
         super().__init__(random=random, action_limits=[(-fin_limit, fin_limit)] * 4 + [tuple(thrust_range)])
         self.initial_speed, self.initial_tilt, self.region_radius = initial_speed, initial_tilt, region_radius
         self.weights = {k: float((weights or {}).get(k, w)) for k, (w, _, _) in self.TERMS.items()}
-        self.target = None
+        self.target, self._started = None, False
+
+    def initialize_episode(self, physics):
+        self._started = True
+        super().initialize_episode(physics)
+
+    def get_observation(self, physics):
+        if not self._started:  # observation spec before the first reset: a throwaway episode, generator untouched
+            state = self.random.get_state()
+            self.initialize_episode(physics)
+            self.random.set_state(state)
+        return super().get_observation(physics)
 
     def _start(self, physics, pos, yaw, pitch=0.0):
         u = self.random.uniform(*self.initial_speed)
@@ -237,8 +251,8 @@ class Position(_ECATask):
 
     Observation ``target_direction`` (unit, body frame) and ``target_distance`` (m). Terms: ``approach =
     clip(v . d_hat / 2 m/s, -1, 1)`` (closing speed over cruise speed), ``heading = (1 + x_b . d_hat) / 2``,
-    ``proximity = exp(-d / 5 m)``, ``roll = -|roll| / pi`` (the paper converts position to posture control with
-    level roll); reward in [-10.8, 11].
+    ``proximity = exp(-d / 5 m)``, ``roll = -|roll| / pi`` (our reading of the paper's motion control "based on
+    posture control": steer pitch and yaw at the target, roll level); reward in [-10.8, 11].
     """
 
     TERMS = {"approach": (0.5, -1.0, 1.0), "heading": (0.25, 0.0, 1.0), "proximity": (0.25, 0.0, 1.0),
@@ -309,7 +323,7 @@ class Trajectory(_ECATask):
         r = self.random
         self.path, self._ref = Path(r, START, self.path_kinds), None
         horizon = self.path_speed * TRAJECTORY_S
-        physics.draw_path([self.path.point(s) for s in np.linspace(0.0, horizon, len(physics._path))])
+        physics.draw_path([self.path.point(s) for s in np.linspace(0.0, horizon, len(physics.path_sites))])
         physics.set_target(self.path.point(0.0))
         t = self.path.tangent(0.0)
         pos = np.array(START) + r.uniform(-self.initial_offset, self.initial_offset, 3)
@@ -352,12 +366,13 @@ class Trajectory(_ECATask):
 SUITE = containers.TaggedTasks()
 
 
-def _physics(path_sites=0) -> Physics:
+def _physics(target=True, path_sites=0) -> Physics:
     """The eca_a9 scene with a translucent target sphere (mocap) and ``path_sites`` path markers."""
     spec = auv_mujoco.load_spec("eca_a9")
-    body = spec.worldbody.add_body(name="target", mocap=True, pos=list(START))
-    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0], contype=0, conaffinity=0, density=0,
-                  group=2, rgba=[1.0, 0.35, 0.1, 0.6])
+    if target:
+        body = spec.worldbody.add_body(name="target", mocap=True, pos=list(START))
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0], contype=0, conaffinity=0, density=0,
+                      group=2, rgba=[1.0, 0.35, 0.1, 0.6])
     for k in range(path_sites):
         spec.worldbody.add_site(name=f"path{k}", size=[0.12, 0, 0], group=2, rgba=[1.0, 1.0, 1.0, 0.5])
     return Physics.from_model(wrapper.MjModel(spec.compile()))
@@ -366,19 +381,19 @@ def _physics(path_sites=0) -> Physics:
 @SUITE.add("posture")
 def posture(time_limit=60.0, random=None, environment_kwargs=None, **task_kwargs):
     """Random attitude target, 60 s episodes."""
-    return base.make_environment(_physics(), Posture(random=random, **task_kwargs), time_limit, CONTROL_DT,
-                                 environment_kwargs)
+    task = Posture(random=random, **task_kwargs)
+    return base.make_environment(_physics(target=False), task, time_limit, CONTROL_DT, environment_kwargs)
 
 
 @SUITE.add("position")
 def position(time_limit=90.0, random=None, environment_kwargs=None, **task_kwargs):
     """Random 3-D point, 90 s episodes (60 m plus a half turn at 2 m/s needs ~55 s)."""
-    return base.make_environment(_physics(), Position(random=random, **task_kwargs), time_limit, CONTROL_DT,
-                                 environment_kwargs)
+    task = Position(random=random, **task_kwargs)
+    return base.make_environment(_physics(), task, time_limit, CONTROL_DT, environment_kwargs)
 
 
 @SUITE.add("trajectory")
 def trajectory(time_limit=TRAJECTORY_S, random=None, environment_kwargs=None, **task_kwargs):
     """Random path, 120 s episodes (180 m of path)."""
-    return base.make_environment(_physics(60), Trajectory(random=random, **task_kwargs), time_limit, CONTROL_DT,
-                                 environment_kwargs)
+    task = Trajectory(random=random, **task_kwargs)
+    return base.make_environment(_physics(path_sites=60), task, time_limit, CONTROL_DT, environment_kwargs)

@@ -39,7 +39,8 @@ class AUVEnv(gymnasium.Env):
             lo += [bounds[name][0]] * n
             hi += [bounds[name][1]] * n
         self.observation_space = spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
-        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.env.control_timestep())))
+        self.control_dt = float(self.env.control_timestep())
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.control_dt)))
 
     @property
     def physics(self):
@@ -54,6 +55,7 @@ class AUVEnv(gymnasium.Env):
         if seed is not None:  # the task's generator is the only source of randomness
             self.env.task._random = np.random.RandomState(seed)
         ts = self.env.reset()
+        self.last_observation = ts.observation
         return self._flat(ts.observation), dict(self.env.task.info(self.env.physics))
 
     def step(self, action):
@@ -63,11 +65,20 @@ class AUVEnv(gymnasium.Env):
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action has non-finite entries: {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
-        ts = self.env.step(self._lo + (a + 1.0) * 0.5 * (self._hi - self._lo))
+        ts = self.env.step(self.to_physical(a))
+        self.last_observation = ts.observation
         info = dict(self.env.task.info(self.env.physics))
         terminated = bool(ts.last() and ts.discount == 0.0)
         truncated = bool(ts.last() and not terminated)
         return self._flat(ts.observation), float(ts.reward), terminated, truncated, info
+
+    def to_physical(self, action):
+        """[-1, 1] -> the task's physical action units."""
+        return self._lo + (np.asarray(action, dtype=float) + 1.0) * 0.5 * (self._hi - self._lo)
+
+    def to_normalised(self, physical):
+        """Physical action -> [-1, 1]."""
+        return 2.0 * (np.asarray(physical, dtype=float) - self._lo) / (self._hi - self._lo) - 1.0
 
     def render(self):
         if self.render_mode != "rgb_array":

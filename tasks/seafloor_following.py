@@ -130,6 +130,10 @@ class SeafloorFollowing(base.AUVTask):
                 "pitch_bonus": 1.0 if dtheta * dtheta <= 0.00524 else 0.0,
                 "crash": -10000.0 if self._crashed(physics) else 0.0}
 
+    def signals(self, physics):
+        dz, dtheta, _, _ = self._errors(physics)
+        return {"altitude_error": dz, "pitch_error": dtheta, "crash": float(self._crashed(physics))}
+
     def reward_bounds(self, physics):
         c1, c2, c3, c4 = self.c
         dmax = float(physics.model.actuator_ctrlrange[self._ids(physics)[0], 1])

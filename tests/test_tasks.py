@@ -111,7 +111,8 @@ def test_gymnasium_and_sb3_env_checkers_pass_without_warnings(env_id):
     obs2, *_ = gymnasium.make(env_id).reset(seed=3)
     assert np.array_equal(obs, obs2)
     _, reward, _, _, info = env.step(env.action_space.sample())
-    assert "diverged" in info and reward == pytest.approx(sum(v for k, v in info.items() if k != "diverged"))
+    assert "diverged" in info
+    assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward/")))
     assert env.render().shape == (48, 64, 3)
     env.close()
 

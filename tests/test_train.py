@@ -1,0 +1,178 @@
+"""Training and evaluation from the command line: configurations, OU noise, run directories, baselines."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+
+import numpy as np
+import pytest
+
+from auv_mujoco import cli
+from auv_mujoco.train import config, evaluate, metrics
+from auv_mujoco.train.noise import DecayingOUNoise
+
+COMMON = ["--set", "task_kwargs.time_limit=20", "--set", "eval_episodes=1", "--no-progress"]
+SHORT = COMMON + ["--set", "learning_starts=50"]
+
+
+def test_paper001_configuration_is_table_1():
+    c = config.resolve("ddpg", "seafloor_following/paper", "paper001-ddpg", arch="100-50-25")
+    assert (c["learning_rate"], c["critic_learning_rate"], c["weight_decay"], c["tau"]) == (1e-4, 1e-3, 1e-4, 1e-3)
+    assert (c["batch_size"], c["buffer_size"], c["gamma"], c["train_freq"]) == (64, 1_000_000, 0.99, 1)
+    assert c["noise"] == dict(type="decaying_ou", sigma=0.3, theta=0.15, decay=1e-6, sigma_min=0.02)
+    assert (c["net_arch"], c["activation"]) == ("100-50-25", "relu")
+    p = config.resolve("ppo", "seafloor_following/fast", "paper002-ppo")
+    assert (p["learning_rate"], p["clip_range"], p["gamma"], p["n_steps"], p["batch_size"]) == (1e-5, 0.2, 0.99,
+                                                                                              1024, 256)
+    assert (p["net_arch"], p["activation"]) == ("128-128-64", "tanh")
+    assert "paper000-ddpg" in config.named_configs("ddpg")
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(algo="a2c"), "unknown algorithm 'a2c'; valid: ddpg, td3, sac, ppo"),
+    (dict(config="paper999"), "unknown configuration 'paper999'"),
+    (dict(overrides=["learning_rat=1"]), r"unknown configuration key\(s\) \['learning_rat'\]"),
+    (dict(overrides=["noise.kind=ou"]), "unknown noise key"),
+    (dict(arch="100-x"), "bad architecture '100-x'"),
+])
+def test_bad_configuration_names_the_problem(kwargs, message):
+    args = dict(algo="ddpg", task="seafloor_following/fast") | kwargs
+    with pytest.raises(ValueError, match=message):
+        config.resolve(args.pop("algo"), args.pop("task"), **args)
+
+
+def test_overrides_are_parsed_and_nested():
+    c = config.resolve("ddpg", "seafloor_following/fast", overrides=["batch_size=32", "noise.sigma=0.2"])
+    assert c["batch_size"] == 32 and c["noise"]["sigma"] == 0.2
+
+
+def test_decaying_ou_noise_statistics_decay_reset_and_seed():
+    sigma, theta, dt = 0.6, 0.15, 1.0
+    n = DecayingOUNoise(np.zeros(1), [sigma], theta=theta, dt=dt, decay=0.0, rng=0)
+    x = np.array([n()[0] for _ in range(200_000)])
+    stationary = sigma * np.sqrt(dt / (1 - (1 - theta * dt) ** 2))
+    assert abs(x.mean()) < 0.05 and x[1000:].std() == pytest.approx(stationary, rel=0.03)
+    assert np.corrcoef(x[:-1], x[1:])[0, 1] == pytest.approx(1 - theta * dt, abs=0.01)
+    d = DecayingOUNoise(np.zeros(2), [0.6, 0.6], decay=1e-3, sigma_min=0.1, rng=1)
+    for _ in range(1000):
+        d()
+    assert np.allclose(d.sigma, 0.6 * (1 - 1e-3) ** 1000)
+    for _ in range(5000):
+        d()
+    assert np.allclose(d.sigma, 0.1)
+    d.reset()
+    assert np.allclose(d.x, 0) and np.allclose(d.sigma, 0.1)
+    a, b = DecayingOUNoise(np.zeros(1), [0.3], rng=5), DecayingOUNoise(np.zeros(1), [0.3], rng=5)
+    assert [a()[0] for _ in range(5)] == [b()[0] for _ in range(5)]
+    state = a.state_dict()
+    c = DecayingOUNoise(np.zeros(1), [0.3], rng=99)
+    c.load_state_dict(state)
+    assert a()[0] == c()[0]
+    with pytest.raises(ValueError):
+        DecayingOUNoise(np.zeros(1), [0.3], decay=1.5)
+
+
+def test_smoothness_metrics():
+    t = np.arange(0, 100, 0.1)
+    smooth = 0.2 + 0.5 * np.sin(2 * np.pi * 0.05 * t + 1.0)
+    m = metrics.smoothness(t, smooth)
+    assert m["mse_to_smooth"] < 1e-4 and m["high_freq_power_fraction"] < 0.01
+    noisy = smooth + 0.3 * np.sign(np.sin(2 * np.pi * 2.0 * t))
+    n = metrics.smoothness(t, noisy)
+    assert n["mse_to_smooth"] > 0.05 and n["high_freq_power_fraction"] > 0.3
+    assert n["total_variation"] > 10 * m["total_variation"]
+    assert metrics.seafloor_criterion([0, 100, 200, 300, 400], [1, 0.05, 0.05, 0.2, 0.0], [0] * 5) == 0.75
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "td3", "sac", "ppo"])
+def test_train_smoke_run_is_evaluable(algo, tmp_path):
+    out = tmp_path / algo
+    extra = COMMON + ["--set", "n_steps=64", "--set", "batch_size=32"] if algo == "ppo" else SHORT
+    args = ["train", "seafloor_following/fast", "--algo", algo, "--timesteps", "300", "--out", str(out)]
+    assert cli.main(args + extra) == 0
+    for f in ("config.yaml", "command.txt", "meta.json", "checkpoints/latest.zip", "best/best_model.zip",
+              "logs/progress.csv", "evaluations.json"):
+        assert (out / f).exists(), f
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["package_version"] and meta["git_commit"] and meta["task"] == "seafloor_following/fast"
+    assert list((out / "monitor").glob("*.monitor.csv"))
+    res = evaluate.evaluate(str(out), episodes=1, seed_start=500)
+    assert res["task"] == "seafloor_following/fast" and "altitude_error_mse" in res["summary"]
+
+
+def test_resume_continues_steps_and_replay_buffer(tmp_path):
+    out = tmp_path / "run"
+    base = ["train", "seafloor_following/fast", "--algo", "ddpg", "--out", str(out)] + SHORT
+    assert cli.main(base + ["--timesteps", "200"]) == 0
+    first = json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"]
+    assert first == 200
+    assert cli.main(["train", "seafloor_following/fast", "--resume", str(out), "--timesteps", "350",
+                     "--no-progress"]) == 0
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    assert json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"] == 350
+    assert load_from_pkl(out / "checkpoints" / "replay_buffer.pkl").size() == 350
+    assert len((out / "command.txt").read_text().splitlines()) == 2
+
+
+def test_ctrl_c_leaves_a_usable_checkpoint(tmp_path):
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen([sys.executable, "-m", "auv_mujoco.cli", "train", "seafloor_following/fast",
+                             "--timesteps", "100000", "--out", str(out)] + SHORT,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "logs").exists():
+        time.sleep(0.5)
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=120)
+    latest = out / "checkpoints" / "latest.zip"
+    assert latest.exists() and zipfile.is_zipfile(latest)
+    steps = json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"]
+    assert 0 < steps < 100000
+    assert evaluate.evaluate(str(out), episodes=1)["episodes"] == 1
+
+
+def test_corrupt_checkpoint_is_a_clear_error_and_nothing_is_overwritten(tmp_path):
+    out = tmp_path / "run"
+    assert cli.main(["train", "seafloor_following/fast", "--timesteps", "100", "--out", str(out)] + SHORT) == 0
+    best = out / "best" / "best_model.zip"
+    best.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="cannot read the checkpoint"):
+        evaluate.evaluate(str(out), episodes=1)
+    assert best.read_bytes() == b"not a zip"
+    assert cli.main(["train", "seafloor_following/fast", "--timesteps", "100", "--out", str(out)] + SHORT) == 2
+
+
+def test_bad_names_on_the_command_line(capsys):
+    assert cli.main(["train", "nope/task"]) == 2
+    assert "unknown task 'nope/task'; valid tasks:" in capsys.readouterr().err
+    assert cli.main(["evaluate", "/nonexistent/run"]) == 2
+    assert "neither a run directory" in capsys.readouterr().err
+
+
+def test_pid_baseline_keeps_altitude_within_half_a_metre(tmp_path):
+    js = tmp_path / "pid.json"
+    assert cli.main(["evaluate", "--policy", "pid", "--task", "seafloor_following/paper", "--episodes", "2",
+                     "--json", str(js), "--plots", str(tmp_path / "plots")]) == 0
+    res = json.loads(js.read_text())
+    for ep in res["per_episode"]:
+        assert ep["paper001_criterion_fraction"] >= 0.9 and not ep["crash"]
+    for f in ("trajectory.png", "controls.png", "reward_terms.png"):
+        assert (tmp_path / "plots" / f).stat().st_size > 5000
+
+
+def test_pid_altitude_error_after_the_initial_offset():
+    import gymnasium
+
+    from auv_mujoco.train.baselines import SeafloorPID
+
+    env = gymnasium.make("auv_mujoco/SeafloorFollowing-v0")
+    hist = evaluate.run_episode(env, SeafloorPID(1.0), seed=7)
+    dz = np.abs(np.asarray(hist["signals"]["altitude_error"]))
+    t = np.asarray(hist["t"])
+    assert dz[t > 100].max() <= 0.5
+    env.close()

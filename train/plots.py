@@ -1,0 +1,95 @@
+"""Evaluation and training plots (matplotlib, Agg): trajectory, controls, reward terms, training curves."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def episode_plots(hist: dict, task: str, out: Path, controls) -> list[Path]:
+    """Trajectory (3-D and side view, with the seafloor where the task has one), controls, reward terms."""
+    out.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(hist["t"])
+    pos = np.asarray(hist["position"])
+    paths = []
+    fig = plt.figure(figsize=(12, 4.5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot(*pos.T)
+    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="trajectory")
+    ax2 = fig.add_subplot(1, 2, 2)
+    ax2.plot(pos[:, 0], pos[:, 2], label="vehicle")
+    if task.startswith("seafloor_following"):
+        from auv_mujoco.tasks.seafloor_following import ALTITUDE, paper_seafloor
+
+        xs = np.linspace(pos[:, 0].min(), pos[:, 0].max(), 400)
+        s = np.array([paper_seafloor(x)[0] for x in xs])
+        if "terrain" not in task:
+            ax2.plot(xs, s, "k", label="seafloor")
+            ax2.plot(xs, s + ALTITUDE, "k--", lw=0.8, label="reference")
+    ax2.set(xlabel="x (m)", ylabel="z (m)", title="side view")
+    ax2.legend()
+    fig.tight_layout()
+    paths.append(out / "trajectory.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    actions = np.asarray(hist["action"]).reshape(len(t), -1)
+    fig, axes = plt.subplots(len(controls) + len(hist["signals"]), 1, figsize=(10, 1.8 * (len(controls) +
+                                                                                       len(hist["signals"]))),
+                             sharex=True, squeeze=False)
+    for j, name in enumerate(controls):
+        axes[j, 0].step(t, actions[:, j], where="post")
+        axes[j, 0].set_ylabel(name)
+    for j, (name, v) in enumerate(hist["signals"].items(), start=len(controls)):
+        axes[j, 0].plot(t, v)
+        axes[j, 0].set_ylabel(name, fontsize=8)
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.suptitle("control signals and errors")
+    fig.tight_layout()
+    paths.append(out / "controls.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(10, 3.5))
+    for name, v in hist["terms"].items():
+        ax.plot(t, v, label=name)
+    ax.set(xlabel="time (s)", ylabel="reward term", title="reward terms", yscale="symlog")
+    ax.legend(fontsize=7, ncol=4)
+    fig.tight_layout()
+    paths.append(out / "reward_terms.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def training_curves(run_dir: Path, out: Path) -> Path:
+    """Episode returns (monitor CSVs, smoothed) and evaluation returns against environment steps."""
+    out.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for f in sorted((Path(run_dir) / "monitor").glob("*.monitor.csv")):
+        with open(f) as fh:
+            rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+        if rows:
+            r = np.array([float(x["r"]) for x in rows])
+            steps = np.cumsum([int(x["l"]) for x in rows])
+            k = max(1, min(10, len(r)))
+            ax.plot(steps, np.convolve(r, np.ones(k) / k, mode="same"), alpha=0.8, label=f"{f.stem} (10-ep mean)")
+    ev = Path(run_dir) / "evaluations.json"
+    if ev.exists():
+        e = json.loads(ev.read_text())
+        ax.errorbar([x["timesteps"] for x in e], [x["mean_return"] for x in e], [x["std_return"] for x in e],
+                    fmt="o-", label="evaluation")
+    ax.set(xlabel="environment steps", ylabel="episode return", title="training", yscale="symlog")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "training_curves.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,42 @@
+"""Task names for training: ``domain/task`` (e.g. ``seafloor_following/paper``) or a Gymnasium id."""
+
+from __future__ import annotations
+
+import gymnasium
+from stable_baselines3.common.monitor import Monitor
+
+from auv_mujoco.registration import GYM_IDS
+
+_BY_TASK = {f"{d}/{t}": i for i, (d, t) in GYM_IDS.items()}
+
+
+def task_names() -> list[str]:
+    return sorted(_BY_TASK)
+
+
+def gym_id(task: str) -> str:
+    """Gymnasium id of a task name or id; ValueError listing the valid names."""
+    if task in _BY_TASK:
+        return _BY_TASK[task]
+    if task in GYM_IDS:
+        return task
+    raise ValueError(f"unknown task '{task}'; valid tasks: {', '.join(task_names())}")
+
+
+def task_name(task: str) -> str:
+    """Canonical ``domain/task`` of a task name or Gymnasium id."""
+    d, t = GYM_IDS[gym_id(task)]
+    return f"{d}/{t}"
+
+
+def make_env(task: str, seed: int, task_kwargs=None, monitor_path=None):
+    """A picklable factory (for SubprocVecEnv) of the monitored Gymnasium environment."""
+    env_id = gym_id(task)
+
+    def _make():
+        env = gymnasium.make(env_id, task_kwargs=task_kwargs)
+        env = Monitor(env, monitor_path, info_keywords=())
+        env.reset(seed=seed)
+        return env
+
+    return _make
