@@ -74,8 +74,8 @@ def episode_metrics(history: dict, control_names, degrees=()) -> dict:
     return out
 
 
-def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.1, pitch_tol=np.radians(4.0)):
-    """Paper 001's criterion: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <= 4 deg."""
+def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.1, pitch_tol=0.06981317):
+    """Paper 001's criterion: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <= 4 deg (rad)."""
     t = np.asarray(t, dtype=float)
     last = t >= t[-1] - window_s
     ok = (np.abs(np.asarray(altitude_error)[last]) <= dz_tol) & (np.abs(np.asarray(pitch_error)[last]) <= pitch_tol)

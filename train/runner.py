@@ -2,8 +2,8 @@
 
 A run directory holds ``config.yaml`` (resolved), ``command.txt``, ``meta.json`` (package version, git commit,
 task, seed), ``checkpoints/`` (``latest.zip`` + replay buffer + VecNormalize + noise state, and periodic
-``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation return), ``evaluations.json``, ``monitor/``
-(episode CSV per worker) and ``logs/`` (``progress.csv`` and TensorBoard events). Every file is written to a temporary name and renamed, so an
+``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation return), ``evaluations.json``, ``monitor/`` (episode CSV per worker)
+and ``logs/`` (``progress.csv`` and TensorBoard events). Every file is written to a temporary name and renamed, so an
 interrupted write never leaves a corrupt file; Ctrl-C or an exception saves ``latest`` before leaving.
 """
 
@@ -222,7 +222,8 @@ def train(task: str, algo: str = "ddpg", config: str | None = None, arch: str | 
             kwargs["action_noise"] = noise
         model = cls("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, verbose=0, **kwargs)
     model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
-    callback = RunCallback(run_dir, cfg, eval_env, noise, wall_limit_s=None if max_minutes is None else 60 * max_minutes)
+    wall_limit = None if max_minutes is None else 60.0 * max_minutes
+    callback = RunCallback(run_dir, cfg, eval_env, noise, wall_limit_s=wall_limit)
     remaining = max(0, total - model.num_timesteps)
     try:
         model.learn(remaining, callback=callback, reset_num_timesteps=False, progress_bar=progress_bar,
