@@ -191,11 +191,11 @@ class ObstacleCourse(base.AUVTask):
         current_rng, self._sonar_rng = (np.random.default_rng(rnd.randint(2**31)) for _ in range(2))
         yaw = az + rnd.uniform(-self.heading_offset, self.heading_offset)
         w0 = math.sqrt(8.0 * self.v_cruise**2 / self._k_rotor)  # steady rotor speed: thrust = surge damping 8|u|u
+        physics.hydro.current = OceanCurrent(mean=(c_speed * math.cos(c_dir), c_speed * math.sin(c_dir), 0.0),
+                                             sigma=(sigma, sigma, 0.0), mu=mu, rng=current_rng)
         scenes.place_vehicle(physics, start, yaw=yaw, speed=self.v_cruise, act={"thruster": w0})
         # The new current is attached after place_vehicle's mj_forward has synchronised the plugin's clock to t = 0,
         # so its Gauss-Markov state is drawn once, here, whatever the previous episode's length.
-        physics.hydro.current = OceanCurrent(mean=(c_speed * math.cos(c_dir), c_speed * math.sin(c_dir), 0.0),
-                                             sigma=(sigma, sigma, 0.0), mu=mu, rng=current_rng)
         dof = physics.hydro.dof
         physics.data.qvel[dof:dof + 3] += physics.hydro.current.velocity  # cruise through the water: steady start
         physics.forward()

@@ -301,15 +301,22 @@ def test_current_variant_is_strong_seeded_and_gauss_markov():
     assert 0.1 < np.mean(speeds[oc.paper]) < 0.3 and 0.4 < np.mean(speeds[oc.current]) < 0.6
 
 
-def test_same_seed_gives_the_same_start_after_a_long_episode():
+def test_same_seed_gives_the_same_episode_after_a_long_one():
+    """The current of an episode must not depend on how long the previous one ran (gym's reset(seed=...))."""
     env = oc.current(random=0)
-    env.task._random = np.random.RandomState(11)
-    first = env.reset().observation
+
+    def episode(seed):
+        env.task._random = np.random.RandomState(seed)
+        env.reset()
+        trace = [env.physics.hydro.current.velocity]
+        for _ in range(5):
+            trace.append(env.step(np.array([18.0, 0.1, 0.0])).observation["velocity"])
+        return np.concatenate([np.ravel(v) for v in trace])
+
+    first = episode(11)
     for _ in range(30):
         env.step(np.array([18.0, 0.1, 0.0]))
-    env.task._random = np.random.RandomState(11)
-    again = env.reset().observation
-    assert all(np.array_equal(first[k], again[k]) for k in first)
+    assert np.array_equal(episode(11), first)
     env.physics.free()
 
 

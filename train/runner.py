@@ -2,9 +2,10 @@
 
 A run directory holds ``config.yaml`` (resolved), ``command.txt``, ``meta.json`` (package version, git commit,
 task, seed), ``checkpoints/`` (``latest.zip`` + replay buffer + VecNormalize + noise state, and periodic
-``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation return), ``evaluations.json``, ``monitor/`` (episode CSV per worker)
-and ``logs/`` (``progress.csv`` and TensorBoard events). Every file is written to a temporary name and renamed, so an
-interrupted write never leaves a corrupt file; Ctrl-C or an exception saves ``latest`` before leaving.
+``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation return), ``evaluations.json``, ``monitor/``
+(episode CSV per worker) and ``logs/`` (``progress.csv`` and TensorBoard events). Every file is written to a
+temporary name and renamed, so an interrupted write never leaves a corrupt file; Ctrl-C or an exception saves
+``latest`` before leaving.
 """
 
 from __future__ import annotations
