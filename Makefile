@@ -19,11 +19,21 @@ venv: $(STAMP)
 test: $(STAMP)
 	MUJOCO_GL=egl $(PY) -m pytest -q
 
+# The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock), evaluated against
+# the PID baseline on held-out seeds, with plots and a video of the trained policy in demo/.
+DEMO_MINUTES ?= 5
 demo: $(STAMP)
 	mkdir -p demo
 	$(VENV)/bin/auv-mujoco list
+	rm -rf demo/run
+	$(VENV)/bin/auv-mujoco train seafloor_following/paper --out demo/run --max-minutes $(DEMO_MINUTES) --no-progress
+	$(VENV)/bin/auv-mujoco evaluate demo/run --episodes 3 --json demo/eval_ddpg.json --plots demo/plots_ddpg
+	$(VENV)/bin/auv-mujoco evaluate --policy pid --task seafloor_following/paper --episodes 3 \
+		--json demo/eval_pid.json --plots demo/plots_pid
+	$(VENV)/bin/auv-mujoco render --task seafloor_following/paper --policy demo/run --seconds 60 \
+		--out demo/seafloor_ddpg.mp4 --overlay
 	$(VENV)/bin/auv-mujoco validate nps_auv --json demo/validate_nps_auv.json --plot demo/validate_nps_auv.png
-	$(VENV)/bin/auv-mujoco validate eca_a9 --json demo/validate_eca_a9.json --plot demo/validate_eca_a9.png
+	@echo "demo/ holds: run/ (checkpoints, logs), eval_*.json, plots_*/, seafloor_ddpg.mp4, validate_nps_auv.*"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_hydro.py

@@ -10,6 +10,7 @@ import importlib
 #: domain name -> module that defines its ``SUITE``.
 _DOMAINS = {
     "seafloor_following": "auv_mujoco.tasks.seafloor_following",
+    "obstacle_course": "auv_mujoco.tasks.obstacle_course",
     "eca_a9": "auv_mujoco.tasks.eca_a9_control",
 }
 

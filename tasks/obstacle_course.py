@@ -31,8 +31,9 @@ a collision, a return below ``min_reward`` (-500), a distance beyond ``max_dista
 
 Ocean current (paper: speed and direction normally distributed, redrawn each reset): per episode a horizontal mean of
 speed ~ N(``current_speed``, ``current_speed_std``) (clipped at 0) and world azimuth ~ N(0, pi/2) (the course is
-uniform, so every relative direction occurs), plus a horizontal Gauss-Markov part (``current_sigma``, ``current_mu``).
-Paper: 0.2 +- 0.05 m/s, sigma 0.05 m/s; ``current`` variant: 0.5 +- 0.1 m/s, sigma 0.2 m/s (a third of cruise).
+uniform, so every relative direction occurs), plus a horizontal Gauss-Markov part (``current_sigma``, ``current_mu``
+= 0.05 1/s: a 20 s correlation time). Paper: 0.2 +- 0.05 m/s, sigma 0.05 m/s; ``current`` variant: 0.5 +- 0.1 m/s,
+sigma 0.2 m/s (a third of the cruise speed). Layout, target, current and sonar noise all come from ``self.random``.
 """
 
 from __future__ import annotations
@@ -189,13 +190,13 @@ class ObstacleCourse(base.AUVTask):
         speed, speed_std, sigma, mu = self.current
         c_speed, c_dir = max(0.0, rnd.normal(speed, speed_std)), rnd.normal(0.0, math.pi / 2)
         current_rng, self._sonar_rng = (np.random.default_rng(rnd.randint(2**31)) for _ in range(2))
-        yaw = az + rnd.uniform(-self.heading_offset, self.heading_offset)
-        w0 = math.sqrt(8.0 * self.v_cruise**2 / self._k_rotor)  # steady rotor speed: thrust = surge damping 8|u|u
+        # Physics.reset's mj_forward has already set the plugin's clock back to t = 0: the new current's Gauss-Markov
+        # state is drawn once, here, however long the previous episode ran.
         physics.hydro.current = OceanCurrent(mean=(c_speed * math.cos(c_dir), c_speed * math.sin(c_dir), 0.0),
                                              sigma=(sigma, sigma, 0.0), mu=mu, rng=current_rng)
+        yaw = az + rnd.uniform(-self.heading_offset, self.heading_offset)
+        w0 = math.sqrt(8.0 * self.v_cruise**2 / self._k_rotor)  # steady rotor speed: thrust = surge damping 8|u|u
         scenes.place_vehicle(physics, start, yaw=yaw, speed=self.v_cruise, act={"thruster": w0})
-        # The new current is attached after place_vehicle's mj_forward has synchronised the plugin's clock to t = 0,
-        # so its Gauss-Markov state is drawn once, here, whatever the previous episode's length.
         dof = physics.hydro.dof
         physics.data.qvel[dof:dof + 3] += physics.hydro.current.velocity  # cruise through the water: steady start
         physics.forward()

@@ -296,7 +296,10 @@ def test_current_variant_is_strong_seeded_and_gauss_markov():
     speeds = {}
     for factory in (oc.paper, oc.current):
         env = factory(random=0)
-        speeds[factory] = [np.linalg.norm(env.reset() and env.physics.hydro.current.mean) for _ in range(30)]
+        speeds[factory] = []
+        for _ in range(30):
+            env.reset()
+            speeds[factory].append(np.linalg.norm(env.physics.hydro.current.mean))
         env.physics.free()
     assert 0.1 < np.mean(speeds[oc.paper]) < 0.3 and 0.4 < np.mean(speeds[oc.current]) < 0.6
 

@@ -47,8 +47,10 @@ def test_specs_match_observations_and_terms_sum_to_reward(domain, task):
     lo, hi = env.task.reward_bounds(env.physics)
     assert all(lo <= r <= hi for r in rewards)
     assert sum(env.task.terms.values()) == pytest.approx(rewards[-1])
-    # no observation element stays constant along a random episode
-    flat = np.array([np.concatenate([np.ravel(v) for v in o.values()]) for o in obs])
+    # no observation element stays constant along a random episode; a task may name observations that are
+    # legitimately all-zero until something comes into view (the sonar before the first obstacle is in range)
+    sparse = getattr(env.task, "SPARSE_OBSERVATIONS", ())
+    flat = np.array([np.concatenate([np.ravel(v) for k, v in o.items() if k not in sparse]) for o in obs])
     assert np.all(flat.std(axis=0) > 0), [k for k in obs_spec]
     env.physics.free()
 

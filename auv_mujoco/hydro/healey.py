@@ -96,7 +96,7 @@ class HealeyPlant(Plant):
         ue = u if abs(u) >= _U_MIN else math.copysign(_U_MIN, u)
         prop = a / ue
         Ct = self._Ct_gain * abs(prop) * prop
-        sn = (n > 0) - (n < 0)
+        sn = 0.0 if n == 0 else math.copysign(1.0, n)
         su = 1.0 if ue > 0 else -1.0
         # sign(n)/sign(u) (sqrt(Ct+1)-1)/(sqrt(Ct1+1)-1); Ct+1 >= 0 whenever sign(n) != 0 and sign(u) match.
         eps = -1.0 + (sn / su) * (math.sqrt(max(Ct + 1.0, 0.0)) - 1.0) / self._eps_den
