@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from auv_mujoco.validation import eca_fins
+
 
 class SeafloorPID:
     """Altitude / pitch cascade for seafloor following (NPS AUV, stern planes).
@@ -38,8 +40,111 @@ class SeafloorPID:
         return np.array([-(self.k_theta * (dtheta + theta_c) + self.k_d * obs["dtheta_rate"][0])])
 
 
+class ObstacleCoursePID:
+    """Line-of-sight pilot with a sonar avoidance rule for the obstacle course (ECA A9, paper 002).
+
+    Action ``[thrust N, rudder rad, elevator rad]``. Thrust is the cruise value ``thrust`` = 18 N (surge damping
+    8|u|u N: 1.5 m/s through the water, no speed penalty). Heading: PD on the target azimuth error, ``rudder =
+    k_h e_h - k_r r``; depth: PD on the target elevation error, ``elevator = k_v e_v + k_q q`` (FLU q > 0
+    pitches the bow down, so +q damps a bow-up command). Avoidance: when anything is within ``(1 - trigger) *
+    40 m`` = 24 m in the central 6 x 6 pooled sonar cells, full rudder ``rudder_max`` toward the emptier half of
+    the image (column 0 is port). Gains k_h = 0.5, k_r = 0.5 s, k_v = 0.3, k_q = 0.5 s, rudder clipped to
+    +-0.3 rad and elevator to +-0.1 rad: the hand-written pilot of ``tests/test_task_obstacle_course.py``,
+    whose gains were set by hand on 100 m and 400 m courses.
+    """
+
+    def __init__(self, control_dt, thrust=18.0, k_h=0.5, k_r=0.5, k_v=0.3, k_q=0.5, rudder_max=0.3,
+                 elevator_max=0.1, trigger=0.4):
+        self.dt, self.thrust, self.k_h, self.k_r, self.k_v, self.k_q = control_dt, thrust, k_h, k_r, k_v, k_q
+        self.rudder_max, self.elevator_max, self.trigger = rudder_max, elevator_max, trigger
+
+    def reset(self):
+        pass
+
+    def __call__(self, obs):
+        e_h, e_v = obs["angle_errors"]
+        _, q, r = obs["angular_velocity"]
+        img = obs["sonar"]  # row 0 top, column 0 port; 1 = touching
+        rudder = self.k_h * e_h - self.k_r * r
+        elevator = self.k_v * e_v + self.k_q * q
+        if img[1:-1, 1:-1].max() > self.trigger:
+            half = img.shape[1] // 2
+            rudder = -self.rudder_max if img[:, :half].sum() > img[:, half:].sum() else self.rudder_max
+        return np.array([self.thrust, np.clip(rudder, -self.rudder_max, self.rudder_max),
+                         np.clip(elevator, -self.elevator_max, self.elevator_max)])
+
+
+def _wrap(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+def _line_of_sight(gravity, direction):
+    """Roll, pitch and the (pitch, yaw) errors that point the bow along ``direction`` (body frame), from the
+    world-down vector ``gravity`` (body frame): the direction is expressed in the yaw-aligned level frame."""
+    up = -np.asarray(gravity, dtype=float)
+    fwd = np.array([1.0, 0.0, 0.0]) - up[0] * up  # body x projected on the horizontal
+    fwd /= max(np.linalg.norm(fwd), 1e-9)
+    x, y, z = fwd @ direction, np.cross(up, fwd) @ direction, up @ direction
+    pitch = math.asin(float(np.clip(up[0], -1.0, 1.0)))
+    roll = math.atan2(up[1], up[2])
+    return roll, pitch, math.atan2(z, math.hypot(x, y)) - pitch, math.atan2(y, x)
+
+
+class ECA9PID:
+    """Attitude PD through the X-tail mix plus a speed loop, for the ECA A9 posture, position and trajectory tasks.
+
+    The task is read from the observation keys: ``error_sin``/``error_cos`` (posture: hold the target attitude at
+    ``cruise`` = 2 m/s), ``target_direction`` (position: line of sight to the target), ``reference``/``tangent``
+    (trajectory: line of sight to a carrot ``carrot`` = 6 m ahead of the moving reference point along the path
+    tangent, speed ``path_speed + k_along * along`` with ``along`` the reference's lead along the tangent).
+    Attitude errors e = wrap(ref - (roll, pitch, yaw)) go through ``roll = -(k_roll e_r - d_roll p)``,
+    ``pitch = -(k_pitch e_p + d_pitch q)``, ``yaw = k_yaw e_y - d_yaw r`` (signs of the mix: +roll command rolls to
+    port, +pitch pitches bow down, +yaw turns counter-clockwise; bow-up rate is -q in FLU), clipped to +-0.1,
+    +-0.15, +-0.15 rad and then each fin to +-0.35 rad; rotor ``404 u_ref + k_u (u_ref - u)`` rad/s (404 rad/s
+    per m/s is the steady value), clipped to [0, 1500]. Gains k_roll 0.4, d_roll 0.05 s, k_pitch 0.3, d_pitch
+    0.3 s, k_yaw 0.3, d_yaw 0.3 s, k_u 400 rad/m, k_along 0.3 1/s: the PD controllers of
+    ``tests/test_task_eca_a9_control.py``, tuned by hand there.
+    """
+
+    def __init__(self, control_dt, k_roll=0.4, d_roll=0.05, k_pitch=0.3, d_pitch=0.3, k_yaw=0.3, d_yaw=0.3,
+                 k_u=400.0, cruise=2.0, path_speed=1.5, k_along=0.3, carrot=6.0, fin_max=0.35):
+        self.dt = control_dt
+        self.k_roll, self.d_roll, self.k_pitch, self.d_pitch, self.k_yaw, self.d_yaw = (
+            k_roll, d_roll, k_pitch, d_pitch, k_yaw, d_yaw)
+        self.k_u, self.cruise, self.path_speed, self.k_along, self.carrot = k_u, cruise, path_speed, k_along, carrot
+        self.fin_max = fin_max
+
+    def reset(self):
+        pass
+
+    def errors_and_speed(self, obs):
+        """(roll, pitch, yaw) errors (rad) and the speed reference (m/s) of the task the observation belongs to."""
+        if "error_sin" in obs:
+            return np.arctan2(obs["error_sin"], obs["error_cos"]), self.cruise
+        if "target_direction" in obs:
+            roll, _, e_p, e_y = _line_of_sight(obs["gravity"], obs["target_direction"])
+            return np.array([-roll, e_p, e_y]), self.cruise
+        if "reference" in obs:
+            ref, t = np.asarray(obs["reference"]), np.asarray(obs["tangent"])
+            roll, _, e_p, e_y = _line_of_sight(obs["gravity"], ref + self.carrot * t)
+            return np.array([-roll, e_p, e_y]), self.path_speed + self.k_along * float(t @ ref)
+        raise ValueError(f"ECA9PID: observation keys {sorted(obs)} are none of posture (error_sin), position "
+                         f"(target_direction) or trajectory (reference)")
+
+    def __call__(self, obs):
+        e, speed = self.errors_and_speed(obs)
+        e = _wrap(e)
+        u = obs["velocity"][0]
+        p, q, r = obs["angular_velocity"]
+        roll = np.clip(-(self.k_roll * e[0] - self.d_roll * p), -0.1, 0.1)
+        pitch = np.clip(-(self.k_pitch * e[1] + self.d_pitch * q), -0.15, 0.15)
+        yaw = np.clip(self.k_yaw * e[2] - self.d_yaw * r, -0.15, 0.15)
+        fins = np.clip(eca_fins(roll, pitch, yaw), -self.fin_max, self.fin_max)
+        return np.r_[fins, np.clip(404.0 * speed + self.k_u * (speed - u), 0.0, 1500.0)]
+
+
 #: domain -> PID controller class.
-PID = {"seafloor_following": SeafloorPID}
+PID = {"seafloor_following": SeafloorPID, "obstacle_course": ObstacleCoursePID, "eca_a9": ECA9PID}
 
 
 class RandomPolicy:

@@ -38,6 +38,13 @@ CONSTANTS = ("L", "rho", "Cd0", "prop_speed_ratio", "Ct_coeff", "Cdy", "Cdz", "c
              "crossflow_width", "crossflow_strips")
 
 _U_MIN = 1e-9  # m/s, keeps prop = 0.012 n / u finite
+# Order in which tau_hydro unpacks the pre-scaled coefficients into locals (one tuple unpack per call).
+_HOT_ORDER = tuple((
+    "Xvv Xww Xvr Xwq Xvp Xqq Xrr Xpr Xpp Xrdr Xqds Xqdb2 Xvdr Xwds Xwdb2 Xdsds Xdrdr Xqdsn Xwdsn Xdsdsn "
+    "Yv Yvw Yp Yr Yvq Ywp Ywr Ypq Yqr Ydr Zw Zvv Zq Zvp Zvr Zpp Zpr Zrr Zds Zdb2 Zqn Zwn Zdsn Kv Kvw Kp "
+    "Kr Kvq Kwp Kwr Kpq Kqr Kpn Kprop Kdb2 Muw Mvv Muq Mvp Mvr Mpp Mpr Mrr Mqn Mwn Mdsn Mds Mdb2 Nv Nvw "
+    "Np Nr Nvq Nwp Nwr Npq Nqr Nprop Ndr "
+).split())
 
 
 def added_mass(c: dict, L: float, rho: float) -> np.ndarray:
@@ -88,6 +95,7 @@ class HealeyPlant(Plant):
             (r5, "Kpq Kqr Mpp Mpr Mrr Npq Nqr"),
         ) for k in keys.split()}
         self._r2Cd0 = r2 * Cd0
+        self._kv = tuple(self._k[name] for name in _HOT_ORDER)
 
     def propulsion(self, u, n_rpm):
         """``(X_prop, epsilon)``: propeller surge force (N) and the efficiency term ``epsilon(n)``."""
@@ -122,37 +130,41 @@ class HealeyPlant(Plant):
     def tau_hydro(self, nu_r, act):
         u, v, w, p, q, r = nu_r
         dr, ds, dbp, dbs, n_rpm = act
-        k = self._k
+        (Xvv, Xww, Xvr, Xwq, Xvp, Xqq, Xrr, Xpr, Xpp, Xrdr, Xqds, Xqdb2, Xvdr, Xwds, Xwdb2, Xdsds, Xdrdr, Xqdsn,
+         Xwdsn, Xdsdsn, Yv, Yvw, Yp, Yr, Yvq, Ywp, Ywr, Ypq, Yqr, Ydr, Zw, Zvv, Zq, Zvp, Zvr, Zpp, Zpr, Zrr, Zds,
+         Zdb2, Zqn, Zwn, Zdsn, Kv, Kvw, Kp, Kr, Kvq, Kwp, Kwr, Kpq, Kqr, Kpn, Kprop, Kdb2, Muw, Mvv, Muq, Mvp,
+         Mvr, Mpp, Mpr, Mrr, Mqn, Mwn, Mdsn, Mds, Mdb2, Nv, Nvw, Np, Nr, Nvq, Nwp, Nwr, Npq, Nqr, Nprop,
+         Ndr) = self._kv
         Xp, eps = self.propulsion(u, n_rpm)
         uu = u * u
-        X = (k["Xvv"] * v * v + k["Xww"] * w * w
-             + k["Xvr"] * v * r + k["Xwq"] * w * q + k["Xvp"] * v * p
-             + k["Xqq"] * q * q + k["Xrr"] * r * r + k["Xpr"] * p * r + k["Xpp"] * p * p
-             + k["Xrdr"] * u * r * dr + (k["Xqds"] * ds + k["Xqdb2"] * (dbp + dbs)) * u * q
-             + k["Xvdr"] * u * v * dr + (k["Xwds"] * ds + k["Xwdb2"] * (dbs + dbp)) * u * w
-             + (k["Xdsds"] * ds * ds + k["Xdrdr"] * dr * dr) * uu
-             + (k["Xqdsn"] * u * q * ds + k["Xwdsn"] * u * w * ds + k["Xdsdsn"] * uu * ds * ds) * eps + Xp)
-        Y = (k["Yv"] * u * v + k["Yvw"] * v * w
-             + k["Yp"] * u * p + k["Yr"] * u * r + k["Yvq"] * v * q + k["Ywp"] * w * p + k["Ywr"] * w * r
-             + k["Ypq"] * p * q + k["Yqr"] * q * r + k["Ydr"] * uu * dr)
-        Z = (k["Zw"] * u * w + k["Zvv"] * v * v
-             + k["Zq"] * u * q + k["Zvp"] * v * p + k["Zvr"] * v * r
-             + k["Zpp"] * p * p + k["Zpr"] * p * r + k["Zrr"] * r * r
-             + uu * (k["Zds"] * ds + k["Zdb2"] * (dbs + dbp))
-             + (k["Zqn"] * u * q + k["Zwn"] * u * w + k["Zdsn"] * uu * ds) * eps)
-        K = (k["Kv"] * u * v + k["Kvw"] * v * w
-             + k["Kp"] * u * p + k["Kr"] * u * r + k["Kvq"] * v * q + k["Kwp"] * w * p + k["Kwr"] * w * r
-             + k["Kpq"] * p * q + k["Kqr"] * q * r
-             + k["Kpn"] * u * p * eps + k["Kprop"] * uu * u + k["Kdb2"] * uu * (dbp + dbs))
-        M = (k["Muw"] * u * w + k["Mvv"] * v * v
-             + k["Muq"] * u * q + k["Mvp"] * v * p + k["Mvr"] * v * r
-             + k["Mpp"] * p * p + k["Mpr"] * p * r + k["Mrr"] * r * r
-             + (k["Mqn"] * u * q + k["Mwn"] * u * w + k["Mdsn"] * uu * ds) * eps
-             + uu * (k["Mds"] * ds + k["Mdb2"] * (dbp + dbs)))
-        N = (k["Nv"] * u * v + k["Nvw"] * v * w
-             + k["Np"] * u * p + k["Nr"] * u * r + k["Nvq"] * v * q + k["Nwp"] * w * p + k["Nwr"] * w * r
-             + k["Npq"] * p * q + k["Nqr"] * q * r
-             + k["Nprop"] * uu + k["Ndr"] * uu * dr)
+        X = (Xvv * v * v + Xww * w * w
+             + Xvr * v * r + Xwq * w * q + Xvp * v * p
+             + Xqq * q * q + Xrr * r * r + Xpr * p * r + Xpp * p * p
+             + Xrdr * u * r * dr + (Xqds * ds + Xqdb2 * (dbp + dbs)) * u * q
+             + Xvdr * u * v * dr + (Xwds * ds + Xwdb2 * (dbs + dbp)) * u * w
+             + (Xdsds * ds * ds + Xdrdr * dr * dr) * uu
+             + (Xqdsn * u * q * ds + Xwdsn * u * w * ds + Xdsdsn * uu * ds * ds) * eps + Xp)
+        Y = (Yv * u * v + Yvw * v * w
+             + Yp * u * p + Yr * u * r + Yvq * v * q + Ywp * w * p + Ywr * w * r
+             + Ypq * p * q + Yqr * q * r + Ydr * uu * dr)
+        Z = (Zw * u * w + Zvv * v * v
+             + Zq * u * q + Zvp * v * p + Zvr * v * r
+             + Zpp * p * p + Zpr * p * r + Zrr * r * r
+             + uu * (Zds * ds + Zdb2 * (dbs + dbp))
+             + (Zqn * u * q + Zwn * u * w + Zdsn * uu * ds) * eps)
+        K = (Kv * u * v + Kvw * v * w
+             + Kp * u * p + Kr * u * r + Kvq * v * q + Kwp * w * p + Kwr * w * r
+             + Kpq * p * q + Kqr * q * r
+             + Kpn * u * p * eps + Kprop * uu * u + Kdb2 * uu * (dbp + dbs))
+        M = (Muw * u * w + Mvv * v * v
+             + Muq * u * q + Mvp * v * p + Mvr * v * r
+             + Mpp * p * p + Mpr * p * r + Mrr * r * r
+             + (Mqn * u * q + Mwn * u * w + Mdsn * uu * ds) * eps
+             + uu * (Mds * ds + Mdb2 * (dbp + dbs)))
+        N = (Nv * u * v + Nvw * v * w
+             + Np * u * p + Nr * u * r + Nvq * v * q + Nwp * w * p + Nwr * w * r
+             + Npq * p * q + Nqr * q * r
+             + Nprop * uu + Ndr * uu * dr)
         cY, cZ, cM, cN = self.crossflow(v, w, q, r)
         return [X, Y + cY, Z + cZ, K, M + cM, N + cN]
 

@@ -68,8 +68,18 @@ class Hydrodynamics:
         self.current = current if current is not None else OceanCurrent()
         self._MA = T6 @ self.plant.M_A @ T6  # FLU
         self._G = np.eye(6)
-        self._tril = np.tril_indices(6)
-        self._M_index = self._mass_matrix_index()
+        self._G3 = self._G[:3, :3]
+        self._GMA = np.empty((6, 6))
+        self._B = np.empty((6, 6))
+        self._tril_flat = np.ravel_multi_index(np.tril_indices(6), (6, 6))
+        idx = self._mass_matrix_index()
+        # Views into MjData's fixed buffers, made once: the hot path then touches no MuJoCo attribute.
+        self._M_index = idx
+        self._M_block = data.M[idx[0]:idx[0] + 21] if np.array_equal(idx, idx[0] + np.arange(21)) else None
+        self._xmat = data.xmat[self.body_id]
+        self._R = self._xmat.reshape(3, 3)
+        self._qvel = data.qvel[self.dof:self.dof + 6]
+        self._qfrc = data.qfrc_passive[self.dof:self.dof + 6]
         self._t_current = data.time
         self._warnings = data.warning
         self._warn_counts = [self._warnings[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
@@ -88,7 +98,7 @@ class Hydrodynamics:
         """Addresses in the sparse ``data.M`` of the hull's 6x6 lower-triangular block, in ``tril`` order."""
         m = self.model
         idx = []
-        for i, j in zip(*self._tril):
+        for i, j in zip(*np.tril_indices(6)):
             row = self.dof + i
             adr = m.M_rowadr[row]
             cols = list(m.M_colind[adr:adr + m.M_rownnz[row]])
@@ -158,13 +168,15 @@ class Hydrodynamics:
             self.current.reset()
             self._t_current = t
             self._surface_warnings(d)
+            m.opt.wind[:] = self.current.velocity
         elif t - self._t_current >= 0.999 * m.opt.timestep:
             self.current.step(t - self._t_current)
             self._t_current = t
             self._steps += 1
             if self._steps % self.WARNING_CHECK_INTERVAL == 0:
                 self._surface_warnings(d)
-        m.opt.wind[:] = self.current.velocity
+            if self.current.stochastic:
+                m.opt.wind[:] = self.current.velocity
 
     def _surface_warnings(self, d):
         """Re-raise MuJoCo's warnings as Python :class:`MujocoWarning` (reading them costs ~1 us each)."""
@@ -193,10 +205,8 @@ class Hydrodynamics:
     def _apply(self, m, d):
         if d.time != self._t_current:
             self._advance_time(m, d)
-        R = d.xmat[self.body_id]
-        r0, r1, r2, r3, r4, r5, r6, r7, r8 = R.tolist()
-        dof = self.dof
-        vx, vy, vz, p, q, r = d.qvel[dof:dof + 6].tolist()
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._xmat.tolist()
+        vx, vy, vz, p, q, r = self._qvel.tolist()
         cx, cy, cz = self.current.velocity
         wx, wy, wz = vx - cx, vy - cy, vz - cz
         ax, ay, az = self.current.rate
@@ -210,11 +220,22 @@ class Hydrodynamics:
             [act[i] for i in self.act_adr],
             (r0 * ax + r3 * ay + r6 * az, -(r1 * ax + r4 * ay + r7 * az), -(r2 * ax + r5 * ay + r8 * az)))
         fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
-        d.qfrc_passive[dof:dof + 6] += (r0 * fx + r1 * fy + r2 * fz, r3 * fx + r4 * fy + r5 * fz,
-                                        r6 * fx + r7 * fy + r8 * fz, tau[3], -tau[4], -tau[5])
-        G = self._G
-        G[:3, :3] = R.reshape(3, 3)
-        d.M[self._M_index] += (G @ self._MA @ G.T)[self._tril]
+        f = self._qfrc  # free joint: world force at the body origin, torque in the body frame
+        f[0] += r0 * fx + r1 * fy + r2 * fz
+        f[1] += r3 * fx + r4 * fy + r5 * fz
+        f[2] += r6 * fx + r7 * fy + r8 * fz
+        f[3] += tau[3]
+        f[4] -= tau[4]
+        f[5] -= tau[5]
+        # J^T M_A J with J = blockdiag(R^T, I): the added mass as seen by the free joint's coordinates.
+        self._G3[:] = self._R
+        np.matmul(self._G, self._MA, out=self._GMA)
+        np.matmul(self._GMA, self._G.T, out=self._B)
+        block = self._B.take(self._tril_flat)
+        if self._M_block is not None:
+            self._M_block += block
+        else:
+            d.M[self._M_index] += block
         mujoco.mj_factorM(m, d)
         if d.nefc:
             mujoco.mj_projectConstraint(m, d)
@@ -222,9 +243,8 @@ class Hydrodynamics:
     # -- conveniences ---------------------------------------------------------------------------------------
     def body_velocity_relative(self):
         """``nu_r`` (FLU: u, v, w, p, q, r) of the hull now, relative to the current."""
-        R = self.data.xmat[self.body_id].reshape(3, 3)
-        qv = self.data.qvel[self.dof:self.dof + 6]
-        return np.concatenate([R.T @ (qv[:3] - np.asarray(self.current.velocity)), qv[3:]])
+        qv = self._qvel
+        return np.concatenate([self._R.T @ (qv[:3] - np.asarray(self.current.velocity)), qv[3:]])
 
 
 def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None) -> Hydrodynamics:
