@@ -36,8 +36,7 @@ demo: $(STAMP)
 	@echo "demo/ holds: run/ (checkpoints, logs), eval_*.json, plots_*/, seafloor_ddpg.mp4, validate_nps_auv.*"
 
 bench: $(STAMP)
-	$(PY) benchmarks/bench_hydro.py
-	$(PY) benchmarks/bench_sonar.py
+	MUJOCO_GL=egl $(PY) benchmarks/run_all.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

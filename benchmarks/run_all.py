@@ -1,0 +1,134 @@
+"""``make bench``: every speed figure in one run, one table, ``benchmarks/results.json``.
+
+Medians over repeats with their spread (min, max), measured in this one process (and its worker processes),
+so that ratios compare like with like on a shared, noisy machine. ``--quick`` shortens every measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import bench_envs  # noqa: E402
+import bench_hydro  # noqa: E402
+import bench_sonar  # noqa: E402
+
+from auv_mujoco import tasks  # noqa: E402
+
+
+def vec_scaling(env_id: str, steps: int, repeats: int) -> dict:
+    """Aggregate steps/s of 1 and 2 worker processes (SubprocVecEnv) under random actions."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    out = {}
+    for n, cls in ((1, DummyVecEnv), (2, SubprocVecEnv)):
+        kwargs = dict(start_method="forkserver") if cls is SubprocVecEnv else {}
+        vec = make_vec_env(env_id, n_envs=n, seed=0, vec_env_cls=cls, vec_env_kwargs=kwargs)
+        vec.reset()
+        rng = np.random.default_rng(0)
+        rates = []
+        for _ in range(repeats):
+            acts = rng.uniform(-1, 1, size=(steps, n) + vec.action_space.shape)
+            t0 = time.perf_counter()
+            for a in acts:
+                vec.step(a)
+            rates.append(steps * n / (time.perf_counter() - t0))
+        vec.close()
+        out[f"{n}_workers"] = dict(median=statistics.median(rates), min=min(rates), max=max(rates))
+    out["speedup"] = out["2_workers"]["median"] / out["1_workers"]["median"]
+    return out
+
+
+def training_throughput(algo: str, steps: int, repeats: int) -> dict:
+    """Environment steps per second of stable-baselines3 learning on seafloor following (0.1 s step)."""
+    import gymnasium
+    from stable_baselines3 import DDPG, PPO
+
+    env = gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")
+    if algo == "ppo":
+        model = PPO("MlpPolicy", env, n_steps=512, batch_size=128, seed=0, device="cpu")
+    else:
+        model = DDPG("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu")
+    model.learn(200)  # warm-up: buffers filled, first updates compiled
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        model.learn(steps, reset_num_timesteps=False)
+        rates.append(steps / (time.perf_counter() - t0))
+    env.close()
+    return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
+
+
+def render_fps(width: int, height: int, frames: int, repeats: int):
+    try:
+        import bench_render
+    except ImportError:
+        return None
+    return bench_render.bench(width, height, frames, repeats)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", default=str(HERE / "results.json"))
+    args = p.parse_args(argv)
+    q = args.quick
+    import torch
+
+    torch.set_num_threads(1)
+    res = {"hydro": [bench_hydro.bench(v, 1000 if q else 4000, 3 if q else 5) for v in ("eca_a9", "nps_auv")]}
+    res["envs"] = [bench_envs.bench(d, t, 200 if q else 600, 3) for d, t in tasks.ALL_TASKS]
+    res["vec_scaling"] = {i: vec_scaling(i, 100 if q else 300, 3) for i in
+                          ("auv_mujoco/SeafloorFollowingFast-v0", "auv_mujoco/ObstacleCourse-v0")}
+    sonar = bench_sonar.bench("eca_a9", "plane", 50 if q else 200)
+    oc = next(r for r in res["envs"] if (r["domain"], r["task"]) == ("obstacle_course", "paper"))
+    sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
+    res["sonar"] = sonar
+    res["render"] = render_fps(640, 480, 20 if q else 60, 3)
+    res["training"] = {a: training_throughput(a, 500 if q else 2000, 3) for a in ("ppo", "ddpg")}
+    Path(args.json).write_text(json.dumps(res, indent=1, default=float))
+    print_table(res)
+    print(f"\nwrote {args.json}")
+    return 0
+
+
+def print_table(res: dict) -> None:
+    print(f"{'benchmark':54s} {'median':>10s} {'[min, max]':>22s}")
+    for r in res["hydro"]:
+        print(f"hydro {r['vehicle']:8s} plain step (us)                        {r['plain_us']:10.1f}")
+        print(f"hydro {r['vehicle']:8s} step with plugin (us)                  {r['attached_us']:10.1f}")
+        print(f"hydro {r['vehicle']:8s} ratio plugin / plain                   {r['ratio']:10.2f} "
+              f"[{r['ratio_min']:8.2f}, {r['ratio_max']:8.2f}]")
+        print(f"hydro {r['vehicle']:8s} real-time factor (dt {r['timestep_s']:.3f} s)          "
+              f"{r['realtime_factor']:10.0f}")
+    for r in res["envs"]:
+        name = f"{r['domain']}/{r['task']}"
+        print(f"env {name:34s} steps/s (1 proc) {r['steps_per_s']:10.0f} [{r['min']:8.0f}, {r['max']:8.0f}]")
+    for env_id, v in res["vec_scaling"].items():
+        w2 = v["2_workers"]
+        print(f"2 workers {env_id.split('/')[1]:28s} steps/s {w2['median']:10.0f} [{w2['min']:8.0f}, "
+              f"{w2['max']:8.0f}]  x{v['speedup']:.2f}")
+    s = res["sonar"]
+    print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
+    print(f"sonar reading share of an obstacle-course step             {100 * s['share_of_obstacle_course_step']:9.1f}%")
+    if res["render"]:
+        r = res["render"]
+        print(f"render 640x480 (frames/s)                                  {r['median']:10.1f} "
+              f"[{r['min']:8.1f}, {r['max']:8.1f}]")
+    for a, v in res["training"].items():
+        print(f"training {a:5s} seafloor_following/fast env steps/s           {v['median']:10.0f} "
+              f"[{v['min']:8.0f}, {v['max']:8.0f}]")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
