@@ -120,7 +120,8 @@ def print_table(res: dict) -> None:
               f"{w2['max']:8.0f}]  x{v['speedup']:.2f}")
     s = res["sonar"]
     print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
-    print(f"sonar reading share of an obstacle-course step             {100 * s['share_of_obstacle_course_step']:9.1f}%")
+    share = 100 * s["share_of_obstacle_course_step"]
+    print(f"sonar reading share of an obstacle-course step             {share:9.1f}%")
     if res["render"]:
         r = res["render"]
         print(f"render 640x480 (frames/s)                                  {r['median']:10.1f} "
