@@ -127,6 +127,7 @@ class AUVTask(base.Task):
         self._last_obs = None
         self.terms: dict = {}
         self.last_action = None
+        self._episode_started = False
 
     # -- actions ----------------------------------------------------------------------------------------
     def _ids(self, physics):
@@ -169,6 +170,7 @@ class AUVTask(base.Task):
 
     # -- episodes ---------------------------------------------------------------------------------------
     def initialize_episode(self, physics):
+        self._episode_started = True
         self.last_action = None
         self.previous_action = None
         self._last_obs = None
@@ -176,6 +178,12 @@ class AUVTask(base.Task):
         super().initialize_episode(physics)
 
     def get_observation(self, physics):
+        if not self._episode_started:
+            # dm_control asks for the observation spec before the first reset; tasks with per-episode targets
+            # need an episode for that: a throwaway one, with the generator restored so seeding is unaffected.
+            state = self.random.get_state()
+            self.initialize_episode(physics)
+            self.random.set_state(state)
         if physics.diverged and self._last_obs is not None:
             return self._last_obs  # never NaN: the last finite observation, with the episode ending
         obs = collections.OrderedDict(

@@ -145,18 +145,7 @@ class _ECATask(base.AUVTask):
         super().__init__(random=random, action_limits=[(-fin_limit, fin_limit)] * 4 + [tuple(thrust_range)])
         self.initial_speed, self.initial_tilt, self.region_radius = initial_speed, initial_tilt, region_radius
         self.weights = {k: float((weights or {}).get(k, w)) for k, (w, _, _) in self.TERMS.items()}
-        self.target, self._started = None, False
-
-    def initialize_episode(self, physics):
-        self._started = True
-        super().initialize_episode(physics)
-
-    def get_observation(self, physics):
-        if not self._started:  # observation spec before the first reset: a throwaway episode, generator untouched
-            state = self.random.get_state()
-            self.initialize_episode(physics)
-            self.random.set_state(state)
-        return super().get_observation(physics)
+        self.target = None
 
     def _start(self, physics, pos, yaw, pitch=0.0):
         u = self.random.uniform(*self.initial_speed)
