@@ -188,6 +188,9 @@ def main(argv=None) -> int:
     except ValueError as exc:  # bad names, keys or files: one clear line, no traceback
         print(f"auv-mujoco {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as exc:
+        print(f"auv-mujoco {args.command}: interrupted. {exc}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -127,8 +127,9 @@ def test_ctrl_c_leaves_a_usable_checkpoint(tmp_path):
     while time.time() < deadline and not (out / "logs").exists():
         time.sleep(0.5)
     time.sleep(4.0)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signal.SIGINT)  # it lands inside mj_step's callback most of the time: must still stop
     proc.wait(timeout=120)
+    assert proc.returncode == 130, proc.stdout.read().decode()[-2000:]
     latest = out / "checkpoints" / "latest.zip"
     assert latest.exists() and zipfile.is_zipfile(latest)
     steps = json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import shlex
+import signal
 import subprocess
 import sys
 import time
@@ -118,9 +119,17 @@ class RunCallback(BaseCallback):
         self.best = -np.inf
         self.history = []
         self.deadline = None if wall_limit_s is None else time.time() + wall_limit_s
+        self.stop_requested = False
+
+    def request_stop(self, signum, frame):
+        # Most of the time is spent inside mj_step, in the hydrodynamics' C-level callback, where a
+        # KeyboardInterrupt would be swallowed: the signal only sets a flag that the next step honours.
+        self.stop_requested = True
 
     def _on_step(self) -> bool:
         n = self.num_timesteps
+        if self.stop_requested:
+            return False  # Ctrl-C / SIGTERM: stop cleanly, the final checkpoint follows
         if self.deadline is not None and time.time() > self.deadline:
             return False  # wall-clock budget spent: stop cleanly (the final checkpoint follows)
         if n % int(self.cfg.get("checkpoint_freq", 10000)) < self.training_env.num_envs:
@@ -226,13 +235,18 @@ def train(task: str, algo: str = "ddpg", config: str | None = None, arch: str | 
     wall_limit = None if max_minutes is None else 60.0 * max_minutes
     callback = RunCallback(run_dir, cfg, eval_env, noise, wall_limit_s=wall_limit)
     remaining = max(0, total - model.num_timesteps)
+    previous = {s: signal.signal(s, callback.request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         model.learn(remaining, callback=callback, reset_num_timesteps=False, progress_bar=progress_bar,
                     tb_log_name="tb")
-        if not callback.history:  # a run shorter than eval_freq still leaves an evaluated best model
+        if not callback.history and not callback.stop_requested:  # a short run still gets an evaluated best
             callback.evaluate()
     finally:  # Ctrl-C, a crash or the end: the latest state is always on disk
+        for s, handler in previous.items():
+            signal.signal(s, handler)
         save_checkpoint(model, run_dir, noise)
         env.close()
         eval_env.close()
+    if callback.stop_requested:
+        raise KeyboardInterrupt(f"training stopped at {model.num_timesteps} steps; resume with --resume {run_dir}")
     return run_dir
