@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from auv_mujoco.sensors import Multibeam
+from auv_mujoco.tasks.eca_a9_control import STEADY_ROTOR
 from auv_mujoco.validation import eca_fins
 
 
@@ -43,23 +45,44 @@ class SeafloorPID:
 class ObstacleCoursePID:
     """Line-of-sight pilot with a sonar avoidance rule for the obstacle course (ECA A9, paper 002).
 
-    Action ``[thrust N, rudder rad, elevator rad]``. Thrust is the cruise value ``thrust`` = 18 N (surge damping
-    8|u|u N: 1.5 m/s through the water, no speed penalty). Heading: PD on the target azimuth error, ``rudder =
-    k_h e_h - k_r r``; depth: PD on the target elevation error, ``elevator = k_v e_v + k_q q`` (FLU q > 0
-    pitches the bow down, so +q damps a bow-up command). Avoidance: when anything is within ``(1 - trigger) *
-    40 m`` = 24 m in the central 6 x 6 pooled sonar cells, full rudder ``rudder_max`` toward the emptier half of
-    the image (column 0 is port). Gains k_h = 0.5, k_r = 0.5 s, k_v = 0.3, k_q = 0.5 s, rudder clipped to
-    +-0.3 rad and elevator to +-0.1 rad: the hand-written pilot of ``tests/test_task_obstacle_course.py``,
-    whose gains were set by hand on 100 m and 400 m courses.
+    Action ``[thrust N, rudder rad, elevator rad]``. Heading: PD on the target azimuth error, ``rudder = k_h e_h -
+    k_r r``; depth: PD on the target elevation error, ``elevator = k_v e_v + k_q q`` (FLU q > 0 pitches the bow
+    down, so +q damps a bow-up command). No integral: the errors are re-aimed at the target every step (pure
+    pursuit), so the steady 0.02 rad elevation offset of the trimmed hull only bends the path slightly.
+    Avoidance: when anything is within ``(1 - trigger) * 40 m`` = 24 m in the central 6 x 6 pooled sonar cells
+    (+-50 deg), full rudder ``rudder_max`` toward the emptier half of the image (column 0 is port).
+
+    Gains k_h = 0.5, k_r = 0.5 s, k_v = 0.3, k_q = 0.5 s, rudder clipped to +-0.3 rad, elevator to +-0.1 rad:
+    the hand-set pilot of ``tests/test_task_obstacle_course.py``. Thrust ``thrust`` = 32 N, the action maximum
+    (2.0 m/s through the water, the paper's v_max), chosen over 18 N (1.5 m/s cruise) and 25 N on seeds 100-109
+    of each variant: reached / mean time of those 10/10 / 302 s, 9/10 / 313 s (dense), 7/10 / 256 s
+    (current) at 18 N, where every miss ran out of the 400 s against the current or around spheres; 10/10,
+    10/10, 9/10 at 25 N; 10/10 / 224 s, 10/10 / 243 s, 10/10 / 233 s at 32 N, no collision, closest approach
+    3.9 m. The speed penalty this costs (-0.02 per step) is small against the distance term (+1 per step).
     """
 
-    def __init__(self, control_dt, thrust=18.0, k_h=0.5, k_r=0.5, k_v=0.3, k_q=0.5, rudder_max=0.3,
-                 elevator_max=0.1, trigger=0.4):
+    def __init__(self, control_dt, thrust=32.0, k_h=0.5, k_r=0.5, k_v=0.3, k_q=0.5, rudder_max=0.3,
+                 elevator_max=0.1, trigger=0.4, corridor=None, lookahead=24.0, sonar=None):
         self.dt, self.thrust, self.k_h, self.k_r, self.k_v, self.k_q = control_dt, thrust, k_h, k_r, k_v, k_q
         self.rudder_max, self.elevator_max, self.trigger = rudder_max, elevator_max, trigger
+        self.corridor, self.lookahead = corridor, lookahead
+        sonar = sonar or Multibeam()
+        self.max_range = sonar.max_range
+        # off-axis angle of the beam nearest the bow in each pooled cell: the cell's closest echo may lie on it
+        cos_az = [np.cos(np.radians(np.abs(sonar.azimuths[k:k + 2]).min())) for k in range(0, sonar.n_horizontal, 2)]
+        cos_el = [np.cos(np.radians(np.abs(sonar.elevations[k:k + 2]).min())) for k in range(0, sonar.n_vertical, 2)]
+        self.cos_off = np.outer(cos_el, cos_az)
+        self.sin_off = np.sqrt(1.0 - self.cos_off ** 2)
 
     def reset(self):
         pass
+
+    def blocked(self, img):
+        """Whether the sonar sees something in the way."""
+        if self.corridor is None:
+            return img[1:-1, 1:-1].max() > self.trigger
+        r = self.max_range * (1.0 - img)
+        return bool(np.any((r * self.cos_off < self.lookahead) & (r * self.sin_off < self.corridor)))
 
     def __call__(self, obs):
         e_h, e_v = obs["angle_errors"]
@@ -67,7 +90,7 @@ class ObstacleCoursePID:
         img = obs["sonar"]  # row 0 top, column 0 port; 1 = touching
         rudder = self.k_h * e_h - self.k_r * r
         elevator = self.k_v * e_v + self.k_q * q
-        if img[1:-1, 1:-1].max() > self.trigger:
+        if self.blocked(img):
             half = img.shape[1] // 2
             rudder = -self.rudder_max if img[:, :half].sum() > img[:, half:].sum() else self.rudder_max
         return np.array([self.thrust, np.clip(rudder, -self.rudder_max, self.rudder_max),
@@ -91,31 +114,45 @@ def _line_of_sight(gravity, direction):
 
 
 class ECA9PID:
-    """Attitude PD through the X-tail mix plus a speed loop, for the ECA A9 posture, position and trajectory tasks.
+    """Attitude PID through the X-tail mix plus a speed loop, for the ECA A9 posture, position and trajectory tasks.
 
     The task is read from the observation keys: ``error_sin``/``error_cos`` (posture: hold the target attitude at
-    ``cruise`` = 2 m/s), ``target_direction`` (position: line of sight to the target), ``reference``/``tangent``
-    (trajectory: line of sight to a carrot ``carrot`` = 6 m ahead of the moving reference point along the path
-    tangent, speed ``path_speed + k_along * along`` with ``along`` the reference's lead along the tangent).
-    Attitude errors e = wrap(ref - (roll, pitch, yaw)) go through ``roll = -(k_roll e_r - d_roll p)``,
-    ``pitch = -(k_pitch e_p + d_pitch q)``, ``yaw = k_yaw e_y - d_yaw r`` (signs of the mix: +roll command rolls to
-    port, +pitch pitches bow down, +yaw turns counter-clockwise; bow-up rate is -q in FLU), clipped to +-0.1,
-    +-0.15, +-0.15 rad and then each fin to +-0.35 rad; rotor ``404 u_ref + k_u (u_ref - u)`` rad/s (404 rad/s
-    per m/s is the steady value), clipped to [0, 1500]. Gains k_roll 0.4, d_roll 0.05 s, k_pitch 0.3, d_pitch
-    0.3 s, k_yaw 0.3, d_yaw 0.3 s, k_u 400 rad/m, k_along 0.3 1/s: the PD controllers of
-    ``tests/test_task_eca_a9_control.py``, tuned by hand there.
+    ``cruise`` = 2 m/s), ``target_direction`` (position: line of sight to the target at ``cruise``),
+    ``reference``/``tangent`` (trajectory: line of sight to a carrot ``carrot`` = 6 m ahead of the moving
+    reference point along the path tangent, at ``path_speed + k_along * along`` m/s, ``along`` the reference's
+    lead along the tangent). Line of sight: level roll and the pitch / yaw that point the bow at the point, from
+    the ``gravity`` observation (no Euler angles are observed).
+
+    Errors e = wrap(ref - (roll, pitch, yaw)) give ``roll = -(k_roll e_r + i_roll I_r - d_roll p)``, ``pitch =
+    -(k_pitch e_p + i_pitch I_p + d_pitch q)``, ``yaw = k_yaw e_y + i_yaw I_y - d_yaw r`` (mix signs: +roll rolls
+    to port, +pitch pitches the bow down, +yaw turns counter-clockwise; the bow-up rate is -q in FLU), clipped
+    to +-0.1, +-0.15, +-0.15 rad, then each fin to +-0.35 rad. I integrates e while |e| < ``i_band`` = 0.2 rad
+    on that axis, each term clamped at ``i_max`` = 0.05 rad of fin. Rotor ``404 u_ref + k_u (u_ref - u)`` rad/s
+    (404 rad/s per m/s is the steady value), in [0, 1500].
+
+    Gains: the PD of ``tests/test_task_eca_a9_control.py`` (k_roll 0.4, d_roll 0.05 s, k_pitch 0.3, d_pitch
+    0.3 s, k_yaw 0.3, d_yaw 0.3 s, k_u 400 rad/m, k_along 0.3 1/s) plus integrals i_roll 0.1, i_pitch 0.3,
+    i_yaw 0.1 (1/s) from a grid over {0, 0.05, 0.1, 0.2, 0.3, 0.5} on seeds 100-119. On posture (seeds 100-109)
+    the PD leaves roll / pitch offsets up to 0.047 rad; the PID ends below 1e-4 rad on every axis and settles
+    within 0.05 rad in 7.0 s mean, 8.6 s max (PD 7.7 s, 9.8 s). On trajectory (seeds 100-119) the yaw integral
+    removes the carrot's steady cross-track offset on curves: mean path error 0.56 m -> 0.15 m (circle 0.62 ->
+    0.09 m, helix 0.83 -> 0.18 m), the max, 2.96 m, being the initial offset. Position: 20/20 reached, 23.7 s
+    mean, with and without the integrals.
     """
 
-    def __init__(self, control_dt, k_roll=0.4, d_roll=0.05, k_pitch=0.3, d_pitch=0.3, k_yaw=0.3, d_yaw=0.3,
-                 k_u=400.0, cruise=2.0, path_speed=1.5, k_along=0.3, carrot=6.0, fin_max=0.35):
+    def __init__(self, control_dt, k_roll=0.4, i_roll=0.1, d_roll=0.05, k_pitch=0.3, i_pitch=0.3, d_pitch=0.3,
+                 k_yaw=0.3, i_yaw=0.1, d_yaw=0.3, i_max=0.05, i_band=0.2, k_u=400.0, cruise=2.0, path_speed=1.5,
+                 k_along=0.3, carrot=6.0, fin_max=0.35):
         self.dt = control_dt
-        self.k_roll, self.d_roll, self.k_pitch, self.d_pitch, self.k_yaw, self.d_yaw = (
-            k_roll, d_roll, k_pitch, d_pitch, k_yaw, d_yaw)
+        self.k_roll, self.i_roll, self.d_roll, self.k_pitch, self.i_pitch, self.d_pitch = (
+            k_roll, i_roll, d_roll, k_pitch, i_pitch, d_pitch)
+        self.k_yaw, self.i_yaw, self.d_yaw, self.i_max, self.i_band = k_yaw, i_yaw, d_yaw, i_max, i_band
         self.k_u, self.cruise, self.path_speed, self.k_along, self.carrot = k_u, cruise, path_speed, k_along, carrot
         self.fin_max = fin_max
+        self.reset()
 
     def reset(self):
-        pass
+        self.integral = np.zeros(3)  # roll, pitch, yaw: rad s
 
     def errors_and_speed(self, obs):
         """(roll, pitch, yaw) errors (rad) and the speed reference (m/s) of the task the observation belongs to."""
@@ -136,11 +173,18 @@ class ECA9PID:
         e = _wrap(e)
         u = obs["velocity"][0]
         p, q, r = obs["angular_velocity"]
-        roll = np.clip(-(self.k_roll * e[0] - self.d_roll * p), -0.1, 0.1)
-        pitch = np.clip(-(self.k_pitch * e[1] + self.d_pitch * q), -0.15, 0.15)
-        yaw = np.clip(self.k_yaw * e[2] - self.d_yaw * r, -0.15, 0.15)
+        # integrate only near the target attitude: large manoeuvres would wind it up; the clamp bounds the fin share
+        gain = np.array([self.i_roll, self.i_pitch, self.i_yaw])
+        near = np.abs(e) < self.i_band
+        self.integral = np.where(near, self.integral + e * self.dt, self.integral)
+        lim = self.i_max / np.maximum(gain, 1e-12)
+        self.integral = np.clip(self.integral, -lim, lim)
+        i_r, i_p, i_y = gain * self.integral
+        roll = np.clip(-(self.k_roll * e[0] + i_r - self.d_roll * p), -0.1, 0.1)
+        pitch = np.clip(-(self.k_pitch * e[1] + i_p + self.d_pitch * q), -0.15, 0.15)
+        yaw = np.clip(self.k_yaw * e[2] + i_y - self.d_yaw * r, -0.15, 0.15)
         fins = np.clip(eca_fins(roll, pitch, yaw), -self.fin_max, self.fin_max)
-        return np.r_[fins, np.clip(404.0 * speed + self.k_u * (speed - u), 0.0, 1500.0)]
+        return np.r_[fins, np.clip(STEADY_ROTOR * speed + self.k_u * (speed - u), 0.0, 1500.0)]
 
 
 #: domain -> PID controller class.

@@ -1,9 +1,21 @@
 """Videos of AUV episodes, headless: ``render_video`` (MP4, GIF, PNG frames), the smooth chase camera, the sonar /
-HUD overlay and the GL backend selection (EGL, OSMesa fallback). Command line: ``auv-mujoco render``."""
+HUD overlay, marine snow and the GL backend selection (EGL, OSMesa fallback). Command line: ``auv-mujoco render``
+(:mod:`auv_mujoco.render.cli`).
 
-from auv_mujoco.render.backend import GLBackendError, OffscreenRenderer
-from auv_mujoco.render.camera import ChaseCamera, FixedCamera, make_camera
-from auv_mujoco.render.video import Recorder, render_video
+Names are imported on first use, so that registering the command line stays cheap.
+"""
 
-__all__ = ["render_video", "Recorder", "OffscreenRenderer", "GLBackendError", "ChaseCamera", "FixedCamera",
-           "make_camera"]
+import importlib
+
+_EXPORTS = {
+    "render_video": "video", "Recorder": "video", "OffscreenRenderer": "backend", "GLBackendError": "backend",
+    "ChaseCamera": "camera", "FixedCamera": "camera", "make_camera": "camera", "MarineSnow": "snow",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"auv_mujoco.render.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module 'auv_mujoco.render' has no attribute '{name}'")

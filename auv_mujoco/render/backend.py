@@ -122,6 +122,10 @@ def check(width: int = 16, height: int = 16) -> str:
 
 
 _PROBE = """
+import ctypes.util, os, sys
+lib = {'egl': 'EGL', 'osmesa': 'OSMesa'}.get(os.environ.get('MUJOCO_GL', ''))
+if lib and not ctypes.util.find_library(lib):
+    sys.exit('lib' + lib + ' not found')
 import mujoco
 ctx = mujoco.GLContext(16, 16)
 ctx.make_current()
@@ -154,20 +158,45 @@ def probe(name: str, timeout: float = 120.0) -> str | None:
     return lines[-1] if lines else f"exit status {res.returncode}"
 
 
+#: Render flags of the underwater look: MuJoCo draws the model's fog (``<visual><map fogstart fogend>``) only with
+#: ``mjRND_FOG`` on. For dm_control: ``physics.render(..., render_flag_overrides=PHYSICS_RENDER_FLAGS)``.
+RENDER_FLAGS = {mujoco.mjtRndFlag.mjRND_FOG: True}
+PHYSICS_RENDER_FLAGS = {"fog": True}
+#: Visualisation flags turned off: MuJoCo's own rangefinder rays (on by default) would draw every sonar beam up to
+#: its cutoff; ``--overlay`` draws the sonar's echoes instead.
+VIS_FLAGS_OFF = (mujoco.mjtVisFlag.mjVIS_RANGEFINDER,)
+
+
 class OffscreenRenderer:
-    """Render a model's scene to RGB arrays with its own visual settings (fog, haze, headlight, textures).
+    """Render a model's scene to RGB arrays with its own visual settings (fog, haze, headlight, textures),
+    :data:`RENDER_FLAGS` on and :data:`VIS_FLAGS_OFF` off (the same pixels as dm_control's ``physics.render``
+    with those settings).
 
     ``update(data, camera)`` builds the scene for a ``mujoco.MjvCamera``; extra geoms (sonar beams) may be appended
-    to :attr:`scene` before ``render()``. One renderer per video; ``close()`` frees the GL context.
+    to :attr:`scene` before ``render()``. ``samples``: MSAA samples (None: the model's ``offsamples``, 4 in the
+    vehicle scenes). One renderer per video; ``close()`` frees the GL context.
     """
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int, max_geom: int = 10000):
-        vis = model.vis.global_
-        vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, samples: int | None = None,
+                 max_geom: int = 10000):
+        # The offscreen buffer gets exactly the frame size (MSAA resolves and clears cover the whole buffer, so the
+        # model's 1280 x 720 would cost a small video as much as a large one); the model's values are restored.
+        vis, quality = model.vis.global_, model.vis.quality
+        saved = vis.offwidth, vis.offheight, quality.offsamples
+        vis.offwidth, vis.offheight = width, height
+        if samples is not None:
+            quality.offsamples = int(samples)
+        try:
+            self.gl = open_gl(model, width, height)
+        finally:
+            vis.offwidth, vis.offheight, quality.offsamples = saved
         self.model, self.width, self.height = model, width, height
-        self.gl = open_gl(model, width, height)
         self.scene = mujoco.MjvScene(model, maxgeom=max_geom)
+        for flag, on in RENDER_FLAGS.items():
+            self.scene.flags[flag] = on
         self.option, self._pert = mujoco.MjvOption(), mujoco.MjvPerturb()
+        for flag in VIS_FLAGS_OFF:
+            self.option.flags[flag] = 0
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), np.uint8)
 
@@ -178,6 +207,12 @@ class OffscreenRenderer:
     def update(self, data: mujoco.MjData, camera: mujoco.MjvCamera) -> None:
         mujoco.mjv_updateScene(self.model, data, self.option, self._pert, camera, mujoco.mjtCatBit.mjCAT_ALL,
                                self.scene)
+
+    def upload_hfields(self) -> None:
+        """Copy the model's heightfields to the GL context again (tasks that redraw the terrain per episode)."""
+        self.gl.context.make_current()
+        for h in range(self.model.nhfield):
+            mujoco.mjr_uploadHField(self.model, self.gl.mjr, h)
 
     def render(self) -> np.ndarray:
         """The scene as a new (height, width, 3) uint8 array, top row first."""

@@ -20,25 +20,26 @@ class ChaseCamera:
     """A free ``mujoco.MjvCamera`` behind the vehicle, following its position and heading smoothly.
 
     ``lookat`` tracks the hull origin through a first-order filter of time constant ``tau`` (s, simulated time)
-    with velocity feed-forward (target ``p + tau v``): no lag at constant velocity, while changes of velocity are
-    smoothed. ``azimuth`` tracks the heading (the body x axis projected on the horizontal) through the same
-    filter, so turns swing the view round gently; ``elevation`` and ``distance`` stay fixed, so pitch does not
-    shake the view. Defaults: the offset of the model's ``chase`` camera from the hull (distance and elevation);
-    without one, 5 bounding radii of the hull's geoms and -15 deg.
+    with velocity feed-forward (target ``p + v tau``, exactly the discrete filter's lag): no lag at constant
+    velocity, while changes of velocity are smoothed. ``azimuth`` tracks the heading (the body x axis projected on
+    the horizontal) plus ``azimuth_offset`` (deg; 25: from the starboard quarter, so the hull shows its length)
+    through the same filter, so turns swing the view round gently; ``elevation`` and ``distance`` stay fixed, so
+    pitch does not shake the view. Defaults: 0.7 times the distance of the model's ``chase`` camera from the hull
+    and its elevation; without one, 3.5 bounding radii of the hull's geoms and -15 deg.
     """
 
     def __init__(self, model: mujoco.MjModel, body_id: int, tau: float = 1.0, distance: float | None = None,
-                 elevation: float | None = None):
+                 elevation: float | None = None, azimuth_offset: float = 25.0):
         if not tau > 0:
             raise ValueError(f"tau must be > 0 s, got {tau!r}")
-        self.body_id, self.tau = body_id, float(tau)
+        self.body_id, self.tau, self.azimuth_offset = body_id, float(tau), float(azimuth_offset)
         cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "chase")
         if cid >= 0 and model.cam_bodyid[cid] == body_id:
             x, _, z = model.cam_pos[cid]
-            d0, e0 = float(np.linalg.norm(model.cam_pos[cid])), -math.degrees(math.atan2(z, -x))
+            d0, e0 = 0.7 * float(np.linalg.norm(model.cam_pos[cid])), -math.degrees(math.atan2(z, -x))
         else:
             geoms = np.flatnonzero(model.geom_bodyid == body_id)
-            d0, e0 = 5.0 * float(model.geom_rbound[geoms].max() if geoms.size else 1.0), -15.0
+            d0, e0 = 3.5 * float(model.geom_rbound[geoms].max() if geoms.size else 1.0), -15.0
         self.cam = mujoco.MjvCamera()
         self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.cam.distance = d0 if distance is None else float(distance)
@@ -60,16 +61,15 @@ class ChaseCamera:
         """Advance the filter by ``dt`` (s) towards the vehicle in ``data`` (poses) moving at ``velocity`` (m/s,
         world); returns the camera to render with."""
         p = np.asarray(data.xpos[self.body_id], float)
-        target = p + self.tau * np.asarray(velocity, float)
         heading = self.heading(data.xmat[self.body_id])
+        a = 1.0 - math.exp(-max(dt, 1e-12) / self.tau)
         if self._lookat is None:
             self._lookat, self._azimuth = p.copy(), heading
-        else:
-            a = 1.0 - math.exp(-max(dt, 0.0) / self.tau)
-            self._lookat += a * (target - self._lookat)
+        else:  # lead dt (1 - a) / a (-> tau for small dt): the discrete filter's exact lag on a ramp
+            self._lookat += a * (p + dt * (1.0 - a) / a * np.asarray(velocity, float) - self._lookat)
             self._azimuth += a * ((heading - self._azimuth + math.pi) % (2 * math.pi) - math.pi)
         self.cam.lookat[:] = self._lookat
-        self.cam.azimuth = math.degrees(self._azimuth)
+        self.cam.azimuth = math.degrees(self._azimuth) + self.azimuth_offset
         return self.cam
 
 

@@ -33,8 +33,12 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=720)
     p.add_argument("--fps", type=float, default=30.0)
-    p.add_argument("--overlay", action="store_true", help="sonar beams and a HUD (time, depth, speed, actuators, reward)")
-    p.add_argument("--quality", type=float, default=7.0, help="video quality 0-10 (imageio-ffmpeg; 7: crf 15)")
+    p.add_argument("--overlay", action="store_true",
+                   help="sonar beams and a HUD (time, depth, altitude, speed, actuators, reward)")
+    p.add_argument("--no-snow", action="store_true", help="no marine snow (specks drifting with the water)")
+    p.add_argument("--quality", type=float, default=7.0, help="video quality 1-10 (imageio-ffmpeg; 7: x264 crf 15)")
+    p.add_argument("--samples", type=int, default=0,
+                   help="MSAA samples per pixel (default 0; 4 smooths edges at ~2.5x the cost on llvmpipe)")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -53,12 +57,13 @@ def _argv(args) -> list[str]:
     """The command line of ``args`` (for the re-run)."""
     out = ["--policy", str(args.policy), "--seed", str(args.seed), "--out", str(args.out), "--camera", args.camera,
            "--width", str(args.width), "--height", str(args.height), "--fps", repr(args.fps),
-           "--quality", repr(args.quality)]
+           "--quality", repr(args.quality), "--samples", str(args.samples)]
     for flag, value in (("--task", args.task), ("--seconds", args.seconds), ("--episodes", args.episodes),
                         ("--json", args.json)):
         if value is not None:
             out += [flag, repr(value) if isinstance(value, float) else str(value)]
-    return out + [f for f, on in (("--overlay", args.overlay), ("--no-progress", args.no_progress)) if on]
+    flags = (("--overlay", args.overlay), ("--no-snow", args.no_snow), ("--no-progress", args.no_progress))
+    return out + [f for f, on in flags if on]
 
 
 def _error(msg: str) -> int:
@@ -107,7 +112,8 @@ def run(args) -> int:
     try:
         summary = render_video(task, args.policy, args.out, seconds=args.seconds, episodes=args.episodes,
                                seed=args.seed, camera=args.camera, width=args.width, height=args.height,
-                               fps=args.fps, overlay=args.overlay, quality=args.quality,
+                               fps=args.fps, overlay=args.overlay, quality=args.quality, samples=args.samples,
+                               snow=not args.no_snow,
                                progress=not args.no_progress and sys.stderr.isatty())
     except GLBackendError as exc:
         return _error(str(exc))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -43,8 +44,9 @@ class Sonar:
         return cls(MultibeamReader(model, name=name))
 
     def draw(self, scene: mujoco.MjvScene, pose_data: mujoco.MjData, sensor_data: mujoco.MjData) -> int:
-        """Beams from the mount in ``pose_data`` (the frame's poses) with the ranges of ``sensor_data`` (the last
-        sonar reading, noise-free); returns the number of geoms added (0 when the scene is full)."""
+        """The beams that have an echo, as rays from the mount in ``pose_data`` (the frame's poses) to a dot at the
+        echo, with the ranges of ``sensor_data`` (noise-free); misses are not drawn (225 rays to 40 m would hide the
+        scene). Returns the number of geoms added (0 when the scene is full)."""
         from auv_mujoco.sensors.draw import draw_beams
 
         origins, dirs = self.reader.rays(pose_data)
@@ -52,7 +54,7 @@ class Sonar:
         max_range = self.reader.max_range
         ranges = np.where(ranges < 0.0, max_range, np.minimum(ranges, max_range))
         try:
-            return draw_beams(scene, origins, dirs, ranges, max_range, line_width=2.0)
+            return draw_beams(scene, origins, dirs, ranges, max_range, line_width=2.0, show_misses=False)
         except ValueError:
             return 0
 
@@ -71,41 +73,101 @@ def actuator_labels(model: mujoco.MjModel, actuator_ids) -> list[tuple[str, floa
 
 def hud_lines(physics, t: float, reward: float | None, episode_return: float, labels, title: str = "") -> list[str]:
     """The HUD text for ``physics`` (an :class:`~auv_mujoco.tasks.base.AUVPhysics`) at simulated time ``t``."""
-    lines = [title] if title else []
-    lines += [f"t         {t:8.2f} s", f"depth     {physics.depth():8.2f} m"]
+    rows = [("t", f"{t:.2f}", "s"), ("depth", f"{physics.depth():.2f}", "m")]
     if callable(getattr(physics, "altitude", None)):
-        lines.append(f"altitude  {physics.altitude():8.2f} m")
-    lines.append(f"speed     {physics.speed():8.2f} m/s")
-    for (name, scale, unit), value in zip(labels, physics.actuator_states()):
-        lines.append(f"{name[:9]:9s} {value * scale:8.1f} {unit}")
-    lines.append("reward    " + ("       -" if reward is None else f"{reward:8.3f}"))
-    lines.append(f"return    {episode_return:8.1f}")
-    return lines
+        rows.append(("altitude", f"{physics.altitude():.2f}", "m"))
+    rows.append(("speed", f"{physics.speed():.2f}", "m/s"))
+    states = physics.actuator_states()
+    rows += [(name, f"{value * scale:.1f}", unit) for (name, scale, unit), value in zip(labels, states)]
+    rows += [("reward", "-" if reward is None else f"{reward:.3f}", ""), ("return", f"{episode_return:.1f}", "")]
+    wn, wv = max(len(r[0]) for r in rows), max(len(r[1]) for r in rows)
+    return ([title] if title else []) + [f"{n:<{wn}} {v:>{wv}} {u}".rstrip() for n, v, u in rows]
+
+
+class _Glyphs:
+    """Monospaced glyph masks of one font size, rendered once and composed with numpy (a FreeType call per
+    character and frame would cost several ms per HUD)."""
+
+    def __init__(self, size: int):
+        self.font = _font(size)
+        asc, desc = self.font.getmetrics()
+        self.height, self.step = asc + desc, int(round(1.2 * (asc + desc)))
+        self.advance = self.font.getlength("M")
+        self.width = int(np.ceil(self.advance)) + 1
+        self._masks, self._lines = {}, {}
+
+    def mask(self, ch: str) -> np.ndarray:
+        m = self._masks.get(ch)
+        if m is None:
+            img = Image.new("L", (self.width, self.height))
+            ImageDraw.Draw(img).text((0, 0), ch, fill=255, font=self.font)
+            m = self._masks[ch] = np.asarray(img, np.float32) / 255.0
+        return m
+
+    def line_width(self, text: str) -> int:
+        return int(np.ceil(self.advance * len(text))) + 1
+
+    def line(self, text: str) -> np.ndarray:
+        """Coverage (height, line_width) of one line of text; the last 512 lines are cached (most HUD lines
+        repeat from frame to frame)."""
+        m = self._lines.get(text)
+        if m is None:
+            m = np.zeros((self.height, self.line_width(text)), np.float32)
+            for i, ch in enumerate(text):
+                if ch != " ":
+                    g = self.mask(ch)
+                    cx = int(round(i * self.advance))
+                    np.maximum(m[:, cx:cx + g.shape[1]], g[:, :m.shape[1] - cx], out=m[:, cx:cx + g.shape[1]])
+            if len(self._lines) >= 512:
+                self._lines.pop(next(iter(self._lines)))
+            self._lines[text] = m
+        return m
+
+    def draw(self, alpha: np.ndarray, x: int, y: int, text: str) -> None:
+        """Add ``text`` to the coverage image ``alpha`` (h, w) at (x, y), clipped to it."""
+        m = self.line(text)
+        hh, ww = min(m.shape[0], alpha.shape[0] - y), min(m.shape[1], alpha.shape[1] - x)
+        if hh > 0 and ww > 0:
+            np.maximum(alpha[y:y + hh, x:x + ww], m[:hh, :ww], out=alpha[y:y + hh, x:x + ww])
+
+
+@lru_cache(maxsize=8)
+def _glyphs(size: int) -> _Glyphs:
+    return _Glyphs(size)
 
 
 @lru_cache(maxsize=8)
 def _font(size: int):
+    """DejaVu Sans Mono (shipped with matplotlib) at ``size`` px, else Pillow's default font."""
     try:
-        return ImageFont.load_default(size=size)
-    except (TypeError, OSError, ImportError):  # Pillow without FreeType: the fixed bitmap font
-        return ImageFont.load_default()
+        import matplotlib
+
+        path = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSansMono.ttf"
+        return ImageFont.truetype(str(path), size)
+    except (ImportError, OSError):
+        try:
+            return ImageFont.load_default(size=size)
+        except (TypeError, OSError, ImportError):  # Pillow without FreeType: the fixed bitmap font
+            return ImageFont.load_default()
+
+
+TEXT_RGB = np.array([235.0, 245.0, 245.0], np.float32)
 
 
 def draw_hud(frame: np.ndarray, lines, corner=(0.015, 0.02)) -> np.ndarray:
     """Draw ``lines`` in a darkened box at the top-left of ``frame`` (uint8 RGB, edited in place and returned)."""
     h, w = frame.shape[:2]
-    font = _font(max(8, int(round(h / 34))))
-    img = Image.fromarray(frame)
-    draw = ImageDraw.Draw(img)
+    g = _glyphs(max(8, int(round(h / 40))))
+    pad = max(2, g.step // 3)
     x0, y0 = int(corner[0] * w), int(corner[1] * h)
-    boxes = [draw.textbbox((0, 0), ln, font=font) for ln in lines]
-    step = max(b[3] - b[1] for b in boxes) * 1.3 if boxes else 0
-    pad = max(2, int(step * 0.35))
-    x1 = min(w, x0 + max((b[2] for b in boxes), default=0) + 2 * pad)
-    y1 = min(h, int(y0 + step * len(lines) + 2 * pad))
-    region = np.asarray(img)[y0:y1, x0:x1].astype(np.uint16)
-    img.paste(Image.fromarray((region * 2 // 5).astype(np.uint8)), (x0, y0))
+    x1 = min(w, x0 + max((g.line_width(ln) for ln in lines), default=0) + 2 * pad)
+    y1 = min(h, y0 + g.step * len(lines) + 2 * pad)
+    if x1 <= x0 or y1 <= y0:
+        return frame
+    alpha = np.zeros((y1 - y0, x1 - x0), np.float32)
     for i, ln in enumerate(lines):
-        draw.text((x0 + pad, y0 + pad + i * step), ln, fill=(235, 245, 245), font=font)
-    frame[...] = np.asarray(img)
+        g.draw(alpha, pad, pad + i * g.step, ln)
+    box = frame[y0:y1, x0:x1].astype(np.float32) * 0.4
+    a = alpha[..., None]
+    frame[y0:y1, x0:x1] = (box * (1.0 - a) + TEXT_RGB * a).astype(np.uint8)
     return frame

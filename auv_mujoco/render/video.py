@@ -22,6 +22,7 @@ import numpy as np
 from auv_mujoco.render import camera as camera_mod
 from auv_mujoco.render import overlay as overlay_mod
 from auv_mujoco.render.backend import OffscreenRenderer
+from auv_mujoco.render.snow import MarineSnow
 from auv_mujoco.render.writers import open_writer
 
 
@@ -30,9 +31,9 @@ class Recorder:
     while :meth:`attached`; see the module docstring for the timing."""
 
     def __init__(self, env, renderer: OffscreenRenderer, camera, fps: float, sink, overlay: bool = False,
-                 title: str = "", max_frames: int | None = None):
+                 title: str = "", max_frames: int | None = None, snow: MarineSnow | None = None):
         self.env, self.renderer, self.camera, self.fps, self.sink = env, renderer, camera, float(fps), sink
-        self.overlay, self.title, self.max_frames = overlay, title, max_frames
+        self.overlay, self.title, self.max_frames, self.snow = overlay, title, max_frames, snow
         ph = env.physics
         self.model, self.data = ph.model.ptr, ph.data.ptr
         self._pose = mujoco.MjData(self.model)
@@ -71,9 +72,12 @@ class Recorder:
 
     # -- episodes -----------------------------------------------------------------------------------------------
     def begin_episode(self) -> None:
-        """Call after the reset: frame 0 of the episode, at the reset state."""
+        """Call after the reset: frame 0 of the episode, at the reset state (heightfields uploaded again: a task
+        may draw a new terrain per episode)."""
         self.t0, self.k, self.reward, self.episode_return = float(self.data.time), 0, None, 0.0
         self.camera.reset()
+        if self.model.nhfield:
+            self.renderer.upload_hfields()
         if not self.full:
             self._frame(self.data.qpos.copy(), 1.0)
 
@@ -105,6 +109,9 @@ class Recorder:
         dof = ph.hydro.dof
         cam = self.camera.update(pose, self.data.qvel[dof:dof + 3], 1.0 / self.fps)
         self.renderer.update(pose, cam)
+        if self.snow is not None:
+            self.snow.advance(ph.hydro.current.velocity, 1.0 / self.fps)
+            self.snow.draw(self.renderer.scene, pose.xpos[ph.hydro.body_id])
         if self._sonar is not None:
             self._sonar.draw(self.renderer.scene, pose, self.data)
         frame = self.renderer.render()
@@ -125,18 +132,41 @@ def _make_env(task: str, task_kwargs):
     return AUVEnv(domain, name, task_kwargs), domain, name
 
 
+def _film(env, pol, rec: Recorder, seed: int, episodes: int | None) -> list[dict]:
+    """Episodes until ``rec`` is full (``episodes`` None) or ``episodes`` of them; one summary row each."""
+    rows = []
+    while (episodes is None and not rec.full) or (episodes is not None and len(rows) < episodes):
+        s = seed + len(rows)
+        flat, _ = env.reset(seed=s)
+        pol.reset()
+        first = rec.count
+        rec.begin_episode()
+        done = terminated = False
+        while not done and not rec.full:
+            flat, reward, terminated, truncated, _ = env.step(pol(env, flat))
+            rec.add_reward(reward)
+            done = terminated or truncated
+        rows.append(dict(seed=s, frames=rec.count - first, sim_time_s=float(env.physics.data.time - rec.t0),
+                         episode_return=rec.episode_return, terminated=bool(terminated), ended=bool(done)))
+    return rows
+
+
 def render_video(task: str, policy: str = "pid", out="video.mp4", seconds: float | None = None,
                  episodes: int | None = None, seed: int = 0, camera: str = "chase", width: int = 1280,
                  height: int = 720, fps: float = 30.0, overlay: bool = False, quality: float = 7.0,
-                 task_kwargs=None, progress: bool = False) -> dict:
+                 samples: int | None = 0, snow: bool = True, task_kwargs=None, progress: bool = False) -> dict:
     """Film ``policy`` (a run directory or ``pid``, ``zero``, ``random``) on ``task`` into ``out`` (video file,
     ``.gif`` or ``folder/`` of PNGs).
 
     ``seconds``: exactly ``round(seconds * fps)`` frames, starting episodes with seeds ``seed, seed + 1, ...`` as
-    earlier ones end; ``episodes``: that many whole episodes. Neither: 20 s. Returns a summary (frames, duration,
-    per-episode seed / simulated time / return / frames, GL backend, wall time).
+    earlier ones end; ``episodes``: that many whole episodes. Neither: 20 s. ``camera``: see
+    :mod:`auv_mujoco.render.camera`. ``quality``: imageio-ffmpeg's 1-10. ``samples``: MSAA samples per pixel, 0 by
+    default (the model's 4 cost about 2.5x on llvmpipe; None: the model's). ``snow``: marine snow specks
+    (:mod:`auv_mujoco.render.snow`). Returns a summary: frames, duration,
+    per-episode seed / simulated time / return / frames, GL backend, wall time and frames per second.
     Raises :class:`~auv_mujoco.render.backend.GLBackendError` when no GL backend works, ValueError on bad names.
     """
+    from auv_mujoco.render.backend import check
     from auv_mujoco.render.policy import Policy
 
     if seconds is not None and episodes is not None:
@@ -145,19 +175,19 @@ def render_video(task: str, policy: str = "pid", out="video.mp4", seconds: float
         seconds = 20.0
     if not fps > 0 or width <= 0 or height <= 0:
         raise ValueError(f"fps, width and height must be positive, got {fps}, {width}, {height}")
-    if seconds is not None and not seconds > 0:
-        raise ValueError(f"seconds must be > 0, got {seconds}")
-    if episodes is not None and episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if (seconds is not None and not seconds > 0) or (episodes is not None and episodes < 1):
+        raise ValueError(f"seconds must be > 0 and episodes >= 1, got {seconds}, {episodes}")
     max_frames = int(round(seconds * fps)) if seconds is not None else None
+    check()  # before the task: without EGL, importing dm_control with MUJOCO_GL=egl fails as well
     env, domain, name = _make_env(task, task_kwargs)
     writer = renderer = rec = bar = None
     try:
         pol = Policy(policy, env, domain, seed)
         ph = env.physics
         cam = camera_mod.make_camera(ph.model.ptr, camera, ph.hydro.body_id)
-        renderer = OffscreenRenderer(ph.model.ptr, width, height)
         writer = open_writer(out, fps, width, height, quality)
+        renderer = OffscreenRenderer(ph.model.ptr, width, height, samples)
+        backend = renderer.backend
         if progress:
             from tqdm import tqdm
 
@@ -168,37 +198,18 @@ def render_video(task: str, policy: str = "pid", out="video.mp4", seconds: float
             if bar is not None:
                 bar.update(1)
 
-        title = f"{domain}/{name}  {Path(pol.name).name}"
-        rec = Recorder(env, renderer, cam, fps, sink, overlay, title, max_frames)
+        field = MarineSnow.for_camera(camera_mod.ChaseCamera(ph.model.ptr, ph.hydro.body_id).cam.distance, seed)
+        rec = Recorder(env, renderer, cam, fps, sink, overlay, f"{domain}/{name}  {Path(pol.name).name}", max_frames,
+                       field if snow else None)
         rec.attach()
         wall = time.perf_counter()
-        rows, ep = [], 0
-        while (episodes is None and not rec.full) or (episodes is not None and ep < episodes):
-            s = seed + ep
-            flat, _ = env.reset(seed=s)
-            pol.reset()
-            first = rec.count
-            rec.begin_episode()
-            done = terminated = False
-            while not done and not rec.full:
-                flat, reward, terminated, truncated, _ = env.step(pol(env, flat))
-                rec.add_reward(reward)
-                done = terminated or truncated
-            rows.append(dict(seed=s, frames=rec.count - first, sim_time_s=float(ph.data.time - rec.t0),
-                             episode_return=rec.episode_return, terminated=bool(terminated), ended=bool(done)))
-            ep += 1
+        rows = _film(env, pol, rec, seed, episodes)
         wall = time.perf_counter() - wall
     finally:
-        if rec is not None:
-            rec.detach()
-        if bar is not None:
-            bar.close()
-        if writer is not None:
-            writer.close()
-        if renderer is not None:
-            backend = renderer.backend
-            renderer.close()
-        env.close()
+        for closer in (rec and rec.detach, bar and bar.close, writer and writer.close, renderer and renderer.close,
+                       env.close):
+            if closer:
+                closer()
     return dict(out=str(out), task=f"{domain}/{name}", policy=str(policy), frames=rec.count, fps=float(fps),
                 duration_s=rec.count / float(fps), width=width, height=height, camera=camera, backend=backend,
                 episodes=rows, wall_s=wall, render_fps=rec.count / wall if wall > 0 else float("nan"))

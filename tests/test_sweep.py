@@ -1,0 +1,275 @@
+"""``auv-mujoco sweep``: sweep files, the local backend (resume, a killed worker, a failing trial) and Ray Tune on a
+real local cluster, with the same table from both backends."""
+
+import argparse
+import csv
+import io
+import json
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from auv_mujoco import cli
+from auv_mujoco.train import sweep as sweepmod
+
+PAPER_SWEEP = Path(__file__).resolve().parents[1] / "experiments" / "sweeps" / "paper001-architectures.yaml"
+# 2 settings x 2 seeds, a few hundred steps each, 20 s training episodes, one held-out evaluation episode.
+TINY = dict(name="tiny", task="seafloor_following/paper", algo="ddpg", config="paper001-ddpg",
+            set={"task_kwargs.time_limit": 20, "eval_episodes": 1, "learning_starts": 50},
+            grid={"arch": ["8-8", "16-16"]}, seeds=[0, 1], budget={"timesteps": 200},
+            evaluation={"episodes": 1, "seed_start": 100_000}, report={"metrics": ["return", "altitude_error_mse"]})
+TINY_IDS = ["arch=8-8_s0", "arch=8-8_s1", "arch=16-16_s0", "arch=16-16_s1"]
+
+
+def _write(tmp_path, spec, name="sweep.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return path
+
+
+def _main(argv) -> int:
+    """``auv-mujoco sweep ...`` through the real CLI once it registers the command, else through add_parser/run
+    with the CLI's error handling."""
+    parser = cli.build_parser()
+    choices = next(a.choices for a in parser._subparsers._group_actions if isinstance(a, argparse._SubParsersAction))
+    if "sweep" in choices:
+        return cli.main(["sweep"] + argv)
+    p = argparse.ArgumentParser(prog="auv-mujoco")
+    sweepmod.add_parser(p.add_subparsers(dest="command", required=True))
+    args = p.parse_args(["sweep"] + argv)
+    try:
+        return sweepmod.run(args)
+    except ValueError as exc:
+        print(f"auv-mujoco sweep: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _table(sweep_dir) -> list[dict]:
+    with open(Path(sweep_dir) / "results.csv") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("local")
+    path = _write(tmp, TINY)
+    out = io.StringIO()
+    t0 = time.time()
+    report = sweepmod.run_sweep(path, backend="local", out=tmp / "sweep", workers=2, stream=out)
+    return dict(path=path, dir=tmp / "sweep", report=report, log=out.getvalue(), wall_s=time.time() - t0)
+
+
+def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structure(capsys):
+    full = sweepmod.load_sweep(PAPER_SWEEP)
+    quick = sweepmod.load_sweep(PAPER_SWEEP, quick=True)
+    archs = ["64-64", "400-300", "256-256", "100-50-25"]
+    assert [t.trial_id for t in full.trials] == [f"arch={a}_s{s}" for a in archs for s in range(5)]
+    assert [t.trial_id for t in quick.trials] == [t.trial_id for t in full.trials]
+    assert [t.trial_id for t in sweepmod.load_sweep(PAPER_SWEEP).trials] == [t.trial_id for t in full.trials]
+    f, q = full.trials[0].spec, quick.trials[0].spec
+    assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (300_000, dict(episodes=10, seed_start=100_000),
+                                                                         "paper001-ddpg", "ddpg")
+    assert (q["timesteps"], q["evaluation"]["episodes"]) == (300, 1)
+    assert "task_kwargs.time_limit=20" in q["overrides"] and "task_kwargs.time_limit=20" not in f["overrides"]
+    # seed-major schedule: every architecture gets seed 0 first
+    assert [t.trial_id for t in sweepmod.schedule_order(full)][:4] == [f"arch={a}_s0" for a in archs]
+    assert sweepmod.trial_id({"arch": "64-64", "noise.sigma": 0.2}, 3) == "arch=64-64_noise.sigma=0.2_s3"
+    assert _main([str(PAPER_SWEEP), "--quick", "--dry-run"]) == 0
+    assert "20 trials (4 settings x 5 seeds)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(gird={"arch": ["8-8"]}), r"unknown key\(s\) \['gird'\] in sweep file"),
+    (dict(grid={"learning_rat": [1e-3]}), r"unknown configuration key\(s\) \['learning_rat'\]"),
+    (dict(set={"batch_sise": 3}), r"unknown configuration key\(s\) \['batch_sise'\]"),
+    (dict(budget={"timestep": 5}), r"unknown key\(s\) \['timestep'\] in budget"),
+    (dict(grid={"arch": []}), "grid key 'arch' is empty"),
+    (dict(grid={}), "grid is empty"),
+    (dict(task="seafloor_following/nope"), "unknown task 'seafloor_following/nope'; valid tasks: .*"
+                                           "seafloor_following/paper"),
+    (dict(algo="a2c"), "unknown algorithm 'a2c'"),
+    (dict(grid={"arch": ["8-x"]}), "bad architecture '8-x'"),
+    (dict(seeds=[]), "seeds is empty"),
+    (dict(evaluation={"episodes": 1, "seed_start": 1}), "overlap the training seeds"),
+])
+def test_bad_sweep_file_is_an_error_naming_it_and_nothing_is_launched(change, message, tmp_path, capsys):
+    path = _write(tmp_path, TINY | change)
+    out = tmp_path / "sweep"
+    with pytest.raises(ValueError, match=message):
+        sweepmod.run_sweep(path, out=out)
+    assert _main([str(path), "--out", str(out)]) == 2
+    assert "auv-mujoco sweep: error:" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_ray_backend_without_ray_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    with pytest.raises(ValueError, match=r"needs Ray Tune: pip install 'auv_mujoco\[ray\]'"):
+        sweepmod.run_sweep(_write(tmp_path, TINY), backend="ray", out=tmp_path / "sweep")
+    assert not (tmp_path / "sweep").exists()
+
+
+def test_local_sweep_writes_runs_table_and_plots(local_sweep):
+    d, report = local_sweep["dir"], local_sweep["report"]
+    rows = _table(d)
+    assert [r["trial_id"] for r in rows] == TINY_IDS and not report["failed"]
+    assert all(r["status"] == "ok" and r["timesteps"] == "200" and r["return"] != "" for r in rows)
+    assert [r["arch"] for r in rows] == ["8-8", "8-8", "16-16", "16-16"] and [r["seed"] for r in rows] == list("0101")
+    for tid in TINY_IDS:  # each trial is an ordinary run directory, evaluated on the held-out seeds
+        t = d / "trials" / tid
+        for f in ("config.yaml", "meta.json", "command.txt", "checkpoints/latest.zip", "best/best_model.zip",
+                  "evaluations.json", "eval.json", "result.json", "trial.json"):
+            assert (t / f).exists(), (tid, f)
+        assert json.loads((t / "eval.json").read_text())["seed_start"] == 100_000
+    with open(d / "summary.csv") as f:
+        summary = list(csv.DictReader(f))
+    assert [s["setting"] for s in summary] == ["arch=8-8", "arch=16-16"] and {s["seeds_ok"] for s in summary} == {"2"}
+    md = (d / "results.md").read_text()
+    assert "## Per setting (mean ± std over seeds)" in md and all(tid in md for tid in TINY_IDS)
+    for metric in ("return", "altitude_error_mse"):
+        assert (d / "plots" / f"{metric}.png").stat().st_size > 5_000
+    assert "4/4 done, 0 running, 0 failed" in local_sweep["log"] and "best return" in local_sweep["log"]
+    progress = json.loads((d / "progress.json").read_text())
+    assert progress["counts"]["done"] == 4 and progress["best"]["trial"] in TINY_IDS
+
+
+def test_rerun_skips_finished_trials_and_a_changed_sweep_is_refused(local_sweep, tmp_path):
+    d = local_sweep["dir"]
+    stamps = {tid: (d / "trials" / tid / "result.json").stat().st_mtime_ns for tid in TINY_IDS}
+    before = (d / "results.csv").read_text()
+    report = sweepmod.run_sweep(local_sweep["path"], out=d, quiet=True)
+    assert (report["ran"], report["skipped"]) == (0, 4)
+    assert stamps == {tid: (d / "trials" / tid / "result.json").stat().st_mtime_ns for tid in TINY_IDS}
+    assert (d / "results.csv").read_text() == before
+    changed = _write(tmp_path, TINY | dict(budget={"timesteps": 400}))
+    with pytest.raises(ValueError, match="holds trials of a different sweep: arch=8-8_s0 \\(timesteps\\)"):
+        sweepmod.run_sweep(changed, out=d, quiet=True)
+
+
+def test_failing_trial_records_its_error_and_the_others_finish(tmp_path, capsys):
+    spec = {k: v for k, v in TINY.items() if k != "grid"}
+    spec.update(settings=[{"arch": "8-8"}, {"arch": "8-8", "task_kwargs.bogus": 1}], seeds=[0])
+    out = tmp_path / "sweep"
+    assert _main([str(_write(tmp_path, spec)), "--out", str(out), "--workers", "2"]) == 1  # finished, with failures
+    rows = {r["trial_id"]: r for r in _table(out)}
+    assert list(rows) == ["arch=8-8_s0", "arch=8-8_task_kwargs.bogus=1_s0"]
+    ok, bad = rows["arch=8-8_s0"], rows["arch=8-8_task_kwargs.bogus=1_s0"]
+    assert ok["status"] == "ok" and ok["return"] and not ok["error"]
+    assert bad["status"] == "failed" and "bogus" in bad["error"] and not bad["return"]
+    assert "Traceback" in (out / "trials" / "arch=8-8_task_kwargs.bogus=1_s0" / "error.txt").read_text()
+    assert "failed arch=8-8_task_kwargs.bogus=1_s0" in capsys.readouterr().out
+
+
+def test_killed_worker_is_retried_from_its_checkpoint(tmp_path):
+    # 400 steps, a checkpoint every 100; gradient steps from step 250 on, so the kill lands well before the end
+    spec = TINY | dict(grid={"arch": ["8-8"]}, budget={"timesteps": 400},
+                       set=TINY["set"] | {"checkpoint_freq": 100, "eval_freq": 100_000, "learning_starts": 250})
+    out = tmp_path / "sweep"
+    box = {}
+
+    def target():
+        try:
+            box["report"] = sweepmod.run_sweep(_write(tmp_path, spec), out=out, workers=2, quiet=True)
+        except BaseException as exc:  # noqa: BLE001
+            box["error"] = exc
+
+    thread = threading.Thread(target=target)
+    thread.start()
+    victim = out / "trials" / "arch=8-8_s0"
+    killed = None
+    deadline = time.time() + 240
+    while time.time() < deadline and thread.is_alive():  # kill the worker right after its first checkpoint
+        try:
+            steps = json.loads((victim / "checkpoints" / "state.json").read_text())["num_timesteps"]
+            pid = int((victim / "worker.pid").read_text().split()[0])
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.05)
+            continue
+        if 0 < steps < 400:
+            os.kill(pid, signal.SIGKILL)
+            killed = steps
+        break
+    thread.join(timeout=400)
+    assert not thread.is_alive() and "error" not in box, box.get("error")
+    assert killed is not None, "the trial finished before it could be killed"
+    rows = _table(out)
+    assert [r["trial_id"] for r in rows] == ["arch=8-8_s0", "arch=8-8_s1"]
+    assert all(r["status"] == "ok" and r["timesteps"] == "400" for r in rows)
+    result = json.loads((victim / "result.json").read_text())
+    assert result["attempts"] == 2 and result["resumed_from"] >= killed
+    commands = (victim / "command.txt").read_text().splitlines()
+    assert len(commands) == 2 and "--resume" in commands[1]
+    assert "died (killed by SIGKILL)" in (victim / "trial.log").read_text()
+
+
+# --------------------------------------------------------------------------------------------------------- Ray
+# Ray replaces 127.0.0.1 / localhost by the machine's routable address (services.resolve_ip_for_localhost); any
+# other address of the loopback range stays as it is, so the whole cluster lives on loopback.
+LOOPBACK = "127.0.0.2"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind((LOOPBACK, 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def ray_cluster(monkeypatch):
+    """A real two-node Ray cluster on loopback (head + one worker node, one CPU each), stopped afterwards."""
+    ray = pytest.importorskip("ray")
+    pytest.importorskip("ray.tune")
+    exe = Path(sys.executable).with_name("ray")
+    exe = str(exe) if exe.exists() else shutil.which("ray")
+    if exe is None:
+        pytest.skip("the ray command is not installed")
+    port = _free_port()
+    token = secrets.token_hex(32)  # Ray's token authentication, on every node and the driver
+    monkeypatch.setenv("RAY_AUTH_TOKEN", token)
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    env = dict(os.environ, RAY_AUTH_TOKEN=token, RAY_USAGE_STATS_ENABLED="0")
+    node = ["--node-ip-address", LOOPBACK, "--num-cpus", "1", "--disable-usage-stats",
+            "--object-store-memory", str(100 * 2**20)]
+    try:
+        subprocess.run([exe, "start", "--head", "--port", str(port), "--include-dashboard=false"] + node, env=env,
+                       check=True, timeout=120, capture_output=True)
+        subprocess.run([exe, "start", f"--address={LOOPBACK}:{port}"] + node, env=env, check=True, timeout=120,
+                       capture_output=True)
+        ray.init(address=f"{LOOPBACK}:{port}", log_to_driver=False, logging_level="warning")
+        deadline = time.time() + 60
+        while sum(n["Alive"] for n in ray.nodes()) < 2 and time.time() < deadline:
+            time.sleep(0.5)
+        assert sum(n["Alive"] for n in ray.nodes()) == 2
+        ray.shutdown()
+        yield f"{LOOPBACK}:{port}"
+    finally:
+        if ray.is_initialized():
+            ray.shutdown()
+        subprocess.run([exe, "stop", "--force"], env=env, timeout=120, capture_output=True)
+
+
+@pytest.mark.ray
+def test_ray_backend_on_a_local_cluster_gives_the_same_table(ray_cluster, local_sweep, tmp_path):
+    out = tmp_path / "sweep"
+    log = io.StringIO()
+    report = sweepmod.run_sweep(local_sweep["path"], backend="ray", address=ray_cluster, out=out, stream=log)
+    assert not report["failed"], report["failed"]
+    rows, local_rows = _table(out), _table(local_sweep["dir"])
+    assert [r["trial_id"] for r in rows] == TINY_IDS and list(rows[0]) == list(local_rows[0])
+    assert all(r["status"] == "ok" for r in rows)
+    # the same seeds give the same numbers: the whole table is identical to the local backend's
+    assert (out / "results.csv").read_text() == (local_sweep["dir"] / "results.csv").read_text()
+    assert (out / "results.md").read_text() == (local_sweep["dir"] / "results.md").read_text()
+    assert all((out / "trials" / tid / "checkpoints" / "latest.zip").exists() for tid in TINY_IDS)
+    assert "4/4 done" in log.getvalue()
+    assert json.loads((out / "progress.json").read_text())["backend"] == "ray"
