@@ -13,6 +13,7 @@ import math
 import mujoco
 import numpy as np
 from dm_control import mujoco as dm_mujoco
+from dm_control.mujoco import wrapper
 from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
@@ -59,6 +60,19 @@ class AUVPhysics(dm_mujoco.Physics):
     def after_reset(self):
         self.diverged = False
         super().after_reset()
+
+    def render(self, *args, **kwargs):
+        """dm_control's render with the videos' look: depth fog on, MuJoCo's own rangefinder rays off."""
+        if not (kwargs.get("depth") or kwargs.get("segmentation")):
+            from auv_mujoco.render.backend import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF
+
+            kwargs["render_flag_overrides"] = {**PHYSICS_RENDER_FLAGS, **(kwargs.get("render_flag_overrides") or {})}
+            if kwargs.get("scene_option") is None:
+                option = wrapper.MjvOption()
+                for flag in VIS_FLAGS_OFF:
+                    option.flags[flag] = 0
+                kwargs["scene_option"] = option
+        return super().render(*args, **kwargs)
 
     def free(self):
         """Detach the hydrodynamics (the process-global callback forgets this physics)."""
