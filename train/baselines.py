@@ -49,22 +49,27 @@ class ObstacleCoursePID:
     k_r r``; depth: PD on the target elevation error, ``elevator = k_v e_v + k_q q`` (FLU q > 0 pitches the bow
     down, so +q damps a bow-up command). No integral: the errors are re-aimed at the target every step (pure
     pursuit), so the steady 0.02 rad elevation offset of the trimmed hull only bends the path slightly.
-    Avoidance: when anything is within ``(1 - trigger) * 40 m`` = 24 m in the central 6 x 6 pooled sonar cells
-    (+-50 deg), full rudder ``rudder_max`` toward the emptier half of the image (column 0 is port).
+    Avoidance: when an echo of the pooled sonar image lies in the corridor ahead (closer than ``lookahead`` =
+    24 m along the bow axis and ``corridor`` = 8 m across it, taking the cell's beam nearest the bow), full rudder
+    ``rudder_max`` toward the emptier half of the image (column 0 is port).
 
     Gains k_h = 0.5, k_r = 0.5 s, k_v = 0.3, k_q = 0.5 s, rudder clipped to +-0.3 rad, elevator to +-0.1 rad:
-    the hand-set pilot of ``tests/test_task_obstacle_course.py``. Thrust ``thrust`` = 32 N, the action maximum
-    (2.0 m/s through the water, the paper's v_max), chosen over 18 N (1.5 m/s cruise) and 25 N on seeds 100-109
-    of each variant: reached / mean time of those 10/10 / 302 s, 9/10 / 313 s (dense), 7/10 / 256 s
-    (current) at 18 N, where every miss ran out of the 400 s against the current or around spheres; 10/10,
-    10/10, 9/10 at 25 N; 10/10 / 224 s, 10/10 / 243 s, 10/10 / 233 s at 32 N, no collision, closest approach
-    3.9 m. The speed penalty this costs (-0.02 per step) is small against the distance term (+1 per step).
+    the hand-set pilot of ``tests/test_task_obstacle_course.py``. Changes, measured on seeds 100-119 (reached /
+    mean time of those): thrust ``thrust`` = 32 N, the action maximum (2.0 m/s through the water, the paper's
+    v_max), instead of 18 N (1.5 m/s cruise): on seeds 100-109 18 N reached 10/10 / 302 s (paper), 9/10 / 313 s
+    (dense), 7/10 / 256 s (current), every miss running out of the 400 s against the current or around spheres,
+    25 N 10/10, 10/10, 9/10, 32 N 10/10 / 224 s, 10/10 / 243 s, 10/10 / 233 s; the speed penalty this costs
+    (-0.02 per step) is small against the distance term (+1 per step). The corridor replaces the pilot's
+    "anything within 24 m in the central 6 x 6 cells (+-50 deg)", which pushed the vehicle away from spheres
+    beside a target it had just missed (seed 100003 of ``current`` circled there until the time limit): with
+    it, 20/20 on each variant, 215 s (paper), 220 s (dense), 224 s (current), no collision, closest approach
+    5.4, 6.0, 1.6 m (a 5 m corridor: the same rates, 3-6 s faster, closest 3.4, 3.9, 2.0 m).
     """
 
     def __init__(self, control_dt, thrust=32.0, k_h=0.5, k_r=0.5, k_v=0.3, k_q=0.5, rudder_max=0.3,
-                 elevator_max=0.1, trigger=0.4, corridor=None, lookahead=24.0, sonar=None):
+                 elevator_max=0.1, corridor=8.0, lookahead=24.0, sonar=None):
         self.dt, self.thrust, self.k_h, self.k_r, self.k_v, self.k_q = control_dt, thrust, k_h, k_r, k_v, k_q
-        self.rudder_max, self.elevator_max, self.trigger = rudder_max, elevator_max, trigger
+        self.rudder_max, self.elevator_max = rudder_max, elevator_max
         self.corridor, self.lookahead = corridor, lookahead
         sonar = sonar or Multibeam()
         self.max_range = sonar.max_range
@@ -78,9 +83,8 @@ class ObstacleCoursePID:
         pass
 
     def blocked(self, img):
-        """Whether the sonar sees something in the way."""
-        if self.corridor is None:
-            return img[1:-1, 1:-1].max() > self.trigger
+        """Whether an echo lies in the corridor ahead: closer than ``lookahead`` along the bow axis and than
+        ``corridor`` across it."""
         r = self.max_range * (1.0 - img)
         return bool(np.any((r * self.cos_off < self.lookahead) & (r * self.sin_off < self.corridor)))
 
