@@ -19,8 +19,7 @@ from dm_control.suite import base
 from dm_env import specs
 
 from auv_mujoco import hydro
-
-_SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+from auv_mujoco.sensors.schedule import disable_sensors, enable_sensors
 
 
 class AUVPhysics(dm_mujoco.Physics):
@@ -45,14 +44,14 @@ class AUVPhysics(dm_mujoco.Physics):
     def step(self, nstep: int = 1) -> None:
         m, d = self.model.ptr, self.data.ptr
         self.hydro.check_controls()
-        m.opt.disableflags |= _SENSOR_OFF
+        disable_sensors(m)
         try:
             with self.check_invalid_state():
                 mujoco.mj_step(m, d, nstep)
         except control.PhysicsError:
             self.diverged = True
         finally:
-            m.opt.disableflags &= ~_SENSOR_OFF
+            enable_sensors(m)
         mujoco.mj_forward(m, d)
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             self.diverged = True
