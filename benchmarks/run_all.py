@@ -69,12 +69,12 @@ def training_throughput(algo: str, steps: int, repeats: int) -> dict:
     return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
 
 
-def render_fps(width: int, height: int, frames: int, repeats: int):
-    try:
-        import bench_render
-    except ImportError:
-        return None
-    return bench_render.bench(width, height, frames, repeats)
+def render_fps(width: int, height: int, frames: int, repeats: int) -> dict:
+    """Frames per second of scene update + render (no encoding), default settings (no MSAA)."""
+    import bench_render
+
+    rates = [bench_render.render_only(width, height, 0, frames)[0] for _ in range(repeats)]
+    return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
 
 
 def main(argv=None) -> int:
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     oc = next(r for r in res["envs"] if (r["domain"], r["task"]) == ("obstacle_course", "paper"))
     sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
     res["sonar"] = sonar
-    res["render"] = render_fps(640, 480, 20 if q else 60, 3)
+    res["render"] = {f"{w}x{h}": render_fps(w, h, 20 if q else 60, 3) for w, h in ((640, 480), (1280, 720))}
     res["training"] = {a: training_throughput(a, 500 if q else 2000, 3) for a in ("ppo", "ddpg")}
     Path(args.json).write_text(json.dumps(res, indent=1, default=float))
     print_table(res)
@@ -122,9 +122,8 @@ def print_table(res: dict) -> None:
     print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
     share = 100 * s["share_of_obstacle_course_step"]
     print(f"sonar reading share of an obstacle-course step             {share:9.1f}%")
-    if res["render"]:
-        r = res["render"]
-        print(f"render 640x480 (frames/s)                                  {r['median']:10.1f} "
+    for size, r in res["render"].items():
+        print(f"render {size:9s} (frames/s, update + render)               {r['median']:10.1f} "
               f"[{r['min']:8.1f}, {r['max']:8.1f}]")
     for a, v in res["training"].items():
         print(f"training {a:5s} seafloor_following/fast env steps/s           {v['median']:10.0f} "
