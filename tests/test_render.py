@@ -223,8 +223,9 @@ def test_same_look_as_dm_control_physics_render():
     ours = r.render().astype(int)
     r.close()
     theirs = ph.render(H, W, camera_id="side", render_flag_overrides=backend.PHYSICS_RENDER_FLAGS).astype(int)
-    no_fog = ph.render(H, W, camera_id="side").astype(int)
-    assert np.abs(ours - theirs).mean() < 1.0
+    default = ph.render(H, W, camera_id="side").astype(int)  # AUVPhysics.render defaults to the same look
+    no_fog = ph.render(H, W, camera_id="side", render_flag_overrides={"fog": False}).astype(int)
+    assert np.abs(ours - theirs).mean() < 1.0 and np.abs(ours - default).mean() < 1.0
     assert np.abs(ours - no_fog).mean() > 3.0  # the fog is what the flag adds
     env.close()
 

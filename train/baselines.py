@@ -48,22 +48,24 @@ class ObstacleCoursePID:
     Action ``[thrust N, rudder rad, elevator rad]``. Heading: PD on the target azimuth error, ``rudder = k_h e_h -
     k_r r``; depth: PD on the target elevation error, ``elevator = k_v e_v + k_q q`` (FLU q > 0 pitches the bow
     down, so +q damps a bow-up command). No integral: the errors are re-aimed at the target every step (pure
-    pursuit), so the steady 0.02 rad elevation offset of the trimmed hull only bends the path slightly.
+    pursuit), so a steady offset (0.02 rad in elevation at cruise) only bends the path slightly.
     Avoidance: when an echo of the pooled sonar image lies in the corridor ahead (closer than ``lookahead`` =
     24 m along the bow axis and ``corridor`` = 8 m across it, taking the cell's beam nearest the bow), full rudder
     ``rudder_max`` toward the emptier half of the image (column 0 is port).
 
     Gains k_h = 0.5, k_r = 0.5 s, k_v = 0.3, k_q = 0.5 s, rudder clipped to +-0.3 rad, elevator to +-0.1 rad:
-    the hand-set pilot of ``tests/test_task_obstacle_course.py``. Changes, measured on seeds 100-119 (reached /
-    mean time of those): thrust ``thrust`` = 32 N, the action maximum (2.0 m/s through the water, the paper's
-    v_max), instead of 18 N (1.5 m/s cruise): on seeds 100-109 18 N reached 10/10 / 302 s (paper), 9/10 / 313 s
-    (dense), 7/10 / 256 s (current), every miss running out of the 400 s against the current or around spheres,
-    25 N 10/10, 10/10, 9/10, 32 N 10/10 / 224 s, 10/10 / 243 s, 10/10 / 233 s; the speed penalty this costs
-    (-0.02 per step) is small against the distance term (+1 per step). The corridor replaces the pilot's
+    the hand-set pilot of ``tests/test_task_obstacle_course.py``, with two changes (reached / mean time of
+    those, per variant paper / dense / current). Thrust ``thrust`` = 32 N, the action maximum (2.0 m/s through
+    the water, the paper's v_max), instead of 18 N (1.5 m/s cruise): on seeds 100-109, 18 N reached 10/10 /
+    302 s, 9/10 / 313 s, 7/10 / 256 s, every miss running out of the 400 s against the current or around
+    spheres; 25 N 10/10, 10/10, 9/10; 32 N 10/10 / 224 s, 10/10 / 243 s, 10/10 / 233 s. The speed penalty this
+    costs (-0.02 per step) is small against the distance term (+1 per step). The corridor replaces the pilot's
     "anything within 24 m in the central 6 x 6 cells (+-50 deg)", which pushed the vehicle away from spheres
-    beside a target it had just missed (seed 100003 of ``current`` circled there until the time limit): with
-    it, 20/20 on each variant, 215 s (paper), 220 s (dense), 224 s (current), no collision, closest approach
-    5.4, 6.0, 1.6 m (a 5 m corridor: the same rates, 3-6 s faster, closest 3.4, 3.9, 2.0 m).
+    beside a target it had just missed (held-out seed 100003 of ``current`` circled there until the time
+    limit): on seeds 100-119, 20/20, 20/20, 20/20 / 215 s, 220 s, 224 s, no collision, closest approach 5.4,
+    6.0, 1.6 m (a 5 m corridor: the same rates, 3-6 s faster, closest 3.4, 3.9, 2.0 m). Held out (seeds
+    100000-100009 and 200000-200009): 20/20 on each variant, 211 s, 229 s, 214 s, closest approach 6.4, 5.7,
+    5.1 m.
     """
 
     def __init__(self, control_dt, thrust=32.0, k_h=0.5, k_r=0.5, k_v=0.3, k_q=0.5, rudder_max=0.3,
@@ -136,12 +138,15 @@ class ECA9PID:
 
     Gains: the PD of ``tests/test_task_eca_a9_control.py`` (k_roll 0.4, d_roll 0.05 s, k_pitch 0.3, d_pitch
     0.3 s, k_yaw 0.3, d_yaw 0.3 s, k_u 400 rad/m, k_along 0.3 1/s) plus integrals i_roll 0.1, i_pitch 0.3,
-    i_yaw 0.1 (1/s) from a grid over {0, 0.05, 0.1, 0.2, 0.3, 0.5} on seeds 100-119. On posture (seeds 100-109)
-    the PD leaves roll / pitch offsets up to 0.047 rad; the PID ends below 1e-4 rad on every axis and settles
-    within 0.05 rad in 7.0 s mean, 8.6 s max (PD 7.7 s, 9.8 s). On trajectory (seeds 100-119) the yaw integral
-    removes the carrot's steady cross-track offset on curves: mean path error 0.56 m -> 0.15 m (circle 0.62 ->
-    0.09 m, helix 0.83 -> 0.18 m), the max, 2.96 m, being the initial offset. Position: 20/20 reached, 23.7 s
-    mean, with and without the integrals.
+    i_yaw 0.1 (1/s): i_roll x i_pitch over {0, 0.05, 0.1, 0.2}^2 (and i_pitch 0.3, 0.5) on posture seeds
+    100-109, then i_yaw over {0, 0.05, 0.1, 0.2} on trajectory seeds 100-119. Posture (60 s): the PD leaves
+    roll / pitch offsets up to 0.047 rad; the PID ends below 1e-4 rad on every axis and settles within 0.05 rad
+    in 7.0 s mean, 8.6 s max (PD 7.7 s, 9.8 s); i_yaw 0.2 settles slower (10.3 s mean). Trajectory (120 s): the
+    yaw integral removes the carrot's steady cross-track offset on curves, mean path error 0.56 -> 0.15 m
+    (circle 0.62 -> 0.09 m, helix 0.83 -> 0.18 m, lemniscate 0.66 -> 0.25 m); the max, 2.96 m, is the initial
+    offset. Position: 20/20 reached, 23.7 s mean (PD 23.8 s). Held out (seeds 100000-100009): posture final
+    error below 2e-7 rad, settled in 7.0 s mean, 9.7 s max; position 10/10 in 24.6 s mean; trajectory no
+    failure, mean path error 0.14 m, max 2.76 m.
     """
 
     def __init__(self, control_dt, k_roll=0.4, i_roll=0.1, d_roll=0.05, k_pitch=0.3, i_pitch=0.3, d_pitch=0.3,

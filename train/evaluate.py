@@ -109,7 +109,9 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
         pol = TrainedPolicy(run_dir, env)
     else:
         pol = baselines.make(policy, domain, base._lo, base._hi, base.control_dt, seed=seed_start)
-    controls = list(base.env.task.ACTUATED)
+    n_actions = base.action_space.shape[0]
+    names = (base.env.action_spec().name or "").split("\t")  # the task's action names, in action order
+    controls = names if len(names) == n_actions else [f"a{i}" for i in range(n_actions)]
     episodes_out, records = [], []
     for k in range(episodes):
         hist = run_episode(env, pol, seed_start + k)
