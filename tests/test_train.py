@@ -137,6 +137,46 @@ def test_ctrl_c_leaves_a_usable_checkpoint(tmp_path):
     assert evaluate.evaluate(str(out), episodes=1)["episodes"] == 1
 
 
+def test_task_criterion_scores_crashes_as_failures():
+    t = np.arange(1.0, 601.0)
+    ok = {"altitude_error": np.full(600, 0.05), "pitch_error": np.zeros(600), "crash": np.zeros(600)}
+    assert metrics.task_criterion(t, ok) == {"paper001_criterion_fraction": 1.0, "success": True}
+    crashed = dict(ok, crash=np.r_[np.zeros(599), 1.0])
+    assert metrics.task_criterion(t, crashed) == {"paper001_criterion_fraction": 0.0, "success": False}
+    late = dict(ok, altitude_error=np.r_[np.zeros(540), np.full(60, 0.5)])  # 60 of the last 300 s off
+    assert metrics.task_criterion(t, late)["paper001_criterion_fraction"] == pytest.approx(0.8, abs=0.005)
+    assert metrics.task_criterion(t, {"clearance": np.ones(600)}) == {}
+
+
+def test_normalize_setting_is_validated():
+    assert config.normalize_options(True) == dict(norm_obs=True, norm_reward=True)
+    assert config.normalize_options({"norm_reward": False}) == dict(norm_obs=True, norm_reward=False)
+    with pytest.raises(ValueError, match="bad normalize setting"):
+        config.resolve("ddpg", "seafloor_following/fast", overrides=["normalize={norm_rew: false}"])
+
+
+def test_stop_on_success_ends_training_at_the_first_successful_evaluation(tmp_path, monkeypatch):
+    from auv_mujoco.train import runner
+
+    calls = []
+
+    def criterion(t, signals):  # the real criterion is tested above; here: "met" from the second evaluation
+        calls.append(len(t))
+        return {"paper001_criterion_fraction": 1.0, "success": len(calls) > 1}
+
+    monkeypatch.setattr(runner.metrics, "task_criterion", criterion)
+    out = tmp_path / "run"
+    args = ["train", "seafloor_following/fast", "--timesteps", "2000", "--out", str(out),
+            "--set", "eval_freq=100", "--set", "stop_on_success=true",
+            "--set", "normalize={norm_obs: true, norm_reward: false}"] + SHORT
+    assert cli.main(args) == 0
+    history = json.loads((out / "evaluations.json").read_text())
+    assert [e["success_rate"] for e in history] == [0.0, 1.0] and history[-1]["timesteps"] == 200
+    assert json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"] == 200
+    assert (out / "best" / "vecnormalize.pkl").exists()
+    assert evaluate.evaluate(str(out), episodes=1)["episodes"] == 1
+
+
 def test_corrupt_checkpoint_is_a_clear_error_and_nothing_is_overwritten(tmp_path):
     out = tmp_path / "run"
     assert cli.main(["train", "seafloor_following/fast", "--timesteps", "100", "--out", str(out)] + SHORT) == 0

@@ -24,11 +24,23 @@ _SB3_KEYS = {
 _SB3_KEYS["td3"] = _SB3_KEYS["ddpg"] | {"policy_delay", "target_policy_noise", "target_noise_clip"}
 # Keys our runner interprets.
 _RUN_KEYS = {"n_timesteps", "net_arch", "activation", "normalize", "eval_freq", "eval_episodes",
-             "checkpoint_freq", "task_kwargs", "weight_decay"}
+             "checkpoint_freq", "task_kwargs", "weight_decay", "stop_on_success"}
 _OFF_POLICY_KEYS = {"critic_learning_rate", "noise"}
 NOISE_KEYS = {"type", "sigma", "theta", "decay", "sigma_min"}
 NOISE_TYPES = ("normal", "ou", "decaying_ou")
 ACTIVATIONS = ("relu", "tanh", "elu")
+
+
+NORMALIZE_KEYS = ("norm_obs", "norm_reward")
+
+
+def normalize_options(value) -> dict:
+    """``normalize: true`` (observations and rewards) or ``{norm_obs: .., norm_reward: ..}`` -> VecNormalize's."""
+    if isinstance(value, bool):
+        return dict(norm_obs=value, norm_reward=value)
+    if not isinstance(value, dict) or set(value) - set(NORMALIZE_KEYS):
+        raise ValueError(f"bad normalize setting {value!r}: true, false or a mapping of {', '.join(NORMALIZE_KEYS)}")
+    return dict(norm_obs=bool(value.get("norm_obs", True)), norm_reward=bool(value.get("norm_reward", True)))
 
 
 def valid_keys(algo: str) -> set[str]:
@@ -117,3 +129,5 @@ def validate(algo: str, cfg: dict) -> None:
     if cfg.get("activation", "relu") not in ACTIVATIONS:
         raise ValueError(f"unknown activation {cfg['activation']!r}; valid: {', '.join(ACTIVATIONS)}")
     parse_arch(cfg.get("net_arch", "64-64"))
+    if "normalize" in cfg:
+        normalize_options(cfg["normalize"])

@@ -45,7 +45,8 @@ class TrainedPolicy:
             import pickle
 
             with open(vn, "rb") as f:
-                self.obs_rms = pickle.load(f).obs_rms
+                vec_normalize = pickle.load(f)
+            self.obs_rms = vec_normalize.obs_rms if vec_normalize.norm_obs else None
         self.env = env
 
     def reset(self):
@@ -116,10 +117,7 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
     for k in range(episodes):
         hist = run_episode(env, pol, seed_start + k)
         m = metrics.episode_metrics(hist, controls, degrees=DEGREES)
-        if "altitude_error" in hist["signals"]:
-            m["paper001_criterion_fraction"] = metrics.seafloor_criterion(
-                hist["t"], hist["signals"]["altitude_error"], hist["signals"]["pitch_error"])
-            m["success"] = m["paper001_criterion_fraction"] >= 0.9
+        m.update(metrics.task_criterion(hist["t"], hist["signals"]))
         m["diverged"] = hist["diverged"]
         m["seed"] = seed_start + k
         episodes_out.append(m)

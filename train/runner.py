@@ -2,7 +2,8 @@
 
 A run directory holds ``config.yaml`` (resolved), ``command.txt``, ``meta.json`` (package version, git commit,
 task, seed), ``checkpoints/`` (``latest.zip`` + replay buffer + VecNormalize + noise state, and periodic
-``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation return), ``evaluations.json``, ``monitor/``
+``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation: the task's success criterion where it has one,
+else return), ``evaluations.json``, ``monitor/``
 (episode CSV per worker) and ``logs/`` (``progress.csv`` and TensorBoard events). Every file is written to a
 temporary name and renamed, so an interrupted write never leaves a corrupt file; Ctrl-C or an exception saves
 ``latest`` before leaving.
@@ -30,6 +31,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 
 import auv_mujoco
 from auv_mujoco.train import config as cfgmod
+from auv_mujoco.train import metrics
 from auv_mujoco.train.noise import DecayingOUNoise
 from auv_mujoco.train.tasks import gym_id, make_env
 
@@ -116,8 +118,11 @@ class RunCallback(BaseCallback):
     def __init__(self, run_dir: Path, cfg: dict, eval_env, noise=None, wall_limit_s=None):
         super().__init__()
         self.run_dir, self.cfg, self.eval_env, self.noise = run_dir, cfg, eval_env, noise
-        self.best = -np.inf
+        self.best = None
         self.history = []
+        self.t0 = time.time()
+        self.eval_dt = None if eval_env is None else float(eval_env.get_attr("control_dt")[0])
+        self.succeeded = False  # stop_on_success: every evaluation episode met the task's criterion
         self.deadline = None if wall_limit_s is None else time.time() + wall_limit_s
         self.stop_requested = False
 
@@ -136,24 +141,59 @@ class RunCallback(BaseCallback):
             save_checkpoint(self.model, self.run_dir, self.noise, periodic=True)
         if self.eval_env is not None and n % int(self.cfg.get("eval_freq", 5000)) < self.training_env.num_envs:
             self.evaluate()
-        return True
+        return not self.succeeded
 
     def evaluate(self):
-        from stable_baselines3.common.evaluation import evaluate_policy
+        """Deterministic episodes on the held-out evaluation environment; the best model is kept.
 
+        Where the task defines the paper's success criterion (seafloor following), models are ranked by success
+        rate, then mean criterion fraction, then return; otherwise by return. ``stop_on_success`` ends training
+        once every evaluation episode succeeds.
+        """
         if isinstance(self.model.get_env(), VecNormalize):
             self.eval_env.obs_rms = self.model.get_env().obs_rms
-        mean, std = evaluate_policy(self.model, self.eval_env, n_eval_episodes=int(self.cfg.get("eval_episodes", 3)),
-                                    deterministic=True)
-        self.history.append(dict(timesteps=self.num_timesteps, mean_return=float(mean), std_return=float(std),
-                                 wall_s=time.time()))
-        self.logger.record("eval/mean_return", mean)
+        rows = [self._episode() for _ in range(int(self.cfg.get("eval_episodes", 3)))]
+        returns = np.array([r["return"] for r in rows])
+        entry = dict(timesteps=self.num_timesteps, mean_return=float(returns.mean()), std_return=float(returns.std()),
+                     wall_s=time.time(), elapsed_s=time.time() - self.t0)
+        if "success" in rows[0]:
+            entry["success_rate"] = float(np.mean([r["success"] for r in rows]))
+            entry["criterion_fraction"] = float(np.mean([r["paper001_criterion_fraction"] for r in rows]))
+            self.logger.record("eval/success_rate", entry["success_rate"])
+            self.logger.record("eval/criterion_fraction", entry["criterion_fraction"])
+        self.history.append(entry)
+        self.logger.record("eval/mean_return", entry["mean_return"])
         _atomic_write_text(self.run_dir / "evaluations.json", json.dumps(self.history, indent=1))
-        if mean > self.best:
-            self.best = mean
+        score = _score(entry)
+        if self.best is None or score > self.best:
+            self.best = score
             _atomic_save(self.model.save, self.run_dir / "best" / "best_model.zip")
             if isinstance(self.model.get_env(), VecNormalize):
                 _atomic_save(self.model.get_env().save, self.run_dir / "best" / "vecnormalize.pkl")
+        if self.cfg.get("stop_on_success") and entry.get("success_rate") == 1.0:
+            self.succeeded = True
+
+    def _episode(self) -> dict:
+        """One deterministic evaluation episode: its return and, where defined, the task's criterion."""
+        env, dt = self.eval_env, self.eval_dt
+        obs, done, total, t, signals = env.reset(), False, 0.0, [], {}
+        while not done:
+            action, _ = self.model.predict(obs, deterministic=True)
+            obs, reward, dones, infos = env.step(action)
+            done, total = bool(dones[0]), total + float(reward[0])
+            t.append(len(t) * dt + dt)
+            for key, value in infos[0].items():
+                if isinstance(value, (float, int, np.floating)) and not isinstance(value, bool) \
+                        and not key.startswith("reward/"):
+                    signals.setdefault(key, []).append(float(value))
+        return dict(metrics.task_criterion(t, signals), **{"return": total})
+
+
+def _score(entry: dict) -> tuple:
+    """Ranking of an evaluation: success rate, criterion fraction, return where the task has a criterion."""
+    if "success_rate" in entry:
+        return entry["success_rate"], entry["criterion_fraction"], entry["mean_return"]
+    return (entry["mean_return"],)
 
 
 def save_checkpoint(model, run_dir: Path, noise=None, periodic=False) -> None:
@@ -202,8 +242,9 @@ def train(task: str, algo: str = "ddpg", config: str | None = None, arch: str | 
     env = build_vec_env(task, n_envs, seed, cfg, run_dir / "monitor")
     eval_env = build_vec_env(task, 1, 10_000 + seed, cfg)  # held-out seeds
     if cfg.get("normalize"):
-        env = VecNormalize(env, gamma=float(cfg.get("gamma", 0.99)))
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+        opts = cfgmod.normalize_options(cfg["normalize"])
+        env = VecNormalize(env, gamma=float(cfg.get("gamma", 0.99)), **opts)
+        eval_env = VecNormalize(eval_env, training=False, norm_obs=opts["norm_obs"], norm_reward=False)
     control_dt = float(env.get_attr("control_dt")[0])
     noise = _noise(cfg, env.action_space.shape[0], control_dt, seed) if algo != "ppo" else None
 
@@ -234,6 +275,9 @@ def train(task: str, algo: str = "ddpg", config: str | None = None, arch: str | 
     model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
     wall_limit = None if max_minutes is None else 60.0 * max_minutes
     callback = RunCallback(run_dir, cfg, eval_env, noise, wall_limit_s=wall_limit)
+    if resume is not None and (run_dir / "evaluations.json").exists():  # the best so far stays the bar to beat
+        callback.history = json.loads((run_dir / "evaluations.json").read_text())
+        callback.best = max((_score(e) for e in callback.history), default=None)
     remaining = max(0, total - model.num_timesteps)
     previous = {s: signal.signal(s, callback.request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
