@@ -172,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--plots", metavar="DIR")
     p.set_defaults(func=_cmd_evaluate)
+    from auv_mujoco.experiments import cli as experiments_cli
     from auv_mujoco.render import cli as render_cli
     from auv_mujoco.sensors import cli as sensors_cli
     from auv_mujoco.train import sweep
@@ -179,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     sensors_cli.add_parser(sub)
     render_cli.add_parser(sub)
     sweep.add_parser(sub)
+    experiments_cli.add_parser(sub)
     p = sub.add_parser("meshes", help="regenerate the hull and fin STL files (trimesh)")
     p.add_argument("--check", action="store_true", help="only report, write nothing")
     p.set_defaults(func=_cmd_meshes)

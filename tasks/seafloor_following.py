@@ -12,10 +12,13 @@ Reward (paper): ``-(c1 dz^2 + c2 dtheta^2 + c3 q^2 + c4 (N_t - N_{t-1})^2) + A +
 0.01``, ``P = 1`` when ``dtheta^2 <= 0.00524``, ``B = -10000`` and the episode ends on hitting the seafloor or
 breaking the surface (the hull, radius 0.644 m, touches either). The paper leaves ``c1..c4`` open ("derived
 empirically") and names the third term ``p``; in its 3-DOF longitudinal simulation the only rate is pitch, so we
-read it as ``q``. Defaults ``c = (0.1, 10, 10, 10)`` weigh 1 m of altitude error like 0.1 rad of pitch error, a 0.3
-rad/s pitch rate or a 0.3 rad plane jump; all are keyword arguments. Per-step reward lies in ``[-10000 - R_pen,
-2]`` with ``R_pen = c1 32^2 + c2 pi^2 + c3 q_max^2 + c4 (2 delta_max)^2`` (|dz| <= 32 m before a termination, |q|
-<= 1 rad/s).
+read it as ``q``. Defaults ``c = (1, 10, 10, 10)`` weigh 1 m of altitude error like 0.32 rad of pitch error, a 0.32
+rad/s pitch rate or a 0.32 rad plane jump; all are keyword arguments. Measured with DDPG (``paper001-ddpg``, 10-20
+minute runs): with ``c1 = 0.1`` the agent learns to hold the surface's pitch and keeps a 1.2 m altitude offset (the
+pitch bonus pays more than the altitude term costs); with ``c1 = 5`` or ``10`` the episode returns stay near -1e5
+to -1e6 under the paper's exploration noise; ``c1 = 1`` is the one that learned to track both. Per-step reward lies
+in ``[-10000 - R_pen, 2]`` with ``R_pen = c1 32^2 + c2 pi^2 + c3 q_max^2 + c4 (2 delta_max)^2`` (|dz| <= 32 m before
+a termination, |q| <= 1 rad/s).
 """
 
 from __future__ import annotations
@@ -80,7 +83,7 @@ class SeafloorFollowing(base.AUVTask):
                   **{k: (-1.0, 1.0) for k in ("sin_dtheta", "cos_dtheta", "sin_theta_ref", "cos_theta_ref",
                                               "sin_theta", "cos_theta")}}
 
-    def __init__(self, c=(0.1, 10.0, 10.0, 10.0), depth_offset=2.0, pitch_offset=0.0872665,
+    def __init__(self, c=(1.0, 10.0, 10.0, 10.0), depth_offset=2.0, pitch_offset=0.0872665,
                  terrain=False, random=None):
         super().__init__(random=random)
         self.c = tuple(float(v) for v in c)

@@ -73,19 +73,19 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     full = sweepmod.load_sweep(PAPER_SWEEP)
     quick = sweepmod.load_sweep(PAPER_SWEEP, quick=True)
     archs = ["64-64", "400-300", "256-256", "100-50-25"]
-    assert [t.trial_id for t in full.trials] == [f"arch={a}_s{s}" for a in archs for s in range(5)]
-    assert [t.trial_id for t in quick.trials] == [t.trial_id for t in full.trials]
+    assert [t.trial_id for t in full.trials] == [f"arch={a}_s{s}" for a in archs for s in range(3)]
+    assert [t.trial_id for t in quick.trials] == [f"arch={a}_s0" for a in archs]
     assert [t.trial_id for t in sweepmod.load_sweep(PAPER_SWEEP).trials] == [t.trial_id for t in full.trials]
     f, q = full.trials[0].spec, quick.trials[0].spec
-    assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (300_000, dict(episodes=10, seed_start=100_000),
+    assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (300_000, dict(episodes=20, seed_start=100_000),
                                                                          "paper001-ddpg", "ddpg")
     assert (q["timesteps"], q["evaluation"]["episodes"]) == (300, 1)
     assert "task_kwargs.time_limit=20" in q["overrides"] and "task_kwargs.time_limit=20" not in f["overrides"]
     # seed-major schedule: every architecture gets seed 0 first
     assert [t.trial_id for t in sweepmod.schedule_order(full)][:4] == [f"arch={a}_s0" for a in archs]
     assert sweepmod.trial_id({"arch": "64-64", "noise.sigma": 0.2}, 3) == "arch=64-64_noise.sigma=0.2_s3"
-    assert _main([str(PAPER_SWEEP), "--quick", "--dry-run"]) == 0
-    assert "20 trials (4 settings x 5 seeds)" in capsys.readouterr().out
+    assert _main([str(PAPER_SWEEP), "--dry-run"]) == 0
+    assert "12 trials (4 settings x 3 seeds)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("change, message", [

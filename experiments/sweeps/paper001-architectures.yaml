@@ -1,7 +1,7 @@
 # Paper 001 (DDPG seafloor following with the NPS AUV): the four actor/critic architectures it studies, trained
-# with the same hyperparameters (Table 1: configuration paper001-ddpg), five seeds each, every trial evaluated on
-# the same held-out seeds. Run: auv-mujoco sweep experiments/sweeps/paper001-architectures.yaml
-#   [--backend ray --address HOST:PORT] [--quick]
+# with the same hyperparameters (Table 1: configuration paper001-ddpg), three seeds each, every trial evaluated on
+# the same 20 held-out seeds. `auv-mujoco reproduce paper001` runs it and writes the results page; alone:
+#   auv-mujoco sweep experiments/sweeps/paper001-architectures.yaml [--backend ray --address HOST:PORT] [--quick]
 name: paper001-architectures
 task: seafloor_following/paper
 algo: ddpg
@@ -14,7 +14,7 @@ set: {}
 grid:
   arch: [64-64, 400-300, 256-256, 100-50-25]
 
-seeds: [0, 1, 2, 3, 4]
+seeds: [0, 1, 2]
 
 # Per trial: environment steps (the configuration's n_timesteps), an optional wall-clock cap, environments.
 budget:
@@ -25,12 +25,12 @@ budget:
 # Held-out evaluation of each trial's best model: episodes with seeds seed_start .. seed_start + episodes - 1
 # (training uses the seeds above and the runner selects its best model on 10000 + seed).
 evaluation:
-  episodes: 10
+  episodes: 20
   seed_start: 100000
 
 # "Best so far" and the ranking; report.metrics are summarised per setting and plotted (the paper compares
 # tracking errors and the smoothness of the stern-plane command).
-metric: return
+metric: paper001_criterion_fraction
 mode: max
 report:
   metrics: [return, altitude_error_mse, pitch_error_mse, paper001_criterion_fraction,
@@ -42,8 +42,9 @@ retries: 2
 resources:
   cpus: 1
 
-# --quick: the same grid and seeds in minutes (300 steps, 20 s training episodes, one evaluation episode).
+# --quick: the same grid, one seed, in minutes (300 steps, 20 s training episodes, one evaluation episode).
 quick:
+  seeds: [0]
   budget: {timesteps: 300}
   evaluation: {episodes: 1}
   set: {task_kwargs.time_limit: 20, eval_episodes: 1, learning_starts: 50}

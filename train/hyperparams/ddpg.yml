@@ -50,9 +50,12 @@ paper001-ddpg:
   # sigma and sigma_min are fractions of the action range; the sample time dt is the control step. The paper
   # gives no floor for the decayed sigma: 0.02 of the range keeps a little exploration.
   noise: {type: decaying_ou, sigma: 0.3, theta: 0.15, decay: 1.0e-6, sigma_min: 0.02}
+  # Ours, not the paper's: evaluate every 6000 steps on 3 held-out episodes, keep the model that best meets the
+  # paper's criterion (then return) and stop once all 3 meet it (the paper stops at its reward threshold).
   eval_freq: 6000
-  eval_episodes: 2
-  checkpoint_freq: 20000
+  eval_episodes: 3
+  stop_on_success: true
+  checkpoint_freq: 6000
 
 # Paper 000 (Fang et al. 2022) trains DDPG in Gazebo; its text gives no hyperparameter table, so these are the
 # DDPG defaults of Lillicrap et al. (2016) that it cites: actor 1e-4, critic 1e-3, L2 1e-2 -> 1e-4 here

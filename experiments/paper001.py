@@ -1,0 +1,216 @@
+"""Paper 001 reproduction: the DDPG architecture study on seafloor following (Table 2, Figures 7 and 8).
+
+Runs the sweep ``experiments/sweeps/paper001-architectures.yaml`` (four architectures x seeds, configuration
+``paper001-ddpg``, each trial trained until its evaluations meet the paper's criterion or its budget ends, then
+evaluated on held-out seeds), evaluates the PID baseline on the same seeds, and writes the results page with
+the paper's numbers beside ours. Every figure and number on the page comes from the run directories.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+SWEEP_FILE = Path(__file__).resolve().parent / "sweeps" / "paper001-architectures.yaml"
+# Paper 001, Table 2 (no 256-256 row; altitude MSE 0.001 for every architecture, in the text).
+PAPER_TABLE2 = {"64-64": (0.090, 0.043), "400-300": (0.199, 0.029), "100-50-25": (0.021, 0.020)}
+PAPER_ALTITUDE_MSE = 0.001
+COLUMNS = (("paper001_criterion_fraction", "criterion fraction"), ("success_rate", "success rate"),
+           ("stern_planes_mse_to_smooth", "control MSE to smooth fit (deg²)"),
+           ("pitch_error_mse", "pitch MSE (deg²)"), ("altitude_error_mse", "altitude MSE (m²)"),
+           ("return", "return"))
+
+
+def _stats(values):
+    v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=float)
+    if not len(v):
+        return None
+    return dict(mean=float(v.mean()), std=float(v.std()), n=len(v))
+
+
+def _fmt(st, digits=3):
+    if st is None:
+        return "–"
+    return f"{st['mean']:.{digits}g} ± {st['std']:.2g}" if st["n"] > 1 else f"{st['mean']:.{digits}g}"
+
+
+def table(rows, pid_summary) -> list[dict]:
+    """One line per architecture (mean ± std over seeds of the per-trial means over held-out episodes) + PID."""
+    out = []
+    for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
+        mine = [r for r in rows if r["setting"]["arch"] == arch and r["status"] == "ok"]
+        line = dict(policy=f"DDPG {arch}", arch=arch, seeds=len(mine),
+                    steps=_stats([r["timesteps"] for r in mine]), wall_min=_stats([r["wall_s"] / 60 for r in mine]))
+        for key, _ in COLUMNS:
+            line[key] = _stats([r["metrics"].get(key) for r in mine])
+        out.append(line)
+    pid = dict(policy="PID (altitude/pitch cascade)", arch=None, seeds=None, steps=None, wall_min=None)
+    for key, _ in COLUMNS:
+        v = pid_summary.get(key)
+        pid[key] = None if v is None else (dict(mean=float(v["mean"]), std=float(v["std"]), n=1)
+                                           if isinstance(v, dict) else dict(mean=float(v), std=0.0, n=1))
+    return out + [pid]
+
+
+def reward_curves(sweep_dir: Path, rows) -> dict:
+    """Per architecture: the paper's average reward (10-episode window) against the episode, for each seed."""
+    curves = {}
+    for r in rows:
+        files = sorted((sweep_dir / "trials" / r["trial_id"] / "monitor").glob("*.monitor.csv"))
+        returns = []
+        for f in files:
+            with open(f) as fh:
+                fh.readline()  # the monitor's JSON header
+                returns += [float(line["r"]) for line in csv.DictReader(fh)]
+        if returns:
+            window = np.array([np.mean(returns[max(0, i - 9): i + 1]) for i in range(len(returns))])
+            curves.setdefault(r["setting"]["arch"], []).append(window)
+    return curves
+
+
+def _figure7(curves, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for i, (arch, per_seed) in enumerate(sorted(curves.items())):
+        colour = f"C{i}"
+        for k, c in enumerate(per_seed):
+            ax.plot(np.arange(1, len(c) + 1), c, color=colour, lw=1.2, alpha=0.8, label=arch if k == 0 else None)
+    ax.set(xlabel="training episode", ylabel="average reward (10-episode window)",
+           title="Figure 7 (ours): average reward during training, one line per seed")
+    ax.set_yscale("symlog", linthresh=1000)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _figure8(records: dict, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    n = len(records)
+    fig, axes = plt.subplots(3, n, figsize=(4.2 * n, 7.5), sharex=True, squeeze=False)
+    for j, (label, h) in enumerate(records.items()):
+        t = np.asarray(h["t"])
+        axes[0, j].plot(t, np.degrees(np.asarray(h["action"])[:, 0]), lw=0.9)
+        axes[0, j].set(title=label, ylabel="stern planes (deg)" if j == 0 else None)
+        axes[1, j].plot(t, np.degrees(h["signals"]["pitch_error"]), lw=0.9, color="C1")
+        axes[1, j].set(ylabel="pitch error (deg)" if j == 0 else None)
+        axes[2, j].plot(t, h["signals"]["altitude_error"], lw=0.9, color="C2")
+        axes[2, j].axhspan(-0.1, 0.1, color="C2", alpha=0.15)
+        axes[2, j].set(ylabel="altitude error (m)" if j == 0 else None, xlabel="time (s)")
+        for ax in axes[:, j]:
+            ax.grid(alpha=0.3)
+    fig.suptitle("Figure 8 (ours): control signal and response on the first held-out seed (band: ±0.1 m)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _episodes(sweep_dir: Path, rows, task: str, seed: int) -> dict:
+    """One held-out episode per architecture (its best seed by criterion, then return) and PID, for Figure 8."""
+    import gymnasium
+
+    from auv_mujoco.train import baselines, evaluate
+    from auv_mujoco.train.tasks import gym_id
+
+    env = gymnasium.make(gym_id(task))
+    base = env.unwrapped
+    out = {}
+    for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
+        ok = [r for r in rows if r["setting"]["arch"] == arch and r["status"] == "ok"]
+        if not ok:
+            continue
+        best = max(ok, key=lambda r: (r["metrics"].get("paper001_criterion_fraction", 0.0), r["metrics"]["return"]))
+        pol = evaluate.TrainedPolicy(sweep_dir / "trials" / best["trial_id"], env)
+        out[f"DDPG {arch} (seed {best['seed']})"] = evaluate.run_episode(env, pol, seed)
+    pid = baselines.make("pid", task.split("/")[0], base._lo, base._hi, base.control_dt, seed=seed)
+    out["PID"] = evaluate.run_episode(env, pid, seed)
+    env.close()
+    return out
+
+
+def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
+    import mujoco
+    import stable_baselines3
+    import torch
+
+    import auv_mujoco
+
+    sweep = report["sweep"]
+    spec, t0 = sweep.spec, sweep.trials[0].spec
+    ev = spec["evaluation"]
+    head = ["policy", "seeds"] + [name for _, name in COLUMNS] + ["steps", "wall (min)"]
+    md = ["# Paper 001 reproduced: DDPG architectures for seafloor following" + (" (--quick)" if quick else ""), "",
+          "Task `seafloor_following/paper` (NPS AUV, 600 s episodes, 1 s control step), DDPG with configuration "
+          f"`{spec['config']}` (paper 001, Table 1), architectures {', '.join(spec['grid']['arch'])}, seeds "
+          f"{', '.join(map(str, spec['seeds']))}. Each trial trains until every evaluation episode meets the "
+          "paper's criterion (|dz| <= 0.1 m and pitch within 4 deg of the surface for >= 90 % of the last 300 s) "
+          f"or its budget ends ({t0['timesteps']} steps, "
+          f"{t0.get('max_minutes') or 'no'} minutes), then its best model is evaluated on held-out seeds "
+          f"{ev['seed_start']}..{ev['seed_start'] + ev['episodes'] - 1}. Mean ± std over seeds of the per-trial "
+          "means over those episodes.", "",
+          "## Table 2 (ours)", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for ln in lines:
+        cells = [ln["policy"], "" if ln["seeds"] is None else str(ln["seeds"])]
+        cells += [_fmt(ln[key]) for key, _ in COLUMNS]
+        cells += [_fmt(ln["steps"], 4), _fmt(ln["wall_min"], 3)]
+        md.append("| " + " | ".join(cells) + " |")
+    md += ["", "## Paper 001, Table 2", "", "| architecture | control MSE | pitch MSE | altitude MSE |",
+           "|---|---|---|---|"]
+    md += [f"| {a} | {c} | {p} | {PAPER_ALTITUDE_MSE} |" for a, (c, p) in PAPER_TABLE2.items()]
+    md += ["", "The paper's control MSE compares the stern-plane signal with one fixed sinusoid it fitted; ours fits "
+           "`a + b sin(2 pi f t + phi)` to each episode's signal (deg) and reports the mean squared residual. Its "
+           "pitch MSE is taken against the smooth signal's response, ours against the seafloor's slope (deg²). "
+           "Units are not stated in the paper.", "", "## Figures", ""]
+    md += [f"![{p.stem}]({p.name})" for p in figures]
+    md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper001" + (" --quick" if quick else ""),
+           "```", "", f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`) and `{pid_cmd}`; "
+           f"wall time {wall_s / 60:.1f} min on {platform.machine()} with "
+           f"{len(__import__('os').sched_getaffinity(0))} CPUs. "
+           f"auv_mujoco {auv_mujoco.__version__}, mujoco {mujoco.__version__}, stable-baselines3 "
+           f"{stable_baselines3.__version__}, torch {torch.__version__}, Python {platform.python_version()}; "
+           f"{time.strftime('%Y-%m-%d')}.", ""]
+    return "\n".join(md)
+
+
+def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
+    """Run the study into ``out`` (re-running continues it) and write ``out/paper001.md`` with its figures;
+    ``docs``: also copy the page and figures there (``docs/results``)."""
+    import shutil
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from auv_mujoco.train.evaluate import evaluate
+    from auv_mujoco.train.sweep import run_sweep
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    report = run_sweep(SWEEP_FILE, out=out / "sweep", quick=quick, workers=workers, quiet=False)
+    sweep = report["sweep"]
+    ev = sweep.spec["evaluation"]
+    pid = evaluate("pid", sweep.spec["task"], ev["episodes"], ev["seed_start"], json_path=str(out / "pid.json"))
+    pid_cmd = (f"auv-mujoco evaluate --policy pid --task {sweep.spec['task']} --episodes {ev['episodes']} "
+               f"--seed-start {ev['seed_start']}")
+    rows = [json.loads((out / "sweep" / "trials" / t.trial_id / "result.json").read_text()) for t in sweep.trials]
+    lines = table(rows, pid["summary"])
+    figures = [out / "paper001_figure7.png", out / "paper001_figure8.png"]
+    _figure7(reward_curves(out / "sweep", rows), figures[0])
+    _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"]), figures[1])
+    page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures)
+    (out / "paper001.md").write_text(page)
+    (out / "table2.json").write_text(json.dumps(lines, indent=1))
+    if docs is not None:
+        docs = Path(docs)
+        docs.mkdir(parents=True, exist_ok=True)
+        for f in [out / "paper001.md", *figures]:
+            shutil.copy(f, docs / f.name)
+    return dict(dir=out, lines=lines, failed=report["failed"], page=out / "paper001.md", figures=figures)

@@ -1,0 +1,22 @@
+"""``auv-mujoco reproduce paper001 --quick``: the whole pipeline (sweep, PID row, Table 2, Figures 7-8, page)."""
+
+import json
+
+from auv_mujoco import cli
+
+
+def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
+    out, docs = tmp_path / "paper001", tmp_path / "docs"
+    assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out), "--docs", str(docs)]) == 0
+    lines = json.loads((out / "table2.json").read_text())
+    assert [ln["policy"] for ln in lines] == ["DDPG 64-64", "DDPG 100-50-25", "DDPG 256-256", "DDPG 400-300",
+                                              "PID (altitude/pitch cascade)"]
+    for ln in lines:
+        assert ln["altitude_error_mse"]["mean"] >= 0 and ln["stern_planes_mse_to_smooth"] is not None
+    assert lines[-1]["paper001_criterion_fraction"]["mean"] > 0.5  # PID holds the band on a 20 s episode too
+    page = (out / "paper001.md").read_text()
+    assert "| DDPG 100-50-25 |" in page and "| 100-50-25 | 0.021 | 0.02 | 0.001 |" in page
+    for name in ("paper001.md", "paper001_figure7.png", "paper001_figure8.png"):
+        assert (docs / name).stat().st_size > 1000, name
+    # Re-running continues: every trial is finished, nothing is trained again.
+    assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out)]) == 0
