@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
-PAPERS = ("paper001",)  # paper000 and paper002 are not reproduced yet
+PAPERS = ("paper001", "paper002")  # paper000 (ECA A9 posture / position / trajectory) is not reproduced yet
 
 
 def add_parser(subparsers):
@@ -12,18 +13,17 @@ def add_parser(subparsers):
     p.add_argument("paper", choices=PAPERS)
     p.add_argument("--quick", action="store_true", help="a minutes-long version (tiny budgets), used by the tests")
     p.add_argument("--out", metavar="DIR", help="results directory (default results/<paper>[-quick])")
-    p.add_argument("--workers", type=int, help="trials at once (default: one per CPU)")
+    p.add_argument("--workers", type=int, help="paper001: trials at once (default: one per CPU); paper002: training "
+                                               "environments (default 2)")
     p.add_argument("--docs", metavar="DIR", help="also copy the page and figures here (e.g. docs/results)")
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
-    from auv_mujoco.experiments import paper001
-
+    module = importlib.import_module(f"auv_mujoco.experiments.{args.paper}")
     out = Path(args.out or f"results/{args.paper}" + ("-quick" if args.quick else ""))
-    res = paper001.reproduce(out, quick=args.quick, workers=args.workers,
-                             docs=Path(args.docs) if args.docs else None)
+    res = module.reproduce(out, quick=args.quick, workers=args.workers, docs=Path(args.docs) if args.docs else None)
     print(f"wrote {res['page']}")
     for f in res["figures"]:
         print(f"wrote {f}")

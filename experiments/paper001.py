@@ -148,7 +148,7 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
     ev = spec["evaluation"]
     head = ["policy", "seeds"] + [name for _, name in COLUMNS] + ["steps", "wall (min)"]
     md = ["# Paper 001 reproduced: DDPG architectures for seafloor following" + (" (--quick)" if quick else ""), "",
-          "Task `seafloor_following/paper` (NPS AUV, 600 s episodes, 1 s control step), DDPG with configuration "
+          f"Task `{spec['task']}` (NPS AUV, 600 s episodes), DDPG with configuration "
           f"`{spec['config']}` (paper 001, Table 1), architectures {', '.join(spec['grid']['arch'])}, seeds "
           f"{', '.join(map(str, spec['seeds']))}. Each trial trains until every evaluation episode meets the "
           "paper's criterion (|dz| <= 0.1 m and pitch within 4 deg of the surface for >= 90 % of the last 300 s) "

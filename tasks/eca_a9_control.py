@@ -168,6 +168,15 @@ class _ECATask(base.AUVTask):
     def succeeded(self, physics) -> bool:
         return False
 
+    def signals(self, physics):
+        """Per-step flags for evaluation (``failure``, and ``success`` where the task ends on one) plus each task's
+        errors."""
+        flags = {"success": float(self.succeeded(physics))} if type(self).succeeded is not _ECATask.succeeded else {}
+        return {**flags, "failure": float(self.failed(physics)), **self.error_signals(physics)}
+
+    def error_signals(self, physics) -> dict:  # pragma: no cover - every task defines its errors
+        raise NotImplementedError
+
     def termination(self, physics):
         return 0.0 if self.failed(physics) or self.succeeded(physics) else None
 
@@ -225,6 +234,12 @@ class Posture(_ECATask):
         e = self.error(physics)
         return {"error_sin": np.sin(e), "error_cos": np.cos(e)}
 
+    def error_signals(self, physics):
+        """Roll, pitch and yaw errors and their norm (rad)."""
+        e = self.error(physics)
+        return {"roll_error": float(e[0]), "pitch_error": float(e[1]), "yaw_error": float(e[2]),
+                "attitude_error": float(np.linalg.norm(e))}
+
     def _shaping(self, physics):
         e = self.error(physics)
         u = physics.body_velocity()[0]
@@ -274,6 +289,10 @@ class Position(_ECATask):
 
     def succeeded(self, physics):
         return self._relative(physics)[1] < self.success_radius
+
+    def error_signals(self, physics):
+        """Distance to the target (m)."""
+        return {"position_error": self._relative(physics)[1]}
 
     def _shaping(self, physics):
         n, d = self._relative(physics)
@@ -339,6 +358,12 @@ class Trajectory(_ECATask):
 
     def path_error(self, physics):
         return float(np.linalg.norm(self.reference(physics)[1] - physics.data.xpos[physics.hydro.body_id]))
+
+    def error_signals(self, physics):
+        """Distance to the moving reference point (m) and the heading error to the path tangent (rad)."""
+        _, _, tangent = self.reference(physics)
+        cos = float(np.clip(physics.rotation()[:, 0] @ tangent, -1.0, 1.0))
+        return {"path_error": self.path_error(physics), "heading_error": math.acos(cos)}
 
     def _lost(self, physics):
         return self.path_error(physics) > self.max_path_error

@@ -230,10 +230,12 @@ class ObstacleCourse(base.AUVTask):
                 "sonar": max_pool(self._normalised)}
 
     def signals(self, physics):
-        """Distance to the target and hull clearance to the nearest sphere (m), angle errors (rad)."""
+        """Distance to the target and hull clearance to the nearest sphere (m), angle errors (rad), and the flags
+        ``success`` (target reached) and ``collision``."""
         e_h, e_v = self.angle_errors(physics)
         return {"target_distance": self._d_now, "clearance": self._clearance, "heading_error": e_h,
-                "elevation_error": e_v}
+                "elevation_error": e_v, "success": float(self._d_now <= self.target_radius),
+                "collision": float(self._clearance <= 0.0)}
 
     # -- reward and termination -------------------------------------------------------------------------------
     def reward_terms(self, physics):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import auv_mujoco  # noqa: F401  (registers the Gymnasium ids)
-from auv_mujoco.train import baselines
+from auv_mujoco.train import baselines, metrics
 from auv_mujoco.train.evaluate import run_episode
 
 SEED = 100_000
@@ -37,6 +37,9 @@ def test_obstacle_course_pid_reaches_the_paper_target_without_collision():
     assert hist["terminated"] and hist["terms"]["target"][-1] == 100.0
     assert min(hist["terms"]["collision"]) == 0.0 and min(hist["signals"]["clearance"]) > 1.0
     assert hist["t"][-1] < 300.0  # 400 m at 2 m/s through the water plus the detours, well inside 400 s
+    m = metrics.episode_metrics(hist, ["thrust", "rudder", "elevator"])  # paper 002's metrics
+    assert m["success"] and not m["collision"] and m["time_to_success_s"] == pytest.approx(hist["t"][-1])
+    assert len(hist["obstacles"]["radii"]) == 10 and len(hist["obstacles"]["target"]) == 3
     env.close()
 
 
@@ -48,6 +51,9 @@ def test_posture_pid_holds_the_target_attitude():
     assert not hist["terminated"] and e0.max() > 0.5  # a real manoeuvre, held to the end of the episode
     assert e.max() < 0.01, e  # the integrals remove the PD's 0.02-0.05 rad roll / pitch offsets
     assert np.mean(hist["terms"]["precision"][-50:]) > 0.49  # of at most 0.5
+    m = metrics.episode_metrics(hist, [])
+    assert "success" not in m and not m["failure"]  # posture has no success event, only failures
+    assert m["attitude_error_max_abs"] >= e0.max() * 0.99 and m["roll_error_mse"] < m["attitude_error_mse"]
     env.close()
 
 
@@ -55,6 +61,8 @@ def test_position_pid_reaches_the_target():
     hist, env = _run("auv_mujoco/Position-v0")
     assert hist["terminated"] and hist["terms"]["success"][-1] == 10.0 and max(hist["terms"]["failure"]) == 0.0
     assert hist["t"][-1] < 45.0
+    m = metrics.episode_metrics(hist, [])
+    assert m["success"] and m["time_to_success_s"] == pytest.approx(hist["t"][-1]) and m["position_error_max_abs"] > 20
     env.close()
 
 
@@ -66,4 +74,5 @@ def test_trajectory_pid_keeps_the_path_error_bounded(kind):
     e = -task.tracking_scale * np.log(np.array(hist["terms"]["tracking"]) / task.weights["tracking"])
     assert not hist["terminated"] and e[-1] == pytest.approx(task.path_error(physics), abs=1e-6)
     assert e.max() < 4.0 and np.mean(e[-150:]) < 0.5, (e.max(), np.mean(e[-150:]))
+    assert np.allclose(hist["signals"]["path_error"], e, atol=1e-6)
     env.close()

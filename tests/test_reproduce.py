@@ -20,3 +20,16 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
         assert (docs / name).stat().st_size > 1000, name
     # Re-running continues: every trial is finished, nothing is trained again.
     assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out)]) == 0
+
+
+def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
+    out = tmp_path / "paper002"
+    assert cli.main(["reproduce", "paper002", "--quick", "--out", str(out)]) == 0
+    rows = json.loads((out / "table.json").read_text())
+    assert [(r["policy"].split()[0], r["courses"]) for r in rows] == [("PPO", 1), ("PPO", 2), ("PID", 1), ("PID", 2)]
+    pid = [r for r in rows if r["policy"].startswith("PID")]
+    assert all(r["success_rate"] == 1.0 and r["collision_rate"] == 0.0 for r in pid)  # PID reaches these targets
+    page = (out / "paper002.md").read_text()
+    assert "95%" in page and "| PPO | 2 |" in page
+    for name in ("paper002_training.png", "paper002_fig8.png", "paper002_fig9.png"):
+        assert (out / name).stat().st_size > 1000, name

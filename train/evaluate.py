@@ -65,6 +65,10 @@ def run_episode(env, policy, seed: int) -> dict:
     policy.reset()
     base = env.unwrapped
     hist = dict(t=[], reward=[], action=[], signals={}, terms={}, position=[], euler=[])
+    if hasattr(base.physics, "obstacles"):  # the course of this episode, for the trajectory plots
+        centres, radii = base.physics.obstacles()
+        hist["obstacles"] = dict(centres=centres.tolist(), radii=radii.tolist(), target=base.physics.target().tolist(),
+                                 start=base.physics.position().tolist())
     done = False
     while not done:
         if isinstance(policy, TrainedPolicy):
@@ -138,11 +142,14 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
 
 
 def _summarise(rows):
+    """Mean, std, min, max of every metric (rates for flags); a metric only some episodes have (the time to
+    success) is summarised over those."""
     out = {}
-    for key in rows[0]:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    for key in keys:
         if key == "seed":
             continue
-        vals = [r[key] for r in rows]
+        vals = [r[key] for r in rows if key in r]
         if isinstance(vals[0], bool):
             out[f"{key}_rate"] = float(np.mean(vals))
         else:

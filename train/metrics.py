@@ -46,11 +46,15 @@ def smoothness(t, u, cutoff_hz=None):
                 total_variation=float(np.abs(np.diff(u)).sum()))
 
 
+FLAGS = ("success", "collision", "crash", "failure")  # per-step 0/1 signals: reported as "did it happen"
+
+
 def episode_metrics(history: dict, control_names, degrees=()) -> dict:
     """Aggregate one episode's per-step record.
 
     ``history``: ``t`` (s), ``reward``, ``action`` (physical units, N x k), and every task signal (N,) as
-    reported in ``info`` (errors: MSE, mean |.|, max |.|; flags ``success``/``collision``: any). Signals named
+    reported in ``info`` (errors: MSE, mean |.|, max |.|; ``FLAGS``: any, and ``time_to_success_s`` where the
+    episode succeeds). Signals named
     in ``degrees`` are converted from rad to deg first.
     """
     t = np.asarray(history["t"])
@@ -58,8 +62,10 @@ def episode_metrics(history: dict, control_names, degrees=()) -> dict:
     out.update(length=len(t), duration_s=float(t[-1] - t[0]) if len(t) else 0.0)
     for name, values in history["signals"].items():
         v = np.asarray(values, dtype=float)
-        if name in ("success", "collision", "crash"):
+        if name in FLAGS:
             out[name] = bool(np.any(v > 0))
+            if name == "success" and out[name]:
+                out["time_to_success_s"] = float(t[np.argmax(v > 0)])
             continue
         if name in degrees:
             v = np.degrees(v)

@@ -33,6 +33,8 @@ def episode_plots(hist: dict, task: str, out: Path, controls) -> list[Path]:
         if "terrain" not in task:
             ax2.plot(xs, s, "k", label="seafloor")
             ax2.plot(xs, s + ALTITUDE, "k--", lw=0.8, label="reference")
+    if "obstacles" in hist:
+        _draw_course(ax, ax2, hist["obstacles"])
     ax2.set(xlabel="x (m)", ylabel="z (m)", title="side view")
     ax2.legend()
     fig.tight_layout()
@@ -69,6 +71,45 @@ def episode_plots(hist: dict, task: str, out: Path, controls) -> list[Path]:
     return paths
 
 
+def _draw_course(ax3d, ax_side, course: dict) -> None:
+    """Obstacle spheres (wireframes in 3-D, circles in the side view) and the start and target points."""
+    u, v = np.mgrid[0:2 * np.pi:16j, 0:np.pi:9j]
+    for (cx, cy, cz), r in zip(course["centres"], course["radii"]):
+        ax3d.plot_wireframe(cx + r * np.cos(u) * np.sin(v), cy + r * np.sin(u) * np.sin(v), cz + r * np.cos(v),
+                            color="0.5", lw=0.4)
+        ax_side.add_patch(plt.Circle((cx, cz), r, color="0.6", alpha=0.5))
+    for key, marker in (("start", "o"), ("target", "*")):
+        x, y, z = course[key]
+        ax3d.scatter([x], [y], [z], marker=marker, s=60, color="C3")
+        ax_side.plot([x], [z], marker, ms=9, color="C3", label=key)
+    ax_side.set_aspect("equal", adjustable="datalim")
+
+
+def path_plot(histories: list[dict], out: Path, title: str = "") -> Path:
+    """Top and side views of several obstacle-course episodes (one panel pair each), as paper 002's Fig. 9."""
+    n = len(histories)
+    fig, axes = plt.subplots(2, n, figsize=(4.5 * n, 7), squeeze=False)
+    for j, h in enumerate(histories):
+        pos, course = np.asarray(h["position"]), h["obstacles"]
+        for row, (i, k, name) in enumerate(((0, 1, "y (m)"), (0, 2, "z (m)"))):
+            ax = axes[row, j]
+            for c, r in zip(course["centres"], course["radii"]):
+                ax.add_patch(plt.Circle((c[i], c[k]), r, color="0.6", alpha=0.5))
+            ax.plot(pos[:, i], pos[:, k], lw=1.2)
+            ax.plot(course["start"][i], course["start"][k], "o", color="C3")
+            ax.plot(course["target"][i], course["target"][k], "*", ms=12, color="C3")
+            ax.set(xlabel="x (m)", ylabel=name)
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(alpha=0.3)
+        axes[0, j].set_title(h.get("label", f"episode {j}"), fontsize=9)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(out)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def training_curves(run_dir: Path, out: Path) -> Path:
     """Episode returns (monitor CSVs, smoothed) and evaluation returns against environment steps."""
     out.mkdir(parents=True, exist_ok=True)
@@ -86,8 +127,16 @@ def training_curves(run_dir: Path, out: Path) -> Path:
         e = json.loads(ev.read_text())
         ax.errorbar([x["timesteps"] for x in e], [x["mean_return"] for x in e], [x["std_return"] for x in e],
                     fmt="o-", label="evaluation")
+        if e and "criterion_fraction" in e[0]:  # the task's success criterion (paper 001) on a second axis
+            ax2 = ax.twinx()
+            ax2.plot([x["timesteps"] for x in e], [x["criterion_fraction"] for x in e], "s--", color="C3", ms=4,
+                     label="evaluation: criterion fraction")
+            ax2.plot([x["timesteps"] for x in e], [x["success_rate"] for x in e], "^:", color="C2", ms=4,
+                     label="evaluation: success rate")
+            ax2.set(ylabel="criterion fraction / success rate", ylim=(-0.05, 1.05))
+            ax2.legend(fontsize=8, loc="lower right")
     ax.set(xlabel="environment steps", ylabel="episode return", title="training", yscale="symlog")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     path = out / "training_curves.png"
     fig.savefig(path, dpi=110)

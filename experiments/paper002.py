@@ -1,0 +1,164 @@
+"""Paper 002 reproduction: PPO path planning among spheres with the multibeam sonar (Figs. 7-9, success rate).
+
+Trains PPO with ``paper002-ppo`` (Table V) on ``obstacle_course/paper`` (Table VI), then evaluates the best model
+on the paper's "20 randomly generated environments" (seeds 200000..200019) and on 100 further held-out courses
+(300000..300099), with the line-of-sight PID baseline on the same courses. Paper: 19 of 20 (95 %) after 5000
+training episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+TASK = "obstacle_course/paper"
+SEEDS_20, SEEDS_100 = 200_000, 300_000
+PAPER_SUCCESS, PAPER_EPISODES = 0.95, 5000
+# A full reproduction: the step budget and wall-clock cap that fit 3 hours on 2 cores (PPO, 2 environments).
+FULL = dict(timesteps=3_000_000, max_minutes=150.0, n_envs=2, episodes=(20, 100))
+QUICK = dict(timesteps=256, max_minutes=None, n_envs=1, episodes=(1, 2),
+             overrides=("n_steps=64", "batch_size=32", "task_kwargs.time_limit=10", "eval_episodes=1",
+                        "eval_freq=128"))
+COLUMNS = (("success_rate", "success"), ("collision_rate", "collision"), ("return", "return"),
+           ("length", "steps"), ("duration_s", "time (s)"))
+
+
+def _steps(run_dir: Path) -> int:
+    try:
+        return int(json.loads((run_dir / "checkpoints" / "state.json").read_text())["num_timesteps"])
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
+def _train(run_dir: Path, plan: dict) -> float:
+    """Train (or continue) the PPO run; returns the wall time spent here (s)."""
+    from auv_mujoco.train.runner import train
+
+    t0 = time.time()
+    if (run_dir / "checkpoints" / "latest.zip").exists():
+        if _steps(run_dir) < plan["timesteps"]:
+            train(TASK, timesteps=plan["timesteps"], resume=str(run_dir), progress_bar=False,
+                  max_minutes=plan["max_minutes"])
+    else:
+        train(TASK, "ppo", "paper002-ppo", None, 0, plan["n_envs"], plan["timesteps"], str(run_dir), None,
+              plan.get("overrides", ()), progress_bar=False, max_minutes=plan["max_minutes"])
+    return time.time() - t0
+
+
+def _row(name, summary) -> dict:
+    row = dict(policy=name)
+    for key, _ in COLUMNS:
+        v = summary.get(key)
+        row[key] = v["mean"] if isinstance(v, dict) else v
+    return row
+
+
+def _episodes_for_figure9(run_dir: Path, seeds) -> list[dict]:
+    import gymnasium
+
+    from auv_mujoco.train import evaluate
+    from auv_mujoco.train.tasks import gym_id
+
+    env = gymnasium.make(gym_id(TASK))
+    pol = evaluate.TrainedPolicy(run_dir, env)
+    out = []
+    for s in seeds:
+        h = evaluate.run_episode(env, pol, s)
+        reached = bool(h["terms"].get("target") and max(h["terms"]["target"]) > 0)
+        h["label"] = f"seed {s}: " + ("target reached" if reached else "target not reached") + \
+            f" in {h['t'][-1]:.0f} s"
+        out.append(h)
+    env.close()
+    return out
+
+
+def _figure8(per_episode, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    k = np.arange(1, len(per_episode) + 1)
+    ok = np.array([bool(e.get("success")) for e in per_episode])
+    ax[0].bar(k, [e["return"] for e in per_episode], color=np.where(ok, "C0", "C3"))
+    ax[0].set(ylabel="episode return", title="Fig. 8 (ours): the 20 test environments (red: target not reached)")
+    ax[1].bar(k, [e["length"] for e in per_episode], color=np.where(ok, "C0", "C3"))
+    ax[1].set(ylabel="steps", xlabel="environment")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def markdown(rows, e20, plan, wall, quick, run_dir, figures) -> str:
+    import mujoco
+    import stable_baselines3
+    import torch
+
+    import auv_mujoco
+
+    steps = _steps(run_dir)
+    episodes = 0
+    for f in (run_dir / "monitor").glob("*.monitor.csv"):
+        episodes += max(0, len(f.read_text().splitlines()) - 2)
+    head = ["policy", "courses"] + [name for _, name in COLUMNS]
+    md = ["# Paper 002 reproduced: PPO path planning with a multibeam sonar" + (" (--quick)" if quick else ""), "",
+          f"Task `{TASK}` (ECA A9, 10 spheres, 400 m to the target, 0.1 s step), PPO with configuration "
+          f"`paper002-ppo` (Table V), seed 0, {plan['n_envs']} environments: {steps} steps, {episodes} training "
+          f"episodes, {wall / 60:.1f} min. Evaluation of the best model (deterministic) on the 20 courses of seeds "
+          f"{SEEDS_20}.. and the 100 of seeds {SEEDS_100}.., the PID baseline on the same courses.", "",
+          "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        md.append("| " + " | ".join([r["policy"], str(r["courses"])] +
+                                    ["–" if r[k] is None else f"{r[k]:.3g}" for k, _ in COLUMNS]) + " |")
+    md += ["", f"Paper 002: {PAPER_SUCCESS:.0%} success (19 of 20 environments) after {PAPER_EPISODES} training "
+           "episodes (its step count is not given).", "", "## Figures", ""]
+    md += [f"![{p.stem}]({p.name})" for p in figures]
+    md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper002" + (" --quick" if quick else ""),
+           "```", "", f"auv_mujoco {auv_mujoco.__version__}, mujoco {mujoco.__version__}, stable-baselines3 "
+           f"{stable_baselines3.__version__}, torch {torch.__version__}, Python {platform.python_version()}, "
+           f"{platform.machine()}; {time.strftime('%Y-%m-%d')}. Training run: `{run_dir}`.", ""]
+    return "\n".join(md)
+
+
+def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
+    """Train, evaluate and write ``out/paper002.md`` with its figures (re-running continues the training)."""
+    import shutil
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from auv_mujoco.train import plots
+    from auv_mujoco.train.evaluate import evaluate
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plan = dict(QUICK if quick else FULL)
+    if workers is not None and not quick:
+        plan["n_envs"] = workers
+    run_dir = out / "ppo"
+    wall = _train(run_dir, plan)
+    n20, n100 = plan["episodes"]
+    results = {}
+    for name, policy in (("PPO", str(run_dir)), ("PID (line of sight + sonar avoidance)", "pid")):
+        for n, start in ((n20, SEEDS_20), (n100, SEEDS_100)):
+            results[(name, n)] = evaluate(policy, TASK, n, start, json_path=str(out / f"{name.split()[0]}_{n}.json"))
+    rows = [dict(_row(name, r["summary"]), courses=n) for (name, n), r in results.items()]
+    figures = [out / "paper002_training.png", out / "paper002_fig8.png", out / "paper002_fig9.png"]
+    shutil.copy(plots.training_curves(run_dir, out / "plots"), figures[0])
+    e20 = results[("PPO", n20)]["per_episode"]
+    _figure8(e20, figures[1])
+    plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20 + 1))]), figures[2],
+                    "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")
+    page = markdown(rows, e20, plan, wall, quick, run_dir, figures)
+    (out / "paper002.md").write_text(page)
+    (out / "table.json").write_text(json.dumps(rows, indent=1))
+    if docs is not None:
+        docs = Path(docs)
+        docs.mkdir(parents=True, exist_ok=True)
+        for f in [out / "paper002.md", *figures]:
+            shutil.copy(f, docs / f.name)
+    return dict(dir=out, rows=rows, failed=[], page=out / "paper002.md", figures=figures)
