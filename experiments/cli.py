@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
-PAPERS = ("paper001", "paper002")  # paper000 (ECA A9 posture / position / trajectory) is not reproduced yet
+PAPERS = ("paper000", "paper001", "paper002")
 
 
 def add_parser(subparsers):

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import csv
 import json
-import platform
+import os
 import time
 from pathlib import Path
 
 import numpy as np
+
+from auv_mujoco.experiments import common
 
 SWEEP_FILE = Path(__file__).resolve().parent / "sweeps" / "paper001-architectures.yaml"
 # Paper 001, Table 2 (no 256-256 row; altitude MSE 0.001 for every architecture, in the text).
@@ -137,12 +139,6 @@ def _episodes(sweep_dir: Path, rows, task: str, seed: int) -> dict:
 
 
 def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
-    import mujoco
-    import stable_baselines3
-    import torch
-
-    import auv_mujoco
-
     sweep = report["sweep"]
     spec, t0 = sweep.spec, sweep.trials[0].spec
     ev = spec["evaluation"]
@@ -172,19 +168,13 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
     md += [f"![{p.stem}]({p.name})" for p in figures]
     md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper001" + (" --quick" if quick else ""),
            "```", "", f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`) and `{pid_cmd}`; "
-           f"wall time {wall_s / 60:.1f} min on {platform.machine()} with "
-           f"{len(__import__('os').sched_getaffinity(0))} CPUs. "
-           f"auv_mujoco {auv_mujoco.__version__}, mujoco {mujoco.__version__}, stable-baselines3 "
-           f"{stable_baselines3.__version__}, torch {torch.__version__}, Python {platform.python_version()}; "
-           f"{time.strftime('%Y-%m-%d')}.", ""]
+           f"wall time {wall_s / 60:.1f} min with {len(os.sched_getaffinity(0))} CPUs. {common.versions()}.", ""]
     return "\n".join(md)
 
 
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
     """Run the study into ``out`` (re-running continues it) and write ``out/paper001.md`` with its figures;
     ``docs``: also copy the page and figures there (``docs/results``)."""
-    import shutil
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -208,9 +198,5 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures)
     (out / "paper001.md").write_text(page)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))
-    if docs is not None:
-        docs = Path(docs)
-        docs.mkdir(parents=True, exist_ok=True)
-        for f in [out / "paper001.md", *figures]:
-            shutil.copy(f, docs / f.name)
+    common.copy_to(docs, [out / "paper001.md", *figures])
     return dict(dir=out, lines=lines, failed=report["failed"], page=out / "paper001.md", figures=figures)

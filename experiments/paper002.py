@@ -9,11 +9,12 @@ training episodes.
 from __future__ import annotations
 
 import json
-import platform
-import time
+import shutil
 from pathlib import Path
 
 import numpy as np
+
+from auv_mujoco.experiments import common
 
 TASK = "obstacle_course/paper"
 SEEDS_20, SEEDS_100 = 200_000, 300_000
@@ -25,28 +26,6 @@ QUICK = dict(timesteps=256, max_minutes=None, n_envs=1, episodes=(1, 2),
                         "eval_freq=128"))
 COLUMNS = (("success_rate", "success"), ("collision_rate", "collision"), ("return", "return"),
            ("length", "steps"), ("duration_s", "time (s)"))
-
-
-def _steps(run_dir: Path) -> int:
-    try:
-        return int(json.loads((run_dir / "checkpoints" / "state.json").read_text())["num_timesteps"])
-    except (OSError, ValueError, KeyError):
-        return 0
-
-
-def _train(run_dir: Path, plan: dict) -> float:
-    """Train (or continue) the PPO run; returns the wall time spent here (s)."""
-    from auv_mujoco.train.runner import train
-
-    t0 = time.time()
-    if (run_dir / "checkpoints" / "latest.zip").exists():
-        if _steps(run_dir) < plan["timesteps"]:
-            train(TASK, timesteps=plan["timesteps"], resume=str(run_dir), progress_bar=False,
-                  max_minutes=plan["max_minutes"])
-    else:
-        train(TASK, "ppo", "paper002-ppo", None, 0, plan["n_envs"], plan["timesteps"], str(run_dir), None,
-              plan.get("overrides", ()), progress_bar=False, max_minutes=plan["max_minutes"])
-    return time.time() - t0
 
 
 def _row(name, summary) -> dict:
@@ -93,17 +72,8 @@ def _figure8(per_episode, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(rows, e20, plan, wall, quick, run_dir, figures) -> str:
-    import mujoco
-    import stable_baselines3
-    import torch
-
-    import auv_mujoco
-
-    steps = _steps(run_dir)
-    episodes = 0
-    for f in (run_dir / "monitor").glob("*.monitor.csv"):
-        episodes += max(0, len(f.read_text().splitlines()) - 2)
+def markdown(rows, plan, wall, quick, run_dir, figures) -> str:
+    steps, episodes = common.steps_done(run_dir), common.training_episodes(run_dir)
     head = ["policy", "courses"] + [name for _, name in COLUMNS]
     md = ["# Paper 002 reproduced: PPO path planning with a multibeam sonar" + (" (--quick)" if quick else ""), "",
           f"Task `{TASK}` (ECA A9, 10 spheres, 400 m to the target, 0.1 s step), PPO with configuration "
@@ -118,16 +88,12 @@ def markdown(rows, e20, plan, wall, quick, run_dir, figures) -> str:
            "episodes (its step count is not given).", "", "## Figures", ""]
     md += [f"![{p.stem}]({p.name})" for p in figures]
     md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper002" + (" --quick" if quick else ""),
-           "```", "", f"auv_mujoco {auv_mujoco.__version__}, mujoco {mujoco.__version__}, stable-baselines3 "
-           f"{stable_baselines3.__version__}, torch {torch.__version__}, Python {platform.python_version()}, "
-           f"{platform.machine()}; {time.strftime('%Y-%m-%d')}. Training run: `{run_dir}`.", ""]
+           "```", "", f"{common.versions()}. Training run: `{run_dir}`.", ""]
     return "\n".join(md)
 
 
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
     """Train, evaluate and write ``out/paper002.md`` with its figures (re-running continues the training)."""
-    import shutil
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -140,7 +106,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     if workers is not None and not quick:
         plan["n_envs"] = workers
     run_dir = out / "ppo"
-    wall = _train(run_dir, plan)
+    wall = common.train_to_budget(TASK, "ppo", "paper002-ppo", run_dir, plan)
     n20, n100 = plan["episodes"]
     results = {}
     for name, policy in (("PPO", str(run_dir)), ("PID (line of sight + sonar avoidance)", "pid")):
@@ -153,12 +119,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     _figure8(e20, figures[1])
     plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20 + 1))]), figures[2],
                     "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")
-    page = markdown(rows, e20, plan, wall, quick, run_dir, figures)
-    (out / "paper002.md").write_text(page)
+    (out / "paper002.md").write_text(markdown(rows, plan, wall, quick, run_dir, figures))
     (out / "table.json").write_text(json.dumps(rows, indent=1))
-    if docs is not None:
-        docs = Path(docs)
-        docs.mkdir(parents=True, exist_ok=True)
-        for f in [out / "paper002.md", *figures]:
-            shutil.copy(f, docs / f.name)
+    common.copy_to(docs, [out / "paper002.md", *figures])
     return dict(dir=out, rows=rows, failed=[], page=out / "paper002.md", figures=figures)

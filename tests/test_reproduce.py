@@ -33,3 +33,17 @@ def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
     assert "95%" in page and "| PPO | 2 |" in page
     for name in ("paper002_training.png", "paper002_fig8.png", "paper002_fig9.png"):
         assert (out / name).stat().st_size > 1000, name
+
+
+def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
+    out = tmp_path / "paper000"
+    assert cli.main(["reproduce", "paper000", "--quick", "--out", str(out)]) == 0
+    lines = json.loads((out / "table.json").read_text())
+    assert [(ln["task"], ln["policy"]) for ln in lines] == [(t, p) for t in ("eca_a9/posture", "eca_a9/position",
+                                                                          "eca_a9/trajectory") for p in ("DDPG", "PID")]
+    pid = {ln["task"]: ln for ln in lines if ln["policy"] == "PID"}
+    assert pid["eca_a9/position"]["success_rate"] == 1.0 and pid["eca_a9/trajectory"]["path_error_mean_abs"] < 1.0
+    page = (out / "paper000.md").read_text()
+    assert "## `eca_a9/trajectory`" in page and "| PID |" in page
+    for name in ("paper000_posture.png", "paper000_position.png", "paper000_trajectory.png"):
+        assert (out / name).stat().st_size > 1000, name
