@@ -117,7 +117,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     shutil.copy(plots.training_curves(run_dir, out / "plots"), figures[0])
     e20 = results[("PPO", n20)]["per_episode"]
     _figure8(e20, figures[1])
-    plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20 + 1))]), figures[2],
+    plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20))]), figures[2],
                     "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")
     (out / "paper002.md").write_text(markdown(rows, plan, wall, quick, run_dir, figures))
     (out / "table.json").write_text(json.dumps(rows, indent=1))

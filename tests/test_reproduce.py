@@ -47,3 +47,17 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
     assert "## `eca_a9/trajectory`" in page and "| PID |" in page
     for name in ("paper000_posture.png", "paper000_position.png", "paper000_trajectory.png"):
         assert (out / name).stat().st_size > 1000, name
+
+
+def test_released_paper001_policy_still_meets_the_criterion():
+    """The released DDPG policy (trained to the criterion, see its README) on a held-out seed: a change to the
+    hydrodynamics or the task that breaks it shows here."""
+    from pathlib import Path
+
+    from auv_mujoco.train.evaluate import evaluate
+
+    policy = Path(__file__).resolve().parents[1] / "experiments" / "policies" / "paper001-ddpg-100-50-25-fast-s3"
+    res = evaluate(str(policy), episodes=1, seed_start=100_000)
+    ep = res["per_episode"][0]
+    assert res["task"] == "seafloor_following/fast" and ep["success"] and not ep["crash"]
+    assert ep["paper001_criterion_fraction"] == 1.0 and ep["altitude_error_mse"] < 0.05

@@ -3,7 +3,9 @@
 # the same 20 held-out seeds. `auv-mujoco reproduce paper001` runs it and writes the results page; alone:
 #   auv-mujoco sweep experiments/sweeps/paper001-architectures.yaml [--backend ray --address HOST:PORT] [--quick]
 name: paper001-architectures
-task: seafloor_following/paper
+# The 0.1 s control step: the one on which paper001-ddpg reached the criterion within an hour (see
+# experiments/policies/paper001-ddpg-100-50-25-fast-s3); the 1 s step of the paper got to 0.53 of it.
+task: seafloor_following/fast
 algo: ddpg
 config: paper001-ddpg
 
@@ -17,9 +19,10 @@ grid:
 seeds: [0, 1, 2]
 
 # Per trial: environment steps (the configuration's n_timesteps), an optional wall-clock cap, environments.
+# 12 trials on 2 workers in 6 rounds of at most 27 minutes, plus the evaluations: 3 hours on 2 cores.
 budget:
   timesteps: 300000
-  max_minutes: null
+  max_minutes: 27
   n_envs: 1
 
 # Held-out evaluation of each trial's best model: episodes with seeds seed_start .. seed_start + episodes - 1
