@@ -48,6 +48,12 @@ def versions() -> str:
             f"{platform.machine()}; {time.strftime('%Y-%m-%d')}")
 
 
+def how_made(paper: str, quick: bool, extra: str = "") -> list[str]:
+    """The closing section of a results page: the command, the versions and ``extra``."""
+    return ["", "## How this was made", "", "```", f"auv-mujoco reproduce {paper}" + (" --quick" if quick else ""),
+            "```", "", f"{versions()}.{' ' + extra if extra else ''}", ""]
+
+
 def copy_to(docs, files) -> None:
     if docs is None:
         return

@@ -95,8 +95,7 @@ def markdown(lines, runs, quick, figures) -> str:
                 f"{err}_mean_abs", f"{err}_max_abs", f"{err}_mse", "time_to_success_s", *COLUMNS)]) + " |")
         md.append("")
     md += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures]
-    md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper000" + (" --quick" if quick else ""),
-           "```", "", f"{common.versions()}.", ""]
+    md += common.how_made("paper000", quick)
     return "\n".join(md)
 
 

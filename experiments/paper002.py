@@ -87,8 +87,7 @@ def markdown(rows, plan, wall, quick, run_dir, figures) -> str:
     md += ["", f"Paper 002: {PAPER_SUCCESS:.0%} success (19 of 20 environments) after {PAPER_EPISODES} training "
            "episodes (its step count is not given).", "", "## Figures", ""]
     md += [f"![{p.stem}]({p.name})" for p in figures]
-    md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper002" + (" --quick" if quick else ""),
-           "```", "", f"{common.versions()}. Training run: `{run_dir}`.", ""]
+    md += common.how_made("paper002", quick, f"Training run: `{run_dir}`.")
     return "\n".join(md)
 
 

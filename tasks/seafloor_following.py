@@ -13,12 +13,13 @@ Reward (paper): ``-(c1 dz^2 + c2 dtheta^2 + c3 q^2 + c4 (N_t - N_{t-1})^2) + A +
 breaking the surface (the hull, radius 0.644 m, touches either). The paper leaves ``c1..c4`` open ("derived
 empirically") and names the third term ``p``; in its 3-DOF longitudinal simulation the only rate is pitch, so we
 read it as ``q``. Defaults ``c = (1, 10, 10, 10)`` weigh 1 m of altitude error like 0.32 rad of pitch error, a 0.32
-rad/s pitch rate or a 0.32 rad plane jump; all are keyword arguments. Measured with DDPG (``paper001-ddpg``, 10-20
-minute runs): with ``c1 = 0.1`` the agent learns to hold the surface's pitch and keeps a 1.2 m altitude offset (the
-pitch bonus pays more than the altitude term costs); with ``c1 = 5`` or ``10`` the episode returns stay near -1e5
-to -1e6 under the paper's exploration noise; ``c1 = 1`` is the one that learned to track both. Per-step reward lies
-in ``[-10000 - R_pen, 2]`` with ``R_pen = c1 32^2 + c2 pi^2 + c3 q_max^2 + c4 (2 delta_max)^2`` (|dz| <= 32 m before
-a termination, |q| <= 1 rad/s).
+rad/s pitch rate or a 0.32 rad plane jump; all are keyword arguments. Measured with DDPG (``paper001-ddpg``,
+10-20 minute runs): with ``c1 = 0.1`` the agent learns to hold the surface's pitch and keeps a 1.2 m altitude
+offset (there the altitude term costs 0.14 per step, a seventh of the pitch bonus); with ``c1 = 5`` or ``10`` the
+training returns stayed at -1e4 to -1e6 per episode under the paper's exploration noise and the evaluations did
+not improve; ``c1 = 1`` learned to track both (experiments/policies/paper001-ddpg-100-50-25-fast-s3). Per-step
+reward lies in ``[-10000 - R_pen, 2]`` with ``R_pen = c1 32^2 + c2 pi^2 + c3 q_max^2 + c4 (2 delta_max)^2``
+(|dz| <= 32 m before a termination, |q| <= 1 rad/s).
 """
 
 from __future__ import annotations
