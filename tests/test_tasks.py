@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from dm_env import StepType
 
-import auv_mujoco
+import auv_mujoco  # noqa: F401  (importing the package registers the Gymnasium ids)
 from auv_mujoco import tasks
 from auv_mujoco.registration import GYM_IDS
 from auv_mujoco.tasks import hook_free_count, seafloor_following
@@ -222,4 +222,4 @@ def test_pd_controller_keeps_altitude_within_a_metre_for_the_whole_episode(varia
 
 def test_gym_ids_registered_on_import():
     assert all(i in gymnasium.registry for i in GYM_IDS)
-    assert auv_mujoco.registration.GYM_IDS is GYM_IDS
+    assert sorted(GYM_IDS.values()) == sorted(tasks.ALL_TASKS)  # every task has exactly one Gymnasium id
