@@ -9,6 +9,16 @@ import time
 from pathlib import Path
 
 
+def start(out, plan: dict) -> tuple[Path, dict]:
+    """The results directory (created) and a copy of the budget; plots go to files (Agg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out, dict(plan)
+
+
 def steps_done(run_dir: Path) -> int:
     try:
         return int(json.loads((Path(run_dir) / "checkpoints" / "state.json").read_text())["num_timesteps"])

@@ -85,9 +85,9 @@ def markdown(lines, runs, quick, figures) -> str:
           "of each episode's mean |error|, max |error| and mean squared error.", ""]
     for task in TASKS:
         err, unit = ERRORS[task]
-        steps, wall = runs[task]
-        md += [f"## `{task}`", "", f"Training: {steps} steps, {common.training_episodes(Path(runs[task + '/dir']))} "
-               f"episodes, {wall / 60:.1f} min.", "",
+        run = runs[task]
+        md += [f"## `{task}`", "", f"Training: {run['steps']} steps, {run['episodes']} episodes, "
+               f"{run['wall_s'] / 60:.1f} min.", "",
                f"| policy | mean \\|{err}\\| ({unit}) | max \\|{err}\\| ({unit}) | MSE ({unit}²) | time to success (s) "
                "| success | failure | return |", "|---|---|---|---|---|---|---|---|"]
         for ln in (x for x in lines if x["task"] == task):
@@ -101,20 +101,15 @@ def markdown(lines, runs, quick, figures) -> str:
 
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
     """Train (or continue) the three runs, evaluate them and PID, write ``out/paper000.md`` with its figures."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     from auv_mujoco.train.evaluate import evaluate
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    plan = dict(QUICK if quick else FULL)
+    out, plan = common.start(out, QUICK if quick else FULL)
     lines, runs, figures = [], {}, []
     for task in TASKS:
         name = task.split("/")[1]
         run_dir = out / name
         wall = common.train_to_budget(task, "ddpg", "paper000-ddpg", run_dir, plan)
-        runs[task], runs[task + "/dir"] = (common.steps_done(run_dir), wall), str(run_dir)
+        runs[task] = dict(steps=common.steps_done(run_dir), wall_s=wall, episodes=common.training_episodes(run_dir))
         for label, policy in (("DDPG", str(run_dir)), ("PID", "pid")):
             res = evaluate(policy, task, plan["episodes"], SEED_START, json_path=str(out / f"{name}_{label}.json"))
             lines.append(dict(_line(label, task, res["summary"]), episodes=plan["episodes"]))

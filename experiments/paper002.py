@@ -47,7 +47,7 @@ def _episodes_for_figure9(run_dir: Path, seeds) -> list[dict]:
     out = []
     for s in seeds:
         h = evaluate.run_episode(env, pol, s)
-        reached = bool(h["terms"].get("target") and max(h["terms"]["target"]) > 0)
+        reached = max(h["signals"]["success"]) > 0
         h["label"] = f"seed {s}: " + ("target reached" if reached else "target not reached") + \
             f" in {h['t'][-1]:.0f} s"
         out.append(h)
@@ -62,7 +62,8 @@ def _figure8(per_episode, path: Path) -> None:
     k = np.arange(1, len(per_episode) + 1)
     ok = np.array([bool(e.get("success")) for e in per_episode])
     ax[0].bar(k, [e["return"] for e in per_episode], color=np.where(ok, "C0", "C3"))
-    ax[0].set(ylabel="episode return", title="Fig. 8 (ours): the 20 test environments (red: target not reached)")
+    ax[0].set(ylabel="episode return",
+              title=f"Fig. 8 (ours): the {len(per_episode)} test environments (red: target not reached)")
     ax[1].bar(k, [e["length"] for e in per_episode], color=np.where(ok, "C0", "C3"))
     ax[1].set(ylabel="steps", xlabel="environment")
     for a in ax:
@@ -94,15 +95,10 @@ def markdown(rows, plan, wall, quick, run_dir, figures) -> str:
 
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
     """Train, evaluate and write ``out/paper002.md`` with its figures (re-running continues the training)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     from auv_mujoco.train import plots
     from auv_mujoco.train.evaluate import evaluate
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    plan = dict(QUICK if quick else FULL)
+    out, plan = common.start(out, QUICK if quick else FULL)
     if workers is not None and not quick:
         plan["n_envs"] = workers
     run_dir = out / "ppo"
@@ -111,11 +107,12 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     results = {}
     for name, policy in (("PPO", str(run_dir)), ("PID (line of sight + sonar avoidance)", "pid")):
         for n, start in ((n20, SEEDS_20), (n100, SEEDS_100)):
-            results[(name, n)] = evaluate(policy, TASK, n, start, json_path=str(out / f"{name.split()[0]}_{n}.json"))
-    rows = [dict(_row(name, r["summary"]), courses=n) for (name, n), r in results.items()]
+            results[(name, n, start)] = evaluate(policy, TASK, n, start,
+                                                 json_path=str(out / f"{name.split()[0]}_{start}_{n}.json"))
+    rows = [dict(_row(name, r["summary"]), courses=n) for (name, n, _), r in results.items()]
     figures = [out / "paper002_training.png", out / "paper002_fig8.png", out / "paper002_fig9.png"]
     shutil.copy(plots.training_curves(run_dir, out / "plots"), figures[0])
-    e20 = results[("PPO", n20)]["per_episode"]
+    e20 = results[("PPO", n20, SEEDS_20)]["per_episode"]
     _figure8(e20, figures[1])
     plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20))]), figures[2],
                     "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")

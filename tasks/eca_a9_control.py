@@ -139,6 +139,7 @@ class _ECATask(base.AUVTask):
                   "depth": (0.0, 100.0), "fins": (-1.3963, 1.3963), "rotor_speed": (-1500.0, 1500.0)}
     #: term -> (weight, shaping lower bound, shaping upper bound); subclasses put theirs first.
     TERMS = {"rates": (0.1, -1.0, 0.0), "control": (0.1, -1.0, 0.0), "failure": (10.0, -1.0, 0.0)}
+    ENDS_ON_SUCCESS = False  #: the task has a success event (``succeeded``), reported as the ``success`` flag
 
     def __init__(self, fin_limit=0.35, thrust_range=(0.0, 1500.0), initial_speed=(1.0, 2.0), initial_tilt=0.05,
                  region_radius=300.0, weights=None, random=None):
@@ -171,7 +172,7 @@ class _ECATask(base.AUVTask):
     def signals(self, physics):
         """Per-step flags for evaluation (``failure``, and ``success`` where the task ends on one) plus each task's
         errors."""
-        flags = {"success": float(self.succeeded(physics))} if type(self).succeeded is not _ECATask.succeeded else {}
+        flags = {"success": float(self.succeeded(physics))} if self.ENDS_ON_SUCCESS else {}
         return {**flags, "failure": float(self.failed(physics)), **self.error_signals(physics)}
 
     def error_signals(self, physics) -> dict:  # pragma: no cover - every task defines its errors
@@ -261,6 +262,7 @@ class Position(_ECATask):
 
     TERMS = {"approach": (0.5, -1.0, 1.0), "heading": (0.25, 0.0, 1.0), "proximity": (0.25, 0.0, 1.0),
              "roll": (0.1, -1.0, 0.0), "success": (10.0, 0.0, 1.0), **_ECATask.TERMS}
+    ENDS_ON_SUCCESS = True
     OBS_BOUNDS = {"target_direction": (-1.0, 1.0), "target_distance": (0.0, 500.0), **_ECATask.OBS_BOUNDS}
 
     def __init__(self, distance=(30.0, 60.0), depth_change=15.0, success_radius=2.0, approach_speed=2.0,
