@@ -16,6 +16,9 @@ def add_parser(subparsers):
     p.add_argument("--workers", type=int, help="paper001: trials at once (default: one per CPU); paper002: training "
                                                "environments (default 2)")
     p.add_argument("--docs", metavar="DIR", help="also copy the page and figures here (e.g. docs/results)")
+    p.add_argument("--max-minutes", type=float, metavar="MIN",
+                   help="paper000, paper002: wall-clock cap of each training run (default: the full budget; "
+                        "paper001 takes its budget from its sweep file)")
     p.set_defaults(func=run)
     return p
 
@@ -23,7 +26,16 @@ def add_parser(subparsers):
 def run(args) -> int:
     module = importlib.import_module(f"auv_mujoco.experiments.{args.paper}")
     out = Path(args.out or f"results/{args.paper}" + ("-quick" if args.quick else ""))
-    res = module.reproduce(out, quick=args.quick, workers=args.workers, docs=Path(args.docs) if args.docs else None)
+    kwargs = {}
+    if args.max_minutes is not None:
+        if args.paper == "paper001":
+            raise SystemExit("reproduce paper001: --max-minutes is not an option here; the per-trial budget is "
+                             "budget.max_minutes in experiments/sweeps/paper001-architectures.yaml")
+        if not args.max_minutes > 0:
+            raise SystemExit(f"reproduce: --max-minutes must be positive, got {args.max_minutes}")
+        kwargs["max_minutes"] = args.max_minutes
+    res = module.reproduce(out, quick=args.quick, workers=args.workers, docs=Path(args.docs) if args.docs else None,
+                           **kwargs)
     print(f"wrote {res['page']}")
     for f in res["figures"]:
         print(f"wrote {f}")

@@ -9,14 +9,19 @@ import time
 from pathlib import Path
 
 
-def start(out, plan: dict) -> tuple[Path, dict]:
-    """The results directory (created) and a copy of the budget; plots go to files (Agg)."""
+def start(out, plan: dict, paper: str, quick: bool, max_minutes: float | None = None) -> tuple[Path, dict]:
+    """The results directory (created) and a copy of the budget (``max_minutes`` replacing its wall-clock cap),
+    with ``plan["command"]``, the command that reproduces it; plots go to files (Agg)."""
     import matplotlib
 
     matplotlib.use("Agg")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    return out, dict(plan)
+    plan = dict(plan, command=f"auv-mujoco reproduce {paper}" + (" --quick" if quick else ""))
+    if max_minutes is not None:
+        plan["max_minutes"] = float(max_minutes)
+        plan["command"] += f" --max-minutes {max_minutes:g}"
+    return out, plan
 
 
 def steps_done(run_dir: Path) -> int:
@@ -27,18 +32,47 @@ def steps_done(run_dir: Path) -> int:
 
 
 def train_to_budget(task: str, algo: str, config: str, run_dir: Path, plan: dict, seed: int = 0) -> float:
-    """Train ``run_dir`` to ``plan["timesteps"]`` (continuing an earlier run there); returns the seconds spent."""
+    """Train ``run_dir`` to ``plan``'s budget (its steps or its wall-clock cap, whichever ends first), continuing an
+    unfinished run there; returns the training wall time in seconds. A run that used its budget is recorded in
+    ``budget.json`` and not trained again by a re-run with the same budget."""
     from auv_mujoco.train.runner import train
 
+    run_dir = Path(run_dir)
+    budget = dict(timesteps=plan["timesteps"], max_minutes=plan.get("max_minutes"))
+    marker = run_dir / "budget.json"
+    if marker.exists():
+        done = json.loads(marker.read_text())
+        if {k: done.get(k) for k in budget} == budget:
+            return float(done["wall_s"])
     t0 = time.time()
-    if (Path(run_dir) / "checkpoints" / "latest.zip").exists():
+    if (run_dir / "checkpoints" / "latest.zip").exists():
         if steps_done(run_dir) < plan["timesteps"]:
             train(task, timesteps=plan["timesteps"], resume=str(run_dir), progress_bar=False,
                   max_minutes=plan.get("max_minutes"))
     else:
         train(task, algo, config, None, seed, plan.get("n_envs", 1), plan["timesteps"], str(run_dir), None,
               plan.get("overrides", ()), progress_bar=False, max_minutes=plan.get("max_minutes"))
-    return time.time() - t0
+    wall = time.time() - t0
+    marker.write_text(json.dumps(dict(budget, steps=steps_done(run_dir), wall_s=wall), indent=1))
+    return wall
+
+
+def evaluate_all(jobs: dict, workers: int = 1) -> dict:
+    """``{key: evaluate() keyword arguments}`` evaluated, ``workers`` processes at once (the most episodes
+    first); ``{key: result}`` in the order of ``jobs``. Each result is the same as one ``auv-mujoco evaluate`` call."""
+    from auv_mujoco.train.evaluate import evaluate
+
+    order = sorted(jobs, key=lambda k: -jobs[k]["episodes"])
+    if workers <= 1 or len(jobs) <= 1:
+        done = {k: evaluate(**jobs[k]) for k in order}
+        return {k: done[k] for k in jobs}
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawn: a fresh interpreter per worker, nothing inherited from this process's MuJoCo / torch state
+    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {k: pool.submit(evaluate, **jobs[k]) for k in order}
+        return {k: futures[k].result() for k in jobs}
 
 
 def training_episodes(run_dir: Path) -> int:
@@ -58,10 +92,10 @@ def versions() -> str:
             f"{platform.machine()}; {time.strftime('%Y-%m-%d')}")
 
 
-def how_made(paper: str, quick: bool, extra: str = "") -> list[str]:
+def how_made(command: str, extra: str = "") -> list[str]:
     """The closing section of a results page: the command, the versions and ``extra``."""
-    return ["", "## How this was made", "", "```", f"auv-mujoco reproduce {paper}" + (" --quick" if quick else ""),
-            "```", "", f"{versions()}.{' ' + extra if extra else ''}", ""]
+    return ["", "## How this was made", "", "```", command, "```", "", f"{versions()}.{' ' + extra if extra else ''}",
+            ""]
 
 
 def copy_to(docs, files) -> None:

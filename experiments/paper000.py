@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.experiments import common
+from auv_mujoco.experiments import common, release
 
 TASKS = ("eca_a9/posture", "eca_a9/position", "eca_a9/trajectory")
 SEED_START = 400_000
 # A full reproduction: three runs of 55 minutes (3 hours on 2 cores with the evaluations).
 FULL = dict(timesteps=400_000, max_minutes=55.0, episodes=20)
-QUICK = dict(timesteps=300, max_minutes=None, episodes=1,
+QUICK = dict(timesteps=300, max_minutes=None, episodes=1, eval_task_kwargs={"time_limit": 30},
              overrides=("learning_starts=50", "task_kwargs.time_limit=10", "eval_episodes=1", "eval_freq=150"))
 # Per task: the error signal that judges it, and its unit on the page.
 ERRORS = {"eca_a9/posture": ("attitude_error", "deg"), "eca_a9/position": ("position_error", "m"),
@@ -58,13 +58,13 @@ def _figure(task, records: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _records(task, run_dir, seed) -> dict:
+def _records(task, run_dir, seed, task_kwargs=None) -> dict:
     import gymnasium
 
     from auv_mujoco.train import baselines, evaluate
     from auv_mujoco.train.tasks import gym_id
 
-    env = gymnasium.make(gym_id(task))
+    env = gymnasium.make(gym_id(task), task_kwargs=task_kwargs)
     base = env.unwrapped
     out = {"DDPG": evaluate.run_episode(env, evaluate.TrainedPolicy(run_dir, env), seed),
            "PID": evaluate.run_episode(env, baselines.make("pid", "eca_a9", base._lo, base._hi, base.control_dt),
@@ -77,17 +77,18 @@ def _fmt(v):
     return "–" if v is None else f"{v:.3g}"
 
 
-def markdown(lines, runs, quick, figures) -> str:
+def markdown(lines, runs, quick, figures, plan) -> str:
     n = lines[0]["episodes"]
     md = ["# Paper 000 reproduced: DDPG 6-DOF control of the ECA A9" + (" (--quick)" if quick else ""), "",
-          "DDPG with configuration `paper000-ddpg` on each task, seed 0; best model (deterministic) and the PID "
+          f"DDPG with configuration `paper000-ddpg` on each task, seed 0, budget {plan['timesteps']} steps or "
+          f"{plan['max_minutes'] or 'no'} minutes per task; best model (deterministic) and the PID "
           f"baseline on the held-out seeds {SEED_START}..{SEED_START + n - 1}. Errors are means over the episodes "
           "of each episode's mean |error|, max |error| and mean squared error.", ""]
     for task in TASKS:
         err, unit = ERRORS[task]
         run = runs[task]
         md += [f"## `{task}`", "", f"Training: {run['steps']} steps, {run['episodes']} episodes, "
-               f"{run['wall_s'] / 60:.1f} min.", "",
+               f"{run['wall_s'] / 60:.1f} min. Released as `{release.PUBLISHED}/{run['release'].name}`.", "",
                f"| policy | mean \\|{err}\\| ({unit}) | max \\|{err}\\| ({unit}) | MSE ({unit}²) | time to success (s) "
                "| success | failure | return |", "|---|---|---|---|---|---|---|---|"]
         for ln in (x for x in lines if x["task"] == task):
@@ -95,27 +96,35 @@ def markdown(lines, runs, quick, figures) -> str:
                 f"{err}_mean_abs", f"{err}_max_abs", f"{err}_mse", "time_to_success_s", *COLUMNS)]) + " |")
         md.append("")
     md += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures]
-    md += common.how_made("paper000", quick)
+    md += common.how_made(plan["command"])
     return "\n".join(md)
 
 
-def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
+def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None,
+              max_minutes: float | None = None) -> dict:
     """Train (or continue) the three runs, evaluate them and PID, write ``out/paper000.md`` with its figures."""
-    from auv_mujoco.train.evaluate import evaluate
-
-    out, plan = common.start(out, QUICK if quick else FULL)
+    out, plan = common.start(out, QUICK if quick else FULL, "paper000", quick, max_minutes)
     lines, runs, figures = [], {}, []
     for task in TASKS:
         name = task.split("/")[1]
         run_dir = out / name
         wall = common.train_to_budget(task, "ddpg", "paper000-ddpg", run_dir, plan)
         runs[task] = dict(steps=common.steps_done(run_dir), wall_s=wall, episodes=common.training_episodes(run_dir))
-        for label, policy in (("DDPG", str(run_dir)), ("PID", "pid")):
-            res = evaluate(policy, task, plan["episodes"], SEED_START, json_path=str(out / f"{name}_{label}.json"))
-            lines.append(dict(_line(label, task, res["summary"]), episodes=plan["episodes"]))
+        jobs = {label: dict(policy=policy, task=task, episodes=plan["episodes"], seed_start=SEED_START,
+                            json_path=str(out / f"{name}_{label}.json"), task_kwargs=plan.get("eval_task_kwargs"))
+                for label, policy in (("DDPG", str(run_dir)), ("PID", "pid"))}
+        results = common.evaluate_all(jobs, workers=1 if quick else 2)
+        lines += [dict(_line(label, task, res["summary"]), episodes=plan["episodes"]) for label, res in results.items()]
+        err, unit = ERRORS[task]
+        runs[task]["release"] = release.release(
+            run_dir, out / "policies" / f"paper000-ddpg-{name}-s0", f"DDPG (paper 000) on `{task}`", results,
+            [(f"{err}_mean_abs", f"mean \\|{err}\\| ({unit})"), (f"{err}_max_abs", f"max \\|{err}\\| ({unit})"),
+             (f"{err}_mse", f"{err} MSE ({unit}²)"), ("time_to_success_s", "time to success (s)"),
+             ("success_rate", "success rate"), ("failure_rate", "failure rate"), ("return", "return")],
+            f"From `{plan['command']}`: see docs/results/paper000.md.")
         figures.append(out / f"paper000_{name}.png")
-        _figure(task, _records(task, run_dir, SEED_START), figures[-1])
-    (out / "paper000.md").write_text(markdown(lines, runs, quick, figures))
+        _figure(task, _records(task, run_dir, SEED_START, plan.get("eval_task_kwargs")), figures[-1])
+    (out / "paper000.md").write_text(markdown(lines, runs, quick, figures, plan))
     (out / "table.json").write_text(json.dumps(lines, indent=1))
     common.copy_to(docs, [out / "paper000.md", *figures])
     return dict(dir=out, lines=lines, failed=[], page=out / "paper000.md", figures=figures)

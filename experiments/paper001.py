@@ -115,14 +115,14 @@ def _figure8(records: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _episodes(sweep_dir: Path, rows, task: str, seed: int) -> dict:
+def _episodes(sweep_dir: Path, rows, task: str, seed: int, task_kwargs=None) -> dict:
     """One held-out episode per architecture (its best seed by criterion, then return) and PID, for Figure 8."""
     import gymnasium
 
     from auv_mujoco.train import baselines, evaluate
     from auv_mujoco.train.tasks import gym_id
 
-    env = gymnasium.make(gym_id(task))
+    env = gymnasium.make(gym_id(task), task_kwargs=task_kwargs)
     base = env.unwrapped
     out = {}
     for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
@@ -187,14 +187,15 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     report = run_sweep(SWEEP_FILE, out=out / "sweep", quick=quick, workers=workers, quiet=False)
     sweep = report["sweep"]
     ev = sweep.spec["evaluation"]
-    pid = evaluate("pid", sweep.spec["task"], ev["episodes"], ev["seed_start"], json_path=str(out / "pid.json"))
+    pid = evaluate("pid", sweep.spec["task"], ev["episodes"], ev["seed_start"], json_path=str(out / "pid.json"),
+                   task_kwargs=ev.get("task_kwargs"))
     pid_cmd = (f"auv-mujoco evaluate --policy pid --task {sweep.spec['task']} --episodes {ev['episodes']} "
                f"--seed-start {ev['seed_start']}")
     rows = [json.loads((out / "sweep" / "trials" / t.trial_id / "result.json").read_text()) for t in sweep.trials]
     lines = table(rows, pid["summary"])
     figures = [out / "paper001_figure7.png", out / "paper001_figure8.png"]
     _figure7(reward_curves(out / "sweep", rows), figures[0])
-    _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"]), figures[1])
+    _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"], ev.get("task_kwargs")), figures[1])
     page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures)
     (out / "paper001.md").write_text(page)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))

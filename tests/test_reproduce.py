@@ -13,7 +13,7 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
                                               "PID (altitude/pitch cascade)"]
     for ln in lines:
         assert ln["altitude_error_mse"]["mean"] >= 0 and ln["stern_planes_mse_to_smooth"] is not None
-    assert lines[-1]["paper001_criterion_fraction"]["mean"] > 0.5  # PID holds the band on a 20 s episode too
+    assert lines[-1]["paper001_criterion_fraction"]["mean"] > 0.5  # PID holds the band for most of a 120 s episode
     page = (out / "paper001.md").read_text()
     assert "| DDPG 100-50-25 |" in page and "| 100-50-25 | 0.021 | 0.02 | 0.001 |" in page
     for name in ("paper001.md", "paper001_figure7.png", "paper001_figure8.png"):
@@ -33,6 +33,9 @@ def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
     assert "95%" in page and "| PPO | 2 |" in page
     for name in ("paper002_training.png", "paper002_fig8.png", "paper002_fig9.png"):
         assert (out / name).stat().st_size > 1000, name
+    _check_release(out / "ppo", out / "policies" / "paper002-ppo-s0", "eval_ppo_300000_2.json")
+    # the obstacle course signals success: training ranked its checkpoints by it
+    assert all("success_rate" in e for e in json.loads((out / "ppo" / "evaluations.json").read_text()))
 
 
 def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
@@ -47,6 +50,29 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
     assert "## `eca_a9/trajectory`" in page and "| PID |" in page
     for name in ("paper000_posture.png", "paper000_position.png", "paper000_trajectory.png"):
         assert (out / name).stat().st_size > 1000, name
+    _check_release(out / "position", out / "policies" / "paper000-ddpg-position-s0", "eval_ddpg_400000_1.json")
+
+
+def _check_release(run_dir, rel, eval_file):
+    """A released folder: under 1 MB, acts exactly as the run's best model, and `evaluate` on it gives the
+    evaluation stored next to it."""
+    import numpy as np
+
+    from auv_mujoco.experiments.release import MAX_MODEL_BYTES
+    from auv_mujoco.train.evaluate import evaluate
+    from auv_mujoco.train.runner import ALGO_CLASSES
+
+    assert (rel / "best" / "best_model.zip").stat().st_size <= MAX_MODEL_BYTES
+    saved = json.loads((rel / eval_file).read_text())
+    assert f"auv-mujoco evaluate experiments/policies/{rel.name} --episodes {saved['episodes']}" in \
+        (rel / "README.md").read_text()
+    algo = ALGO_CLASSES[json.loads((run_dir / "meta.json").read_text())["algo"]]
+    a, b = algo.load(run_dir / "best" / "best_model.zip"), algo.load(rel / "best" / "best_model.zip")
+    x = np.random.default_rng(0).normal(size=(64, *a.observation_space.shape)).astype(np.float32)
+    assert np.array_equal(a.predict(x, deterministic=True)[0], b.predict(x, deterministic=True)[0])
+    again = evaluate(str(rel), episodes=saved["episodes"], seed_start=saved["seed_start"],
+                     task_kwargs=saved["task_kwargs"])
+    assert json.loads(json.dumps(again["per_episode"], default=float)) == saved["per_episode"]
 
 
 def test_released_paper001_policy_still_meets_the_criterion():
@@ -61,3 +87,37 @@ def test_released_paper001_policy_still_meets_the_criterion():
     ep = res["per_episode"][0]
     assert res["task"] == "seafloor_following/fast" and ep["success"] and not ep["crash"]
     assert ep["paper001_criterion_fraction"] == 1.0 and ep["altitude_error_mse"] < 0.05
+
+
+def test_reproduce_max_minutes_is_checked():
+    import pytest
+
+    with pytest.raises(SystemExit, match="budget.max_minutes in experiments/sweeps"):
+        cli.main(["reproduce", "paper001", "--max-minutes", "10"])
+    with pytest.raises(SystemExit, match="--max-minutes must be positive, got 0"):
+        cli.main(["reproduce", "paper000", "--max-minutes", "0"])
+
+
+def test_start_records_the_budget_and_the_command(tmp_path):
+    from auv_mujoco.experiments import common
+
+    out, plan = common.start(tmp_path / "r", {"timesteps": 10, "max_minutes": 55.0}, "paper000", False, 24)
+    assert out.is_dir() and plan["max_minutes"] == 24.0
+    assert plan["command"] == "auv-mujoco reproduce paper000 --max-minutes 24"
+    _, plan = common.start(tmp_path / "r", {"timesteps": 10, "max_minutes": 55.0}, "paper002", True)
+    assert plan["max_minutes"] == 55.0 and plan["command"] == "auv-mujoco reproduce paper002 --quick"
+
+
+def test_evaluate_all_in_processes_matches_one_process(tmp_path):
+    """The pool gives each job the result a single ``evaluate`` call gives, in the order the jobs were given."""
+    from auv_mujoco.experiments import common
+
+    jobs = {name: dict(policy="pid", task="eca_a9/posture", episodes=n, seed_start=s, task_kwargs={"time_limit": 5})
+            for name, n, s in (("one", 1, 500), ("two", 2, 600))}
+    pooled = common.evaluate_all(jobs, workers=2)
+    alone = common.evaluate_all(jobs, workers=1)
+    assert list(pooled) == list(alone) == ["one", "two"]
+    for k in jobs:
+        assert pooled[k]["per_episode"] == alone[k]["per_episode"]
+        assert pooled[k]["task_kwargs"] == {"time_limit": 5}
+        assert all(e["length"] == 50 for e in pooled[k]["per_episode"])  # 5 s at the 0.1 s control step

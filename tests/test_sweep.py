@@ -77,9 +77,10 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     assert [t.trial_id for t in quick.trials] == [f"arch={a}_s0" for a in archs]
     assert [t.trial_id for t in sweepmod.load_sweep(PAPER_SWEEP).trials] == [t.trial_id for t in full.trials]
     f, q = full.trials[0].spec, quick.trials[0].spec
-    assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (300_000, dict(episodes=20, seed_start=100_000),
-                                                                         "paper001-ddpg", "ddpg")
-    assert (q["timesteps"], q["evaluation"]["episodes"]) == (300, 1)
+    assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (
+        300_000, dict(episodes=20, seed_start=100_000, task_kwargs={}), "paper001-ddpg", "ddpg")
+    assert (q["timesteps"], q["evaluation"]) == (300, dict(episodes=1, seed_start=100_000,
+                                                           task_kwargs={"time_limit": 120}))
     assert "task_kwargs.time_limit=20" in q["overrides"] and "task_kwargs.time_limit=20" not in f["overrides"]
     # seed-major schedule: every architecture gets seed 0 first
     assert [t.trial_id for t in sweepmod.schedule_order(full)][:4] == [f"arch={a}_s0" for a in archs]
@@ -101,6 +102,8 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     (dict(grid={"arch": ["8-x"]}), "bad architecture '8-x'"),
     (dict(seeds=[]), "seeds is empty"),
     (dict(evaluation={"episodes": 1, "seed_start": 1}), "overlap the training seeds"),
+    (dict(evaluation={"task_kwargs": [60]}), r"evaluation.task_kwargs must be a mapping, got \[60\]"),
+    (dict(evaluation={"task_kwargs": {"time_limt": 60}}), "evaluation.task_kwargs: .*'time_limt'"),
 ])
 def test_bad_sweep_file_is_an_error_naming_it_and_nothing_is_launched(change, message, tmp_path, capsys):
     path = _write(tmp_path, TINY | change)

@@ -148,6 +148,17 @@ def test_task_criterion_scores_crashes_as_failures():
     assert metrics.task_criterion(t, {"clearance": np.ones(600)}) == {}
 
 
+def test_checkpoints_rank_by_success_then_criterion_then_return():
+    from auv_mujoco.train.runner import _score
+
+    reached = dict(mean_return=10.0, success_rate=0.6)  # obstacle course: success, no criterion
+    assert _score(reached) > _score(dict(mean_return=900.0, success_rate=0.4))
+    assert _score(reached) < _score(dict(mean_return=11.0, success_rate=0.6))
+    assert _score(dict(mean_return=1.0, success_rate=1.0, criterion_fraction=0.95)) > \
+        _score(dict(mean_return=5.0, success_rate=1.0, criterion_fraction=0.9))
+    assert _score(dict(mean_return=3.0)) > _score(dict(mean_return=2.0))
+
+
 def test_normalize_setting_is_validated():
     assert config.normalize_options(True) == dict(norm_obs=True, norm_reward=True)
     assert config.normalize_options({"norm_reward": False}) == dict(norm_obs=True, norm_reward=False)

@@ -95,8 +95,9 @@ def run_episode(env, policy, seed: int) -> dict:
 
 
 def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_start: int = 100_000,
-             json_path=None, plots_dir=None) -> dict:
-    """Evaluate a run directory or a baseline (``pid``, ``zero``, ``random``) on seeds ``seed_start..``."""
+             json_path=None, plots_dir=None, task_kwargs=None) -> dict:
+    """Evaluate a run directory or a baseline (``pid``, ``zero``, ``random``) on seeds ``seed_start..``;
+    ``task_kwargs``: the task's constructor arguments (e.g. a shorter ``time_limit``), default the task's own."""
     run_dir = None
     if policy not in ("pid", "zero", "random"):
         run_dir = Path(policy)
@@ -108,7 +109,7 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
         raise ValueError("--task is required with a baseline policy")
     name = task_name(task)
     domain = name.split("/")[0]
-    env = gymnasium.make(gym_id(name))
+    env = gymnasium.make(gym_id(name), task_kwargs=task_kwargs)
     base = env.unwrapped
     if run_dir is not None:
         pol = TrainedPolicy(run_dir, env)
@@ -129,7 +130,7 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
     env.close()
     summary = _summarise(episodes_out)
     result = dict(policy=str(policy), task=name, episodes=episodes, seed_start=seed_start, summary=summary,
-                  per_episode=episodes_out)
+                  per_episode=episodes_out, task_kwargs=dict(task_kwargs or {}))
     if json_path:
         Path(json_path).write_text(json.dumps(result, indent=1, default=float))
     if plots_dir:

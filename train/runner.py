@@ -146,8 +146,9 @@ class RunCallback(BaseCallback):
     def evaluate(self):
         """Deterministic episodes on the held-out evaluation environment; the best model is kept.
 
-        Where the task defines the paper's success criterion (seafloor following), models are ranked by success
-        rate, then mean criterion fraction, then return; otherwise by return. ``stop_on_success`` ends training
+        Where the task defines the paper's success criterion (seafloor following) or signals reaching its goal
+        (obstacle course, position), models are ranked by success rate, then mean criterion fraction (where
+        defined), then return; otherwise by return. ``stop_on_success`` ends training
         once every evaluation episode succeeds.
         """
         if isinstance(self.model.get_env(), VecNormalize):
@@ -158,8 +159,9 @@ class RunCallback(BaseCallback):
                      wall_s=time.time(), elapsed_s=time.time() - self.t0)
         if "success" in rows[0]:
             entry["success_rate"] = float(np.mean([r["success"] for r in rows]))
-            entry["criterion_fraction"] = float(np.mean([r["paper001_criterion_fraction"] for r in rows]))
             self.logger.record("eval/success_rate", entry["success_rate"])
+        if "paper001_criterion_fraction" in rows[0]:
+            entry["criterion_fraction"] = float(np.mean([r["paper001_criterion_fraction"] for r in rows]))
             self.logger.record("eval/criterion_fraction", entry["criterion_fraction"])
         self.history.append(entry)
         self.logger.record("eval/mean_return", entry["mean_return"])
@@ -174,7 +176,7 @@ class RunCallback(BaseCallback):
             self.succeeded = True
 
     def _episode(self) -> dict:
-        """One deterministic evaluation episode: its return and, where defined, the task's criterion."""
+        """One deterministic evaluation episode: its return and, where defined, the task's criterion or success."""
         env, dt = self.eval_env, self.eval_dt
         obs, done, total, t, signals = env.reset(), False, 0.0, [], {}
         while not done:
@@ -186,13 +188,16 @@ class RunCallback(BaseCallback):
                 if isinstance(value, (float, int, np.floating)) and not isinstance(value, bool) \
                         and not key.startswith("reward/"):
                     signals.setdefault(key, []).append(float(value))
-        return dict(metrics.task_criterion(t, signals), **{"return": total})
+        out = dict(metrics.task_criterion(t, signals), **{"return": total})
+        if "success" not in out and "success" in signals:  # the task signals reaching its goal
+            out["success"] = bool(max(signals["success"]) > 0)
+        return out
 
 
 def _score(entry: dict) -> tuple:
-    """Ranking of an evaluation: success rate, criterion fraction, return where the task has a criterion."""
+    """Ranking of an evaluation: success rate, criterion fraction, return where the task has them."""
     if "success_rate" in entry:
-        return entry["success_rate"], entry["criterion_fraction"], entry["mean_return"]
+        return entry["success_rate"], entry.get("criterion_fraction", 0.0), entry["mean_return"]
     return (entry["mean_return"],)
 
 

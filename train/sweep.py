@@ -13,6 +13,7 @@ A sweep file (YAML) names the task, the algorithm and its configuration, what to
     seeds: [0, 1, 2, 3, 4]         # or {start: 0, count: 5}
     budget: {timesteps: 300000, max_minutes: null, n_envs: 1}
     evaluation: {episodes: 10, seed_start: 100000}   # held-out seeds seed_start .. seed_start + episodes - 1
+                                   # (optional task_kwargs: the evaluation task's arguments, e.g. {time_limit: 60})
     metric: return                 # ranks the trials ("best so far"); a key of evaluate()'s summary
     mode: max
     report: {metrics: [return, altitude_error_mse]}  # summarised per setting and plotted
@@ -48,7 +49,7 @@ import yaml
 TOP_KEYS = ("name", "task", "algo", "config", "set", "grid", "settings", "seeds", "budget", "evaluation", "metric",
             "mode", "report", "retries", "resources", "quick")
 BUDGET_KEYS = ("timesteps", "max_minutes", "n_envs")
-EVAL_KEYS = ("episodes", "seed_start")
+EVAL_KEYS = ("episodes", "seed_start", "task_kwargs")
 REPORT_KEYS = ("metrics",)
 RESOURCE_KEYS = ("cpus",)
 QUICK_KEYS = ("set", "budget", "evaluation", "seeds")
@@ -181,7 +182,7 @@ def _merge_quick(spec: dict, quick: dict, algo: str, valid_cfg_keys) -> dict:
 def load_sweep(path, quick: bool = False) -> Sweep:
     """Read and validate a sweep file; every error names what is wrong and nothing is launched or written."""
     from auv_mujoco.train import config as cfgmod
-    from auv_mujoco.train.tasks import task_name
+    from auv_mujoco.train.tasks import check_task_kwargs, task_name
 
     path = Path(path)
     if not path.exists():
@@ -264,6 +265,7 @@ def load_sweep(path, quick: bool = False) -> Sweep:
         raise ValueError(f"evaluation.episodes must be a positive integer, got {evaluation['episodes']!r}")
     if not isinstance(evaluation["seed_start"], int) or evaluation["seed_start"] < 0:
         raise ValueError(f"evaluation.seed_start must be a non-negative integer, got {evaluation['seed_start']!r}")
+    check_task_kwargs(task, evaluation.get("task_kwargs"), "evaluation.task_kwargs")
     held_out = set(range(int(evaluation["seed_start"]), int(evaluation["seed_start"]) + evaluation["episodes"]))
     used = {s + i + off for s in seeds for i in range(budget["n_envs"]) for off in (0, RUNNER_EVAL_SEED_OFFSET)}
     if held_out & used:
@@ -308,7 +310,8 @@ def load_sweep(path, quick: bool = False) -> Sweep:
                          arch=None if arch is None else _override_text(arch), overrides=overrides,
                          timesteps=int(budget["timesteps"] or resolved["n_timesteps"]),
                          max_minutes=budget["max_minutes"], n_envs=budget["n_envs"],
-                         evaluation=dict(episodes=evaluation["episodes"], seed_start=int(evaluation["seed_start"])))
+                         evaluation=dict(episodes=evaluation["episodes"], seed_start=int(evaluation["seed_start"]),
+                                         task_kwargs=dict(evaluation.get("task_kwargs") or {})))
             trials.append(Trial(tid, dict(setting), label, seed, tspec))
     resolved_spec = dict(name=name, task=task, algo=algo, config=config,
                          set=fixed | ({} if fixed_arch is None else {"arch": _label_value(fixed_arch)}),

@@ -148,7 +148,7 @@ def run_trial(trial_dir, log=print, wait_s: float = 300.0) -> dict:
                   max_minutes=spec.get("max_minutes"), argv=_train_argv(spec, trial_dir, resume=False))
         ev = spec["evaluation"]
         ev_out = evaluate(str(trial_dir), spec["task"], ev["episodes"], ev["seed_start"],
-                          json_path=str(trial_dir / "eval.json"))
+                          json_path=str(trial_dir / "eval.json"), task_kwargs=ev.get("task_kwargs"))
         result.update(status="ok", timesteps=_steps_done(trial_dir), metrics=flatten_summary(ev_out["summary"]),
                       error=None)
         (trial_dir / "error.txt").unlink(missing_ok=True)

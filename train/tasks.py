@@ -23,6 +23,22 @@ def gym_id(task: str) -> str:
     raise ValueError(f"unknown task '{task}'; valid tasks: {', '.join(task_names())}")
 
 
+def check_task_kwargs(task: str, task_kwargs, where: str = "task_kwargs") -> None:
+    """ValueError naming ``where`` when ``task_kwargs`` is not a mapping or the task does not take one of its keys
+    (builds the task once: a bad key fails here, not after hours of training)."""
+    if not task_kwargs:
+        return
+    if not isinstance(task_kwargs, dict):
+        raise ValueError(f"{where} must be a mapping, got {task_kwargs!r}")
+    from auv_mujoco import tasks
+
+    domain, name = task_name(task).split("/")
+    try:
+        tasks.load(domain, name, task_kwargs=task_kwargs)
+    except TypeError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
 def task_name(task: str) -> str:
     """Canonical ``domain/task`` of a task name or Gymnasium id."""
     d, t = GYM_IDS[gym_id(task)]

@@ -45,9 +45,9 @@ retries: 2
 resources:
   cpus: 1
 
-# --quick: the same grid, one seed, in minutes (300 steps, 20 s training episodes, one evaluation episode).
+# --quick: the same grid, one seed, in minutes (300 steps, 20 s training episodes, one 120 s evaluation episode).
 quick:
   seeds: [0]
   budget: {timesteps: 300}
-  evaluation: {episodes: 1}
+  evaluation: {episodes: 1, task_kwargs: {time_limit: 120}}
   set: {task_kwargs.time_limit: 20, eval_episodes: 1, learning_starts: 50}

@@ -29,6 +29,7 @@ paper002-ppo:
   gae_lambda: 0.95
   net_arch: 128-128-64
   activation: tanh
-  eval_freq: 20000
+  # 5 evaluation courses of up to 4000 steps cost as much as 20000 training steps: every 100000 keeps them ~1/6
+  eval_freq: 100000
   eval_episodes: 5
   checkpoint_freq: 50000
