@@ -76,8 +76,10 @@ def evaluate_all(jobs: dict, workers: int = 1) -> dict:
 
 
 def training_episodes(run_dir: Path) -> int:
-    """Episodes finished in training (the monitor files: a JSON line and a header, then one line each)."""
-    return sum(max(0, len(f.read_text().splitlines()) - 2) for f in (Path(run_dir) / "monitor").glob("*.csv"))
+    """Episodes finished in training (all environments)."""
+    from auv_mujoco.train.plots import monitor_episodes
+
+    return sum(len(r) for r, _ in monitor_episodes(run_dir).values())
 
 
 def versions() -> str:
@@ -98,10 +100,25 @@ def how_made(command: str, extra: str = "") -> list[str]:
             ""]
 
 
+DISCUSSION = "\n## Discussion\n"
+
+
 def copy_to(docs, files) -> None:
+    """Copy the page and figures to ``docs``; a page there keeps its hand-written ``## Discussion`` section (the
+    analysis of the published run), placed after the regenerated tables."""
     if docs is None:
         return
     docs = Path(docs)
     docs.mkdir(parents=True, exist_ok=True)
     for f in files:
-        shutil.copy(f, docs / Path(f).name)
+        dest = docs / Path(f).name
+        kept = ""
+        if dest.suffix == ".md" and dest.exists() and DISCUSSION in dest.read_text():
+            after = dest.read_text().split(DISCUSSION, 1)[1]
+            kept = DISCUSSION + after.split("\n## ", 1)[0]  # up to the next section
+        shutil.copy(f, dest)
+        if kept:
+            text = dest.read_text()
+            head, sep, tail = text.partition("\n## How this was made\n")
+            dest.write_text(head.rstrip("\n") + "\n" + kept.rstrip("\n") + "\n\n" + (sep + tail).lstrip("\n")
+                            if sep else text.rstrip("\n") + "\n" + kept)

@@ -8,7 +8,6 @@ the paper's numbers beside ours. Every figure and number on the page comes from 
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import time
@@ -61,14 +60,11 @@ def table(rows, pid_summary) -> list[dict]:
 
 def reward_curves(sweep_dir: Path, rows) -> dict:
     """Per architecture: the paper's average reward (10-episode window) against the episode, for each seed."""
+    from auv_mujoco.train.plots import monitor_episodes
+
     curves = {}
     for r in rows:
-        files = sorted((sweep_dir / "trials" / r["trial_id"] / "monitor").glob("*.monitor.csv"))
-        returns = []
-        for f in files:
-            with open(f) as fh:
-                fh.readline()  # the monitor's JSON header
-                returns += [float(line["r"]) for line in csv.DictReader(fh)]
+        returns = [x for rs, _ in monitor_episodes(sweep_dir / "trials" / r["trial_id"]).values() for x in rs]
         if returns:
             window = np.array([np.mean(returns[max(0, i - 9): i + 1]) for i in range(len(returns))])
             curves.setdefault(r["setting"]["arch"], []).append(window)

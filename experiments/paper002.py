@@ -82,7 +82,8 @@ def markdown(rows, plan, wall, quick, run_dir, figures, rel) -> str:
     md = ["# Paper 002 reproduced: PPO path planning with a multibeam sonar" + (" (--quick)" if quick else ""), "",
           f"Task `{TASK}` (ECA A9, 10 spheres, 400 m to the target, 0.1 s step), PPO with configuration "
           f"`paper002-ppo` (Table V), seed 0, {plan['n_envs']} environment(s), budget {plan['timesteps']} steps or "
-          f"{plan['max_minutes'] or 'no'} minutes: {steps} steps, {episodes} training episodes, {wall / 60:.1f} min. Evaluation of the best model (deterministic) on the {plan['episodes'][0]} "
+          f"{plan['max_minutes'] or 'no'} minutes: {steps} steps, {episodes} training episodes, {wall / 60:.1f} min. "
+          f"Evaluation of the best model (deterministic) on the {plan['episodes'][0]} "
           f"courses of seeds {SEEDS_20}.. (the paper's 20 test environments) and the {plan['episodes'][1]} of seeds "
           f"{SEEDS_100}.., the PID baseline on the same courses.", "",
           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]

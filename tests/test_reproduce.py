@@ -121,3 +121,20 @@ def test_evaluate_all_in_processes_matches_one_process(tmp_path):
         assert pooled[k]["per_episode"] == alone[k]["per_episode"]
         assert pooled[k]["task_kwargs"] == {"time_limit": 5}
         assert all(e["length"] == 50 for e in pooled[k]["per_episode"])  # 5 s at the 0.1 s control step
+
+
+def test_published_page_keeps_its_discussion(tmp_path):
+    from auv_mujoco.experiments import common
+
+    page, docs = tmp_path / "p.md", tmp_path / "docs"
+    page.write_text("# Results\n\n| a | 1 |\n\n## How this was made\n\n```\ncmd\n```\n")
+    common.copy_to(docs, [page])
+    assert (docs / "p.md").read_text() == page.read_text()
+    (docs / "p.md").write_text((docs / "p.md").read_text() + "\n## Discussion\n\nWhy 1 and not 2.\n")
+    page.write_text(page.read_text().replace("| a | 1 |", "| a | 3 |"))
+    common.copy_to(docs, [page])
+    text = (docs / "p.md").read_text()
+    assert "| a | 3 |" in text and text.count("## Discussion") == 1 and "Why 1 and not 2." in text
+    assert text.index("## Discussion") < text.index("## How this was made")
+    common.copy_to(docs, [page])  # the discussion, now before "How this was made", is kept once
+    assert (docs / "p.md").read_text() == text

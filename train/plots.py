@@ -110,30 +110,39 @@ def path_plot(histories: list[dict], out: Path, title: str = "") -> Path:
     return path
 
 
+def monitor_episodes(run_dir: Path) -> dict:
+    """The training episodes of a run, per monitor file (one per environment): ``{name: (returns, lengths)}``."""
+    out = {}
+    for f in sorted((Path(run_dir) / "monitor").glob("*.monitor.csv")):
+        with open(f) as fh:
+            rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+        out[f.name[: -len(".monitor.csv")]] = (np.array([float(x["r"]) for x in rows]),
+                                               np.array([int(x["l"]) for x in rows], dtype=int))
+    return out
+
+
 def training_curves(run_dir: Path, out: Path) -> Path:
     """Episode returns (monitor CSVs, smoothed) and evaluation returns against environment steps."""
     out.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(8, 4))
-    for f in sorted((Path(run_dir) / "monitor").glob("*.monitor.csv")):
-        with open(f) as fh:
-            rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
-        if rows:
-            r = np.array([float(x["r"]) for x in rows])
-            steps = np.cumsum([int(x["l"]) for x in rows])
+    for name, (r, lengths) in monitor_episodes(run_dir).items():
+        if len(r):
             k = max(1, min(10, len(r)))
-            ax.plot(steps, np.convolve(r, np.ones(k) / k, mode="same"), alpha=0.8, label=f"{f.stem} (10-ep mean)")
+            ax.plot(np.cumsum(lengths), np.convolve(r, np.ones(k) / k, mode="same"), alpha=0.8,
+                    label=f"{name} (10-ep mean)")
     ev = Path(run_dir) / "evaluations.json"
     if ev.exists():
         e = json.loads(ev.read_text())
         ax.errorbar([x["timesteps"] for x in e], [x["mean_return"] for x in e], [x["std_return"] for x in e],
                     fmt="o-", label="evaluation")
-        if e and "criterion_fraction" in e[0]:  # the task's success criterion (paper 001) on a second axis
+        rates = [(k, style, c) for k, style, c in (("criterion_fraction", "s--", "C3"), ("success_rate", "^:", "C2"))
+                 if e and k in e[0]]
+        if rates:  # the task's success criterion (paper 001) / success signal on a second axis
             ax2 = ax.twinx()
-            ax2.plot([x["timesteps"] for x in e], [x["criterion_fraction"] for x in e], "s--", color="C3", ms=4,
-                     label="evaluation: criterion fraction")
-            ax2.plot([x["timesteps"] for x in e], [x["success_rate"] for x in e], "^:", color="C2", ms=4,
-                     label="evaluation: success rate")
-            ax2.set(ylabel="criterion fraction / success rate", ylim=(-0.05, 1.05))
+            for key, style, colour in rates:
+                ax2.plot([x["timesteps"] for x in e], [x[key] for x in e], style, color=colour, ms=4,
+                         label=f"evaluation: {key.replace('_', ' ')}")
+            ax2.set(ylabel=" / ".join(k.replace("_", " ") for k, _, _ in rates), ylim=(-0.05, 1.05))
             ax2.legend(fontsize=8, loc="lower right")
     ax.set(xlabel="environment steps", ylabel="episode return", title="training", yscale="symlog")
     ax.legend(fontsize=8, loc="upper left")

@@ -57,15 +57,19 @@ paper001-ddpg:
   stop_on_success: true
   checkpoint_freq: 6000
 
-# Paper 000 (Fang et al. 2022) trains DDPG in Gazebo; its text gives no hyperparameter table, so these are the
-# DDPG defaults of Lillicrap et al. (2016) that it cites: actor 1e-4, critic 1e-3, L2 1e-2 -> 1e-4 here
-# (L2 1e-2 stalls learning on these small networks), tau 1e-3, batch 64, OU theta 0.15 sigma 0.2, 400-300 ReLU.
+# Paper 000 (Fang et al. 2022) trains DDPG in Gazebo; its text (abstract and introduction here) gives no
+# hyperparameter table. Measured (eca_a9/posture, seed 0, 100k steps / 32 min): the DDPG defaults of Lillicrap et
+# al. (2016) it cites (actor 1e-4, critic 1e-3, L2 1e-4, tau 1e-3, batch 64, OU sigma 0.1, raw observations)
+# did not learn: evaluation return flat at 150-213 of PID's 567, mean attitude error 84 deg against PID's 3.9.
+# The observations are in physical units (rotor speed up to 1500 rad/s, depth 50 m, errors in m), so these
+# normalise them (running mean / std; rewards as they are) and use the faster rl-zoo settings: lr 1e-3 for
+# both, tau 5e-3, Gaussian noise 0.1 of the action range; batch 64 and 400-300 ReLU as Lillicrap (batch 256
+# ran at a third of the steps per second on one core: 21 against ~55).
 paper000-ddpg:
   n_timesteps: 200000
-  learning_rate: 1.0e-4
+  learning_rate: 1.0e-3
   critic_learning_rate: 1.0e-3
-  weight_decay: 1.0e-4
-  tau: 0.001
+  tau: 0.005
   batch_size: 64
   buffer_size: 1000000
   learning_starts: 1000
@@ -74,7 +78,8 @@ paper000-ddpg:
   gradient_steps: 1
   net_arch: 400-300
   activation: relu
-  noise: {type: decaying_ou, sigma: 0.1, theta: 0.15, decay: 0.0, sigma_min: 0.0}
+  normalize: {norm_obs: true, norm_reward: false}
+  noise: {type: normal, sigma: 0.1}
   eval_freq: 10000
   eval_episodes: 3
   checkpoint_freq: 20000
