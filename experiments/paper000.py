@@ -33,6 +33,8 @@ def _line(name, task, summary) -> dict:
     for key in (f"{err}_mean_abs", f"{err}_max_abs", f"{err}_mse", "time_to_success_s", *COLUMNS):
         v = summary.get(key)
         row[key] = None if v is None else (v["mean"] if isinstance(v, dict) else v)
+        if isinstance(v, dict):
+            row[f"{key}_std"] = v["std"]
     return row
 
 
@@ -73,8 +75,8 @@ def _records(task, run_dir, seed, task_kwargs=None) -> dict:
     return out
 
 
-def _fmt(v):
-    return "–" if v is None else f"{v:.3g}"
+def _fmt(v, std=None):
+    return "–" if v is None else f"{v:.3g}" + ("" if std is None else f" ± {std:.2g}")
 
 
 def markdown(lines, runs, quick, figures, plan) -> str:
@@ -83,7 +85,8 @@ def markdown(lines, runs, quick, figures, plan) -> str:
           f"DDPG with configuration `paper000-ddpg` on each task, seed 0, budget {plan['timesteps']} steps or "
           f"{plan['max_minutes'] or 'no'} minutes per task; best model (deterministic) and the PID "
           f"baseline on the held-out seeds {SEED_START}..{SEED_START + n - 1}. Errors are means over the episodes "
-          "of each episode's mean |error|, max |error| and mean squared error.", ""]
+          "of each episode's mean |error|, max |error| and mean squared error, ± their standard deviation over the "
+          "episodes; success and failure are rates over the episodes (success: position, reached within 2 m).", ""]
     for task in TASKS:
         err, unit = ERRORS[task]
         run = runs[task]
@@ -92,7 +95,7 @@ def markdown(lines, runs, quick, figures, plan) -> str:
                f"| policy | mean \\|{err}\\| ({unit}) | max \\|{err}\\| ({unit}) | MSE ({unit}²) | time to success (s) "
                "| success | failure | return |", "|---|---|---|---|---|---|---|---|"]
         for ln in (x for x in lines if x["task"] == task):
-            md.append("| " + " | ".join([ln["policy"]] + [_fmt(ln[k]) for k in (
+            md.append("| " + " | ".join([ln["policy"]] + [_fmt(ln[k], ln.get(f"{k}_std")) for k in (
                 f"{err}_mean_abs", f"{err}_max_abs", f"{err}_mse", "time_to_success_s", *COLUMNS)]) + " |")
         md.append("")
     md += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures]
