@@ -1,6 +1,9 @@
 """``auv-mujoco reproduce paper001 --quick``: the whole pipeline (sweep, PID row, Table 2, Figures 7-8, page)."""
 
 import json
+from pathlib import Path
+
+import pytest
 
 from auv_mujoco import cli
 
@@ -138,3 +141,19 @@ def test_published_page_keeps_its_discussion(tmp_path):
     assert text.index("## Discussion") < text.index("## How this was made")
     common.copy_to(docs, [page])  # the discussion, now before "How this was made", is kept once
     assert (docs / "p.md").read_text() == text
+
+
+POLICIES = Path(__file__).resolve().parents[1] / "experiments" / "policies"
+RELEASED = sorted(p.parent for p in POLICIES.glob("paper00[02]-*/README.md"))
+
+
+@pytest.mark.parametrize("rel", RELEASED, ids=[p.name for p in RELEASED])
+def test_released_policy_reproduces_its_first_evaluated_episode(rel):
+    """The first episode of each released policy's stored evaluation, re-run: a change to the hydrodynamics, the
+    tasks or the policy loading that would move its table row shows here (the whole row: the README's command)."""
+    from auv_mujoco.train.evaluate import evaluate
+
+    algo = json.loads((rel / "meta.json").read_text())["algo"]
+    saved = json.loads(next(rel.glob(f"eval_{algo}_*.json")).read_text())
+    again = evaluate(str(rel), episodes=1, seed_start=saved["seed_start"], task_kwargs=saved["task_kwargs"])
+    assert json.loads(json.dumps(again["per_episode"], default=float))[0] == saved["per_episode"][0]

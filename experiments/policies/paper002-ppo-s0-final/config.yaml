@@ -1,0 +1,16 @@
+n_timesteps: 1000000
+learning_rate: 1.0e-05
+clip_range: 0.2
+gamma: 0.99
+n_steps: 1024
+batch_size: 256
+n_epochs: 10
+gae_lambda: 0.95
+net_arch: 128-128-64
+activation: tanh
+eval_freq: 100000
+eval_episodes: 5
+checkpoint_freq: 50000
+algo: ppo
+task: obstacle_course/paper
+config_source: ppo.yml:paper002-ppo
