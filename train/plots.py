@@ -86,19 +86,31 @@ def _draw_course(ax3d, ax_side, course: dict) -> None:
 
 
 def path_plot(histories: list[dict], out: Path, title: str = "") -> Path:
-    """Top and side views of several obstacle-course episodes (one panel pair each), as paper 002's Fig. 9."""
+    """Plan and side views of several obstacle-course episodes (one panel pair each), as paper 002's Fig. 9; the
+    side view's abscissa is the horizontal distance along the start-target line, whatever the course's bearing."""
     n = len(histories)
     fig, axes = plt.subplots(2, n, figsize=(4.5 * n, 7), squeeze=False)
     for j, h in enumerate(histories):
         pos, course = np.asarray(h["position"]), h["obstacles"]
-        for row, (i, k, name) in enumerate(((0, 1, "y (m)"), (0, 2, "z (m)"))):
+        start, target = np.asarray(course["start"], float), np.asarray(course["target"], float)
+        u = (target - start)[:2] / max(np.linalg.norm((target - start)[:2]), 1e-9)
+
+        def plan(p):
+            return np.asarray(p, float)[..., 0], np.asarray(p, float)[..., 1]
+
+        def side(p, start=start, u=u):
+            p = np.asarray(p, float)
+            return (p[..., :2] - start[:2]) @ u, p[..., 2]
+
+        for row, (view, xlabel, ylabel) in enumerate(((plan, "x east (m)", "y north (m)"),
+                                                      (side, "along the start-target line (m)", "z (m)"))):
             ax = axes[row, j]
             for c, r in zip(course["centres"], course["radii"]):
-                ax.add_patch(plt.Circle((c[i], c[k]), r, color="0.6", alpha=0.5))
-            ax.plot(pos[:, i], pos[:, k], lw=1.2)
-            ax.plot(course["start"][i], course["start"][k], "o", color="C3")
-            ax.plot(course["target"][i], course["target"][k], "*", ms=12, color="C3")
-            ax.set(xlabel="x (m)", ylabel=name)
+                ax.add_patch(plt.Circle(view(c), r, color="0.6", alpha=0.5))
+            ax.plot(*view(pos), lw=1.2)
+            ax.plot(*view(start), "o", color="C3")
+            ax.plot(*view(target), "*", ms=12, color="C3")
+            ax.set(xlabel=xlabel, ylabel=ylabel)
             ax.set_aspect("equal", adjustable="datalim")
             ax.grid(alpha=0.3)
         axes[0, j].set_title(h.get("label", f"episode {j}"), fontsize=9)
