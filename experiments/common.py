@@ -24,11 +24,10 @@ def start(out, plan: dict, paper: str, quick: bool, max_minutes: float | None = 
     return out, plan
 
 
-def steps_done(run_dir: Path) -> int:
-    try:
-        return int(json.loads((Path(run_dir) / "checkpoints" / "state.json").read_text())["num_timesteps"])
-    except (OSError, ValueError, KeyError):
-        return 0
+def steps_done(run_dir) -> int:
+    from auv_mujoco.train.sweep_trial import steps_done as latest_steps
+
+    return latest_steps(Path(run_dir))
 
 
 def train_to_budget(task: str, algo: str, config: str, run_dir: Path, plan: dict, seed: int = 0) -> float:

@@ -17,16 +17,14 @@ PUBLISHED = "experiments/policies"
 RUN_FILES = ("config.yaml", "meta.json", "command.txt", "evaluations.json")
 
 
-def inference_only(src: Path, dest: Path) -> None:
+def inference_only(src: Path, dest: Path, algo: str) -> None:
     """Save the model at ``src`` to ``dest`` with what acting does not use emptied: off-policy critics and target
     networks zeroed (they compress to almost nothing) and fresh optimisers. The actor, and so every action, is
     bit-identical; the file evaluates and renders, it does not continue training."""
     import torch
-    import yaml
 
     from auv_mujoco.train.runner import ALGO_CLASSES
 
-    algo = yaml.safe_load((src.parent.parent / "config.yaml").read_text())["algo"]
     model = ALGO_CLASSES[algo].load(src, device="cpu")
     policy = model.policy
     with torch.no_grad():
@@ -76,7 +74,8 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     if dest.exists():
         shutil.rmtree(dest)
     (dest / "best").mkdir(parents=True)
-    inference_only(model, dest / "best" / "best_model.zip")
+    meta = json.loads((run_dir / "meta.json").read_text())
+    inference_only(model, dest / "best" / "best_model.zip", meta["algo"])
     size = (dest / "best" / "best_model.zip").stat().st_size
     if size > MAX_MODEL_BYTES:
         raise ValueError(f"the released model of '{run_dir}' is {size} bytes, over the {MAX_MODEL_BYTES}-byte limit")
@@ -94,7 +93,6 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     for label, res in evaluations.items():
         files[label] = f"eval_{label.split()[0].lower()}_{start}_{n}.json"
         (dest / files[label]).write_text(json.dumps(res, indent=1, default=float))
-    meta = json.loads((run_dir / "meta.json").read_text())
     evals = json.loads((run_dir / "evaluations.json").read_text()) if (run_dir / "evaluations.json").exists() else []
     steps = max((e["timesteps"] for e in evals), default=0)
     cmd = f"auv-mujoco evaluate {PUBLISHED}/{dest.name} --episodes {n} --seed-start {start}"

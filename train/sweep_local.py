@@ -41,7 +41,7 @@ def _stop(running: dict) -> None:
 def run_local(trials, sweep_dir, progress, workers: int | None = None, retries: int = 2) -> None:
     """Run ``trials`` (unfinished, in schedule order) to completion; results land in their result.json."""
     from auv_mujoco.train.sweep import _atomic_write, read_result
-    from auv_mujoco.train.sweep_trial import _steps_done, exit_text, spawn
+    from auv_mujoco.train.sweep_trial import exit_text, spawn, steps_done
 
     sweep_dir = Path(sweep_dir).resolve()
     workers = workers or default_workers(len(trials))
@@ -80,7 +80,7 @@ def run_local(trials, sweep_dir, progress, workers: int | None = None, retries: 
                 except (OSError, ValueError, KeyError):
                     attempts = launches[tid]
                 result = dict(trial_id=tid, setting=t.spec["setting"], setting_label=t.spec["setting_label"],
-                              seed=t.seed, status="failed", metrics={}, attempts=attempts, timesteps=_steps_done(tdir),
+                              seed=t.seed, status="failed", metrics={}, attempts=attempts, timesteps=steps_done(tdir),
                               error=f"worker died ({why}) {launches[tid]} times; retries exhausted")
                 _atomic_write(tdir / "result.json", json.dumps(result, indent=1))
                 progress.set(tid, "failed", result)

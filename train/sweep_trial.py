@@ -38,7 +38,8 @@ def flatten_summary(summary: dict) -> dict:
     return out
 
 
-def _steps_done(trial_dir: Path) -> int:
+def steps_done(trial_dir: Path) -> int:
+    """Environment steps of the run's latest checkpoint (0 before the first)."""
     try:
         return int(json.loads((trial_dir / "checkpoints" / "state.json").read_text())["num_timesteps"])
     except (OSError, ValueError, KeyError):
@@ -132,7 +133,7 @@ def run_trial(trial_dir, log=print, wait_s: float = 300.0) -> dict:
         from auv_mujoco.train.evaluate import evaluate
         from auv_mujoco.train.runner import train
 
-        done = _steps_done(trial_dir)
+        done = steps_done(trial_dir)
         has_checkpoint = (trial_dir / "checkpoints" / "latest.zip").exists()
         result["resumed_from"] = done if has_checkpoint else None
         if has_checkpoint and done >= spec["timesteps"]:
@@ -149,11 +150,11 @@ def run_trial(trial_dir, log=print, wait_s: float = 300.0) -> dict:
         ev = spec["evaluation"]
         ev_out = evaluate(str(trial_dir), spec["task"], ev["episodes"], ev["seed_start"],
                           json_path=str(trial_dir / "eval.json"), task_kwargs=ev.get("task_kwargs"))
-        result.update(status="ok", timesteps=_steps_done(trial_dir), metrics=flatten_summary(ev_out["summary"]),
+        result.update(status="ok", timesteps=steps_done(trial_dir), metrics=flatten_summary(ev_out["summary"]),
                       error=None)
         (trial_dir / "error.txt").unlink(missing_ok=True)
     except Exception as exc:  # noqa: BLE001 - a failing trial is recorded, the sweep goes on
-        result.update(status="failed", timesteps=_steps_done(trial_dir), metrics={},
+        result.update(status="failed", timesteps=steps_done(trial_dir), metrics={},
                       error=f"{type(exc).__name__}: {exc}".strip().replace("\n", " ")[:500])
         (trial_dir / "error.txt").write_text(traceback.format_exc())
     result.update(wall_s=round(time.time() - t0, 2), finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
@@ -188,7 +189,7 @@ def main(argv=None) -> int:
     try:
         result = run_trial(argv[0], log=lambda m: print(m, flush=True))
     except KeyboardInterrupt:  # stopped (Ctrl-C, the sweep, a dead parent): the checkpoint is on disk
-        print(f"trial {Path(argv[0]).name}: stopped at {_steps_done(Path(argv[0]))} steps (checkpoint saved); "
+        print(f"trial {Path(argv[0]).name}: stopped at {steps_done(Path(argv[0]))} steps (checkpoint saved); "
               f"the next attempt continues from there", flush=True)
         return 130
     return 0 if result["status"] == "ok" else 3
