@@ -19,16 +19,17 @@ grid:
 seeds: [0, 1, 2]
 
 # Per trial: environment steps (the configuration's n_timesteps), an optional wall-clock cap, environments.
-# 12 trials on 2 workers in 6 rounds of at most 27 minutes, plus the evaluations: 3 hours on 2 cores.
+# 12 trials on 2 workers in 6 rounds of at most 15 minutes plus ~2 minutes of held-out evaluation: under 2 hours
+# on 2 cores (the whole reproduction fits the 3 hours with room; the paper's 300k steps would take ~90 min a trial).
 budget:
   timesteps: 300000
-  max_minutes: 27
+  max_minutes: 15
   n_envs: 1
 
 # Held-out evaluation of each trial's best model: episodes with seeds seed_start .. seed_start + episodes - 1
 # (training uses the seeds above and the runner selects its best model on 10000 + seed).
 evaluation:
-  episodes: 20
+  episodes: 10
   seed_start: 100000
 
 # "Best so far" and the ranking; report.metrics are summarised per setting and plotted (the paper compares
