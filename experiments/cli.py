@@ -14,7 +14,7 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true", help="a minutes-long version (tiny budgets), used by the tests")
     p.add_argument("--out", metavar="DIR", help="results directory (default results/<paper>[-quick])")
     p.add_argument("--workers", type=int, help="paper001: trials at once (default: one per CPU); paper002: training "
-                                               "environments (default 2)")
+                                               "environments (default 2); paper000: evaluation processes (default 2)")
     p.add_argument("--docs", metavar="DIR", help="also copy the page and figures here (e.g. docs/results)")
     p.add_argument("--max-minutes", type=float, metavar="MIN",
                    help="paper000, paper002: wall-clock cap of each training run (default: the full budget; "
@@ -27,6 +27,8 @@ def run(args) -> int:
     module = importlib.import_module(f"auv_mujoco.experiments.{args.paper}")
     out = Path(args.out or f"results/{args.paper}" + ("-quick" if args.quick else ""))
     kwargs = {}
+    if args.workers is not None and args.workers < 1:
+        raise SystemExit(f"reproduce: --workers must be at least 1, got {args.workers}")
     if args.max_minutes is not None:
         if args.paper == "paper001":
             raise SystemExit("reproduce paper001: --max-minutes is not an option here; the per-trial budget is "

@@ -105,7 +105,8 @@ def markdown(lines, runs, quick, figures, plan) -> str:
 
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None,
               max_minutes: float | None = None) -> dict:
-    """Train (or continue) the three runs, evaluate them and PID, write ``out/paper000.md`` with its figures."""
+    """Train (or continue) the three runs, evaluate them and PID, write ``out/paper000.md`` with its figures;
+    ``workers``: evaluation processes (default 2; the three trainings run one after the other)."""
     out, plan = common.start(out, QUICK if quick else FULL, "paper000", quick, max_minutes)
     lines, runs, figures = [], {}, []
     for task in TASKS:
@@ -116,7 +117,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
         jobs = {label: dict(policy=policy, task=task, episodes=plan["episodes"], seed_start=SEED_START,
                             json_path=str(out / f"{name}_{label}.json"), task_kwargs=plan.get("eval_task_kwargs"))
                 for label, policy in (("DDPG", str(run_dir)), ("PID", "pid"))}
-        results = common.evaluate_all(jobs, workers=1 if quick else 2)
+        results = common.evaluate_all(jobs, workers=1 if quick else (workers or 2))
         lines += [dict(_line(label, task, res["summary"]), episodes=plan["episodes"]) for label, res in results.items()]
         err, unit = ERRORS[task]
         runs[task]["release"] = release.release(

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.experiments import common
+from auv_mujoco.experiments import common, release
 
 SWEEP_FILE = Path(__file__).resolve().parent / "sweeps" / "paper001-architectures.yaml"
 # Paper 001, Table 2 (no 256-256 row; altitude MSE 0.001 for every architecture, in the text).
@@ -134,7 +134,28 @@ def _episodes(sweep_dir: Path, rows, task: str, seed: int, task_kwargs=None) -> 
     return out
 
 
-def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
+def sweep_wall_s(rows) -> float:
+    """Wall time of the sweep: from the first trial's start to the last one's end (a continued sweep included)."""
+    import datetime
+
+    ends = [datetime.datetime.fromisoformat(r["finished"]).timestamp() for r in rows]
+    return max(ends) - min(e - r["wall_s"] for e, r in zip(ends, rows))
+
+
+def _trial_rows(rows, released: dict) -> list[str]:
+    head = ["trial", "steps", "wall (min)"] + [name for _, name in COLUMNS] + ["released as"]
+    md = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in sorted(rows, key=lambda r: ([int(x) for x in r["setting"]["arch"].split("-")], r["seed"])):
+        m = r["metrics"]
+        cells = [f"{r['setting']['arch']} seed {r['seed']}", str(r["timesteps"]), f"{r['wall_s'] / 60:.1f}"]
+        cells += ["–" if m.get(k) is None else f"{m[k]:.3g} ± {m.get(k + '_std', 0):.2g}" for k, _ in COLUMNS]
+        cells.append(f"`{release.PUBLISHED}/{released[r['trial_id']].name}`" if r["trial_id"] in released
+                     else r["status"])
+        md.append("| " + " | ".join(cells) + " |")
+    return md
+
+
+def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released) -> str:
     sweep = report["sweep"]
     spec, t0 = sweep.spec, sweep.trials[0].spec
     ev = spec["evaluation"]
@@ -154,6 +175,8 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
         cells += [_fmt(ln[key]) for key, _ in COLUMNS]
         cells += [_fmt(ln["steps"], 4), _fmt(ln["wall_min"], 3)]
         md.append("| " + " | ".join(cells) + " |")
+    md += ["", "## Per trial", "", "Mean ± std over the held-out episodes; each released policy's README has the "
+           "`auv-mujoco evaluate` command that reproduces its line.", ""] + _trial_rows(rows, released)
     md += ["", "## Paper 001, Table 2", "", "| architecture | control MSE | pitch MSE | altitude MSE |",
            "|---|---|---|---|"]
     md += [f"| {a} | {c} | {p} | {PAPER_ALTITUDE_MSE} |" for a, (c, p) in PAPER_TABLE2.items()]
@@ -162,9 +185,11 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures) -> str:
            "pitch MSE is taken against the smooth signal's response, ours against the seafloor's slope (deg²). "
            "Units are not stated in the paper.", "", "## Figures", ""]
     md += [f"![{p.stem}]({p.name})" for p in figures]
-    md += ["", "## How this was made", "", "```", "auv-mujoco reproduce paper001" + (" --quick" if quick else ""),
-           "```", "", f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`) and `{pid_cmd}`; "
-           f"wall time {wall_s / 60:.1f} min with {len(os.sched_getaffinity(0))} CPUs. {common.versions()}.", ""]
+    md += common.how_made(
+        "auv-mujoco reproduce paper001" + (" --quick" if quick else ""),
+        f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`, {sweep_wall_s(rows) / 60:.1f} min from the "
+        f"first trial's start to the last one's end with {len(os.sched_getaffinity(0))} CPUs), then `{pid_cmd}`, "
+        f"the figures and the releases ({wall_s / 60:.1f} min for this last invocation of the command).")
     return "\n".join(md)
 
 
@@ -192,8 +217,22 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     figures = [out / "paper001_figure7.png", out / "paper001_figure8.png"]
     _figure7(reward_curves(out / "sweep", rows), figures[0])
     _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"], ev.get("task_kwargs")), figures[1])
-    page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures)
+    released = {}
+    for r in rows:
+        if r["status"] != "ok":
+            continue
+        trial = out / "sweep" / "trials" / r["trial_id"]
+        arch = r["setting"]["arch"]
+        released[r["trial_id"]] = release.release(
+            trial, out / "policies" / f"paper001-ddpg-{arch}-s{r['seed']}",
+            f"DDPG (paper 001, Table 1) {arch}, seed {r['seed']}, on seafloor following",
+            {f"DDPG {arch}": json.loads((trial / "eval.json").read_text()), "PID": pid},
+            [(k, name) for k, name in COLUMNS],
+            f"Trial `{r['trial_id']}` of `auv-mujoco reproduce paper001` (sweep `{SWEEP_FILE.name}`): see "
+            "docs/results/paper001.md.")
+    page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released)
     (out / "paper001.md").write_text(page)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))
     common.copy_to(docs, [out / "paper001.md", *figures])
-    return dict(dir=out, lines=lines, failed=report["failed"], page=out / "paper001.md", figures=figures)
+    return dict(dir=out, lines=lines, failed=report["failed"], page=out / "paper001.md", figures=figures,
+                released=released)

@@ -21,6 +21,12 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     assert "| DDPG 100-50-25 |" in page and "| 100-50-25 | 0.021 | 0.02 | 0.001 |" in page
     for name in ("paper001.md", "paper001_figure7.png", "paper001_figure8.png"):
         assert (docs / name).stat().st_size > 1000, name
+    # every trial is released, and its line in the per-trial table names the folder
+    assert sorted(p.name for p in (out / "policies").iterdir()) == sorted(
+        f"paper001-ddpg-{a}-s0" for a in ("64-64", "400-300", "256-256", "100-50-25"))
+    assert "| 64-64 seed 0 |" in page and "`experiments/policies/paper001-ddpg-64-64-s0` |" in page
+    _check_release(out / "sweep" / "trials" / "arch=64-64_s0", out / "policies" / "paper001-ddpg-64-64-s0",
+                   "eval_ddpg_100000_1.json")
     # Re-running continues: every trial is finished, nothing is trained again.
     assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out)]) == 0
 
@@ -99,6 +105,8 @@ def test_reproduce_max_minutes_is_checked():
         cli.main(["reproduce", "paper001", "--max-minutes", "10"])
     with pytest.raises(SystemExit, match="--max-minutes must be positive, got 0"):
         cli.main(["reproduce", "paper000", "--max-minutes", "0"])
+    with pytest.raises(SystemExit, match="--workers must be at least 1, got 0"):
+        cli.main(["reproduce", "paper002", "--workers", "0"])
 
 
 def test_start_records_the_budget_and_the_command(tmp_path):
@@ -144,7 +152,9 @@ def test_published_page_keeps_its_discussion(tmp_path):
 
 
 POLICIES = Path(__file__).resolve().parents[1] / "experiments" / "policies"
-RELEASED = sorted(p.parent for p in POLICIES.glob("paper00[02]-*/README.md"))
+# paper001's sweep: seed 0 of each architecture (a 600 s episode each; the other seeds are evaluated the same way)
+RELEASED = sorted(p.parent for pattern in ("paper00[02]-*/README.md", "paper001-ddpg-*-s0/README.md")
+                  for p in POLICIES.glob(pattern))
 
 
 @pytest.mark.parametrize("rel", RELEASED, ids=[p.name for p in RELEASED])
