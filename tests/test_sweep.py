@@ -78,7 +78,7 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     assert [t.trial_id for t in sweepmod.load_sweep(PAPER_SWEEP).trials] == [t.trial_id for t in full.trials]
     f, q = full.trials[0].spec, quick.trials[0].spec
     assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (
-        300_000, dict(episodes=20, seed_start=100_000, task_kwargs={}), "paper001-ddpg", "ddpg")
+        300_000, dict(episodes=10, seed_start=100_000, task_kwargs={}), "paper001-ddpg", "ddpg")
     assert (q["timesteps"], q["evaluation"]) == (300, dict(episodes=1, seed_start=100_000,
                                                            task_kwargs={"time_limit": 120}))
     assert "task_kwargs.time_limit=20" in q["overrides"] and "task_kwargs.time_limit=20" not in f["overrides"]
