@@ -8,6 +8,8 @@ import shutil
 import time
 from pathlib import Path
 
+from auv_mujoco.train.sweep_trial import steps_done  # also the reproductions' step count (common.steps_done)
+
 
 def start(out, plan: dict, paper: str, quick: bool, max_minutes: float | None = None) -> tuple[Path, dict]:
     """The results directory (created) and a copy of the budget (``max_minutes`` replacing its wall-clock cap),
@@ -22,12 +24,6 @@ def start(out, plan: dict, paper: str, quick: bool, max_minutes: float | None = 
         plan["max_minutes"] = float(max_minutes)
         plan["command"] += f" --max-minutes {max_minutes:g}"
     return out, plan
-
-
-def steps_done(run_dir) -> int:
-    from auv_mujoco.train.sweep_trial import steps_done as latest_steps
-
-    return latest_steps(Path(run_dir))
 
 
 def train_to_budget(task: str, algo: str, config: str, run_dir: Path, plan: dict, seed: int = 0) -> float:

@@ -227,7 +227,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
             trial, out / "policies" / f"paper001-ddpg-{arch}-s{r['seed']}",
             f"DDPG (paper 001, Table 1) {arch}, seed {r['seed']}, on seafloor following",
             {f"DDPG {arch}": json.loads((trial / "eval.json").read_text()), "PID": pid},
-            [(k, name) for k, name in COLUMNS],
+            list(COLUMNS),
             f"Trial `{r['trial_id']}` of `auv-mujoco reproduce paper001` (sweep `{SWEEP_FILE.name}`): see "
             "docs/results/paper001.md.")
     page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released)
