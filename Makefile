@@ -19,21 +19,27 @@ venv: $(STAMP)
 test: $(STAMP)
 	MUJOCO_GL=egl $(PY) -m pytest -q
 
-# The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock), evaluated against
-# the PID baseline on held-out seeds, with plots and a video of the trained policy in demo/.
+# The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
+# then the released paper-001 policy (trained to the criterion), the PID baseline and the short run evaluated on
+# the same held-out seeds and printed side by side, plots, and a video of the released policy, in demo/.
 DEMO_MINUTES ?= 5
+DEMO_TASK    := seafloor_following/fast
+RELEASED     := experiments/policies/paper001-ddpg-100-50-25-fast-s3
 demo: $(STAMP)
 	mkdir -p demo
 	$(VENV)/bin/auv-mujoco list
 	rm -rf demo/run
-	$(VENV)/bin/auv-mujoco train seafloor_following/paper --out demo/run --max-minutes $(DEMO_MINUTES) --no-progress
-	$(VENV)/bin/auv-mujoco evaluate demo/run --episodes 3 --json demo/eval_ddpg.json --plots demo/plots_ddpg
-	$(VENV)/bin/auv-mujoco evaluate --policy pid --task seafloor_following/paper --episodes 3 \
-		--json demo/eval_pid.json --plots demo/plots_pid
-	$(VENV)/bin/auv-mujoco render --task seafloor_following/paper --policy demo/run --seconds 60 \
+	$(VENV)/bin/auv-mujoco train $(DEMO_TASK) --out demo/run --max-minutes $(DEMO_MINUTES)
+	$(VENV)/bin/auv-mujoco evaluate demo/run --episodes 3 --json demo/eval_run.json --plots demo/plots_run
+	$(VENV)/bin/auv-mujoco evaluate $(RELEASED) --episodes 3 --json demo/eval_released.json \
+		--plots demo/plots_released
+	$(VENV)/bin/auv-mujoco evaluate --policy pid --task $(DEMO_TASK) --episodes 3 --json demo/eval_pid.json \
+		--plots demo/plots_pid
+	$(VENV)/bin/auv-mujoco compare demo/eval_released.json demo/eval_pid.json demo/eval_run.json
+	$(VENV)/bin/auv-mujoco render --task $(DEMO_TASK) --policy $(RELEASED) --seconds 60 \
 		--out demo/seafloor_ddpg.mp4 --overlay
 	$(VENV)/bin/auv-mujoco validate nps_auv --json demo/validate_nps_auv.json --plot demo/validate_nps_auv.png
-	@echo "demo/ holds: run/ (checkpoints, logs), eval_*.json, plots_*/, seafloor_ddpg.mp4, validate_nps_auv.*"
+	@echo "demo/ holds: run/ (the $(DEMO_MINUTES)-minute run), eval_*.json, plots_*/, seafloor_ddpg.mp4 (the released policy), validate_nps_auv.*"
 
 bench: $(STAMP)
 	MUJOCO_GL=egl $(PY) benchmarks/run_all.py

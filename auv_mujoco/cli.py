@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from auv_mujoco import outputs
 from auv_mujoco.vehicles import VEHICLES
 
 
@@ -102,9 +103,14 @@ def _cmd_meshes(args) -> int:
 def _cmd_train(args) -> int:
     from auv_mujoco.train.runner import train
 
-    run_dir = train(args.task, args.algo, args.config, args.arch, args.seed, args.n_envs, args.timesteps, args.out,
-                    args.resume, args.set or (), progress_bar=not args.no_progress, max_minutes=args.max_minutes,
-                    argv=["auv-mujoco"] + sys.argv[1:])
+    if args.no_progress:
+        progress = "none"
+    else:
+        progress = "bar" if sys.stderr.isatty() else "lines"
+    run_dir = train(args.task, algo=args.algo, config=args.config, arch=args.arch, seed=args.seed, n_envs=args.n_envs,
+                    timesteps=args.timesteps, out=args.out, resume=args.resume, overrides=args.set or (),
+                    progress=progress, max_minutes=args.max_minutes, trust=args.trust,
+                    argv=["auv-mujoco", *args.argv])
     print(f"run directory: {run_dir}")
     return 0
 
@@ -117,8 +123,16 @@ def _cmd_evaluate(args) -> int:
 
     policy = args.run_dir if args.run_dir else args.policy
     if policy is None:
-        raise SystemExit("evaluate: give a RUN_DIR or --policy {pid,zero,random}")
-    result = evaluate(policy, args.task, args.episodes, args.seed_start, args.json, args.plots)
+        raise ValueError("give a RUN_DIR or --policy {pid,zero,random}")
+    if args.run_dir and args.policy:
+        raise ValueError("give a RUN_DIR or --policy, not both")
+    if args.episodes < 1:
+        raise ValueError(f"--episodes {args.episodes}: must be at least 1")
+    if args.seed_start < 0:
+        raise ValueError(f"--seed-start {args.seed_start}: must be a non-negative integer")
+    outputs.check_file(args.json, "--json")
+    outputs.check_dir(args.plots, "--plots")
+    result = evaluate(policy, args.task, args.episodes, args.seed_start, args.json, args.plots, trust=args.trust)
     t = Table(title=f"{result['policy']} on {result['task']}: {args.episodes} episodes from seed {args.seed_start}")
     for col in ("metric", "mean", "std", "min", "max"):
         t.add_column(col, justify="right" if col != "metric" else "left")
@@ -131,6 +145,40 @@ def _cmd_evaluate(args) -> int:
     for path in (args.json, args.plots):
         if path:
             print(f"wrote {path}")
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    results = []
+    for path in args.files:
+        try:
+            res = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"cannot read the evaluation '{path}': {exc}") from None
+        if not isinstance(res, dict) or not isinstance(res.get("summary"), dict):
+            raise ValueError(f"'{path}' is not an evaluation (auv-mujoco evaluate --json)")
+        results.append(res)
+    seeds = {(r["task"], r["seed_start"], r["episodes"]) for r in results}
+    title = "; ".join(f"{t}, seeds {s}..{s + n - 1}" for t, s, n in sorted(seeds))
+    t = Table(title=f"mean ± std over episodes ({title})")
+    t.add_column("metric")
+    for r in results:
+        t.add_column(Path(str(r["policy"])).name, justify="right")
+    keys = list(dict.fromkeys(k for r in results for k in r["summary"]))
+    headline = ("return", "_mse", "_rate", "_fraction", "_total_variation", "time_to_success_s")
+    for key in keys if args.all else [k for k in keys if k.endswith(headline)]:
+        cells = []
+        for r in results:
+            v = r["summary"].get(key)
+            cells.append("" if v is None else f"{v['mean']:.4g} ± {v['std']:.2g}" if isinstance(v, dict)
+                         else f"{v:.2f}")
+        t.add_row(key, *cells)
+    Console().print(t)
+    if len(seeds) > 1:
+        print("note: the evaluations were made on different tasks or seeds", file=sys.stderr)
     return 0
 
 
@@ -150,18 +198,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE", help="draw the table (PNG)")
     p.set_defaults(func=_cmd_validate)
     p = sub.add_parser("train", help="train an agent (stable-baselines3) on a task")
-    p.add_argument("task", help="domain/task (auv-mujoco list) or a Gymnasium id")
-    p.add_argument("--algo", default="ddpg", choices=["ddpg", "td3", "sac", "ppo"])
+    p.add_argument("task", nargs="?", help="domain/task, a domain (its first task) or a Gymnasium id (auv-mujoco "
+                                           "list); with --resume: the run's")
+    p.add_argument("--algo", choices=["ddpg", "td3", "sac", "ppo"], help="default ddpg")
     p.add_argument("--config", help="named configuration (e.g. paper001-ddpg) or a YAML file")
     p.add_argument("--arch", help="hidden layers of actor and critic, e.g. 100-50-25")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--n-envs", type=int, default=1, help="parallel environments (SubprocVecEnv above 1)")
-    p.add_argument("--timesteps", type=int, help="total environment steps (default: the configuration's)")
+    p.add_argument("--seed", type=int, help="default 0")
+    p.add_argument("--n-envs", type=int, help="parallel environments (SubprocVecEnv above 1; default 1)")
+    p.add_argument("--timesteps", type=int, help="total environment steps (default: the configuration's; "
+                                                 "with --resume: the run's budget)")
     p.add_argument("--out", help="run directory (default runs/<task>-<algo>-<arch>-s<seed>)")
-    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR (steps, replay buffer, noise)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR (steps, replay buffer, noise, history)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a configuration key")
-    p.add_argument("--max-minutes", type=float, help="stop cleanly after this wall-clock time")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--max-minutes", type=float, help="stop cleanly after this wall-clock time (this session)")
+    p.add_argument("--trust", action="store_true",
+                   help="with --resume: load pickled checkpoint files that this machine did not write")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar or progress lines")
     p.set_defaults(func=_cmd_train)
     p = sub.add_parser("evaluate", help="evaluate a run directory or a baseline policy on held-out seeds")
     p.add_argument("run_dir", nargs="?", help="run directory (from auv-mujoco train)")
@@ -171,15 +223,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed-start", type=int, default=100_000, help="first held-out seed")
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--plots", metavar="DIR")
+    p.add_argument("--trust", action="store_true",
+                   help="load a pickled model (SB3 zip, .pkl) that this machine did not write (it can run code)")
     p.set_defaults(func=_cmd_evaluate)
+    p = sub.add_parser("compare", help="evaluations side by side (auv-mujoco evaluate --json files)")
+    p.add_argument("files", nargs="+", metavar="EVAL.json")
+    p.add_argument("--all", action="store_true", help="every metric (default: return, MSEs, rates, criterion, "
+                                                      "total variation, time to success)")
+    p.set_defaults(func=_cmd_compare)
     from auv_mujoco.experiments import cli as experiments_cli
     from auv_mujoco.render import cli as render_cli
     from auv_mujoco.sensors import cli as sensors_cli
-    from auv_mujoco.train import sweep
+    from auv_mujoco.train.sweep import cli as sweep_cli
 
     sensors_cli.add_parser(sub)
     render_cli.add_parser(sub)
-    sweep.add_parser(sub)
+    sweep_cli.add_parser(sub)
     experiments_cli.add_parser(sub)
     p = sub.add_parser("meshes", help="regenerate the hull and fin STL files (trimesh)")
     p.add_argument("--check", action="store_true", help="only report, write nothing")
@@ -188,7 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv  # the command as typed, for the run's record
     try:
         return args.func(args)
     except ValueError as exc:  # bad names, keys or files: one clear line, no traceback

@@ -14,16 +14,9 @@ import mujoco
 import numpy as np
 
 from auv_mujoco import hydro
-from auv_mujoco.vehicles import load_model
+from auv_mujoco.vehicles import eca_fins, load_model
 
-# Fin mixing of the ECA A9 X-tail (UUV Simulator teleop/geometric-controller maps, ENU).
-ECA_MIX = {"roll": (1, 1, 1, 1), "pitch": (1, 1, -1, -1), "yaw": (-1, 1, 1, -1)}
 CRUISE = {"eca_a9": 808.0, "nps_auv": 1000.0}  # rad/s (32 N, 2 m/s) and rpm (1.257 m/s)
-
-
-def eca_fins(roll=0.0, pitch=0.0, yaw=0.0):
-    """Fin angles (rad) from roll / pitch / yaw commands through the X-tail mix."""
-    return [roll * a + pitch * b + yaw * c for a, b, c in zip(*ECA_MIX.values(), strict=True)]
 
 
 @dataclass
@@ -72,19 +65,14 @@ def run(vehicle: str, man: Manoeuvre, *, timestep=None, integrator=None, sample_
         d.ctrl[:] = man.ctrl
         n = int(round(man.seconds / m.opt.timestep))
         every = max(1, int(round(sample_dt / m.opt.timestep)))
-        t, qpos, nu = [0.0], [d.qpos[:7].copy()], [_body_nu(d, h)]
+        t, qpos, nu = [0.0], [d.qpos[:7].copy()], [h.body_velocity()]
         for i in range(1, n + 1):
             mujoco.mj_step(m, d)
             if i % every == 0:
                 t.append(d.time)
                 qpos.append(d.qpos[:7].copy())
-                nu.append(_body_nu(d, h))
+                nu.append(h.body_velocity())
     return np.array(t), np.array(qpos), np.array(nu)
-
-
-def _body_nu(d, h):
-    R = d.xmat[h.body_id].reshape(3, 3)
-    return np.concatenate([R.T @ d.qvel[h.dof:h.dof + 3], d.qvel[h.dof + 3:h.dof + 6]])
 
 
 def steady_speed_rows(vehicle: str, commands=None, seconds=None):

@@ -76,9 +76,17 @@ def render_only(width: int, height: int, samples: int, n: int = 40) -> tuple[flo
 
 
 def video_fps(width: int, height: int, samples: int, seconds: float, overlay: bool) -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        s = render_video(TASK, "pid", Path(tmp) / "bench.mp4", seconds=seconds, width=width, height=height,
-                         samples=samples, overlay=overlay)
+    from auv_mujoco.tasks import resolve
+    from auv_mujoco.tasks.gym_env import AUVEnv
+    from auv_mujoco.train.policy import load_policy
+
+    env = AUVEnv(*resolve(TASK))
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            s = render_video(env, load_policy("pid", env), Path(tmp) / "bench.mp4", seconds=seconds, width=width,
+                             height=height, samples=samples, overlay=overlay)
+    finally:
+        env.close()
     return s["render_fps"]
 
 

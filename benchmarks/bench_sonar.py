@@ -18,7 +18,7 @@ import numpy as np
 
 import auv_mujoco
 from auv_mujoco.sensors import MultibeamReader, SensorSchedule, compute_sensors, disable_sensors, enable_sensors
-from auv_mujoco.sensors.scenes import sonar_scene
+from auv_mujoco.sensors.sonar_scenes import sonar_scene
 
 
 def per_call_us(fn, repeat: int, reset, blocks: int = 7) -> float:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
+from auv_mujoco import outputs
+
 PAPERS = ("paper000", "paper001", "paper002")
 
 
@@ -26,15 +28,17 @@ def add_parser(subparsers):
 def run(args) -> int:
     module = importlib.import_module(f"auv_mujoco.experiments.{args.paper}")
     out = Path(args.out or f"results/{args.paper}" + ("-quick" if args.quick else ""))
+    outputs.check_dir(out, "--out", create=False)
+    outputs.check_dir(args.docs, "--docs", create=False)
     kwargs = {}
     if args.workers is not None and args.workers < 1:
-        raise SystemExit(f"reproduce: --workers must be at least 1, got {args.workers}")
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
     if args.max_minutes is not None:
         if args.paper == "paper001":
-            raise SystemExit("reproduce paper001: --max-minutes is not an option here; the per-trial budget is "
+            raise ValueError("--max-minutes is not an option of paper001; the per-trial budget is "
                              "budget.max_minutes in experiments/sweeps/paper001-architectures.yaml")
         if not args.max_minutes > 0:
-            raise SystemExit(f"reproduce: --max-minutes must be positive, got {args.max_minutes}")
+            raise ValueError(f"--max-minutes must be positive, got {args.max_minutes}")
         kwargs["max_minutes"] = args.max_minutes
     res = module.reproduce(out, quick=args.quick, workers=args.workers, docs=Path(args.docs) if args.docs else None,
                            **kwargs)

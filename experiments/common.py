@@ -8,7 +8,8 @@ import shutil
 import time
 from pathlib import Path
 
-from auv_mujoco.train.sweep_trial import steps_done  # also the reproductions' step count (common.steps_done)
+from auv_mujoco.train.rundir import RunDir
+from auv_mujoco.train.sweep.dirs import steps_done  # also the reproductions' step count (common.steps_done)
 
 
 def start(out, plan: dict, paper: str, quick: bool, max_minutes: float | None = None) -> tuple[Path, dict]:
@@ -40,13 +41,14 @@ def train_to_budget(task: str, algo: str, config: str, run_dir: Path, plan: dict
         if {k: done.get(k) for k in budget} == budget:
             return float(done["wall_s"])
     t0 = time.time()
-    if (run_dir / "checkpoints" / "latest.zip").exists():
+    if RunDir(run_dir).is_run():
         if steps_done(run_dir) < plan["timesteps"]:
-            train(task, timesteps=plan["timesteps"], resume=str(run_dir), progress_bar=False,
-                  max_minutes=plan.get("max_minutes"))
+            train(resume=str(run_dir), timesteps=plan["timesteps"], progress="none",
+                  max_minutes=plan.get("max_minutes"), argv=plan["command"].split())
     else:
-        train(task, algo, config, None, seed, plan.get("n_envs", 1), plan["timesteps"], str(run_dir), None,
-              plan.get("overrides", ()), progress_bar=False, max_minutes=plan.get("max_minutes"))
+        train(task, algo=algo, config=config, seed=seed, n_envs=plan.get("n_envs", 1), timesteps=plan["timesteps"],
+              out=str(run_dir), overrides=plan.get("overrides", ()), progress="none",
+              max_minutes=plan.get("max_minutes"), argv=plan["command"].split())
     wall = time.time() - t0
     marker.write_text(json.dumps(dict(budget, steps=steps_done(run_dir), wall_s=wall), indent=1))
     return wall

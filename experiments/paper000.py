@@ -63,14 +63,13 @@ def _figure(task, records: dict, path: Path) -> None:
 def _records(task, run_dir, seed, task_kwargs=None) -> dict:
     import gymnasium
 
-    from auv_mujoco.train import baselines, evaluate
-    from auv_mujoco.train.tasks import gym_id
+    from auv_mujoco.train import evaluate
+    from auv_mujoco.train.envs import gym_id
+    from auv_mujoco.train.policy import load_policy
 
     env = gymnasium.make(gym_id(task), task_kwargs=task_kwargs)
-    base = env.unwrapped
-    out = {"DDPG": evaluate.run_episode(env, evaluate.TrainedPolicy(run_dir, env), seed),
-           "PID": evaluate.run_episode(env, baselines.make("pid", "eca_a9", base._lo, base._hi, base.control_dt),
-                                       seed)}
+    out = {"DDPG": evaluate.run_episode(env, load_policy(str(run_dir), env), seed),
+           "PID": evaluate.run_episode(env, load_policy("pid", env), seed)}
     env.close()
     return out
 

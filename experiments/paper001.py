@@ -115,21 +115,20 @@ def _episodes(sweep_dir: Path, rows, task: str, seed: int, task_kwargs=None) -> 
     """One held-out episode per architecture (its best seed by criterion, then return) and PID, for Figure 8."""
     import gymnasium
 
-    from auv_mujoco.train import baselines, evaluate
-    from auv_mujoco.train.tasks import gym_id
+    from auv_mujoco.train import evaluate
+    from auv_mujoco.train.envs import gym_id
+    from auv_mujoco.train.policy import load_policy
 
     env = gymnasium.make(gym_id(task), task_kwargs=task_kwargs)
-    base = env.unwrapped
     out = {}
     for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
         ok = [r for r in rows if r["setting"]["arch"] == arch and r["status"] == "ok"]
         if not ok:
             continue
         best = max(ok, key=lambda r: (r["metrics"].get("paper001_criterion_fraction", 0.0), r["metrics"]["return"]))
-        pol = evaluate.TrainedPolicy(sweep_dir / "trials" / best["trial_id"], env)
+        pol = load_policy(str(sweep_dir / "trials" / best["trial_id"]), env)
         out[f"DDPG {arch} (seed {best['seed']})"] = evaluate.run_episode(env, pol, seed)
-    pid = baselines.make("pid", task.split("/")[0], base._lo, base._hi, base.control_dt, seed=seed)
-    out["PID"] = evaluate.run_episode(env, pid, seed)
+    out["PID"] = evaluate.run_episode(env, load_policy("pid", env, seed=seed), seed)
     env.close()
     return out
 

@@ -43,10 +43,11 @@ def _episodes_for_figure9(run_dir: Path, seeds, task_kwargs=None) -> list[dict]:
     import gymnasium
 
     from auv_mujoco.train import evaluate
-    from auv_mujoco.train.tasks import gym_id
+    from auv_mujoco.train.envs import gym_id
+    from auv_mujoco.train.policy import load_policy
 
     env = gymnasium.make(gym_id(TASK), task_kwargs=task_kwargs)
-    pol = evaluate.TrainedPolicy(run_dir, env)
+    pol = load_policy(str(run_dir), env)
     out = []
     for s in seeds:
         h = evaluate.run_episode(env, pol, s)

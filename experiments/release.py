@@ -1,13 +1,17 @@
 """Releasing a trained run as a folder anyone can re-evaluate with ``auv-mujoco evaluate``.
 
-The folder holds the model (``best/best_model.zip``, at most 1 MB), the run's record (resolved configuration,
-``meta.json``, ``command.txt``, evaluation curve and its plot), the held-out evaluations its table row comes from
-and a README with that row and the command that reproduces it.
+The folder holds the policy in the safe format of :mod:`auv_mujoco.train.policy` (``policy.safetensors``, the
+actor's weights, at most 1 MB, and ``policy.json``: architecture, observation normalisation, action scaling), which
+``evaluate`` and ``render`` load without unpickling anything; the run's record (resolved configuration,
+``meta.json``, ``command.txt``, evaluation curve and its plot); the held-out evaluations its table row comes from
+and a README with that row and the command that reproduces it. No pickle (SB3 zip, ``.pkl``) is released.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shlex
 import shutil
 from pathlib import Path
 
@@ -15,44 +19,89 @@ MAX_MODEL_BYTES = 1_000_000
 # Where released folders are committed (a reproduction writes them under its results directory first).
 PUBLISHED = "experiments/policies"
 RUN_FILES = ("config.yaml", "meta.json", "command.txt", "evaluations.json")
+FILES_NOTE = ("`policy.safetensors` and `policy.json` (the actor as trained: its weights, and its architecture, "
+              "observation normalisation and action scaling; `auv-mujoco evaluate` and `render` load them without "
+              "unpickling anything)")
 
 
-def inference_only(src: Path, dest: Path, algo: str) -> None:
-    """Save the model at ``src`` to ``dest`` with what acting does not use emptied: off-policy critics and target
-    networks zeroed (they compress to almost nothing) and fresh optimisers. The actor, and so every action, is
-    bit-identical; the file evaluates and renders, it does not continue training."""
-    import torch
+def _config(folder: Path) -> dict:
+    import yaml
 
-    from auv_mujoco.train.runner import ALGO_CLASSES
-
-    model = ALGO_CLASSES[algo].load(src, device="cpu")
-    policy = model.policy
-    with torch.no_grad():
-        for name in ("critic", "critic_target", "actor_target"):  # DDPG / TD3 / SAC; PPO has none of them
-            if hasattr(policy, name):
-                for p in getattr(policy, name).parameters():
-                    p.zero_()
-    for name in ("actor", "critic"):
-        net = getattr(policy, name, None)
-        if net is not None and getattr(net, "optimizer", None) is not None:
-            net.optimizer = type(net.optimizer)(net.parameters(), **net.optimizer.defaults)
-    if getattr(policy, "optimizer", None) is not None:  # on-policy: one optimiser for the whole policy
-        policy.optimizer = type(policy.optimizer)(policy.parameters(), **policy.optimizer.defaults)
-    model.save(dest)
-    _deflate(Path(dest))
+    return yaml.safe_load((folder / "config.yaml").read_text()) or {}
 
 
-def _deflate(path: Path) -> None:
-    """Rewrite the zip with every member compressed (stable-baselines3 stores them uncompressed; the emptied
-    networks then take almost no room)."""
-    import zipfile
+def _export_best(run_dir: Path, dest: Path, trust: bool) -> None:
+    """The run's best model as ``dest/policy.*``: the safe export training wrote beside it, else an export of the
+    pickled model (loaded only when this machine wrote it, or ``trust``)."""
+    from auv_mujoco.train import policy
+    from auv_mujoco.train import trust as trustmod
 
-    with zipfile.ZipFile(path) as z:
-        members = [(info, z.read(info)) for info in z.infolist()]
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=9) as z:
-        for info, data in members:
-            info.compress_type = zipfile.ZIP_DEFLATED
-            z.writestr(info, data)
+    best = run_dir / "best"
+    if (best / policy.SPEC).is_file() and (best / policy.WEIGHTS).is_file():
+        policy.load_exported(best)  # a complete, consistent pair
+        for name in (policy.WEIGHTS, policy.SPEC):
+            shutil.copy(best / name, dest / name)
+        return
+    algo = json.loads((run_dir / "meta.json").read_text())["algo"]
+    normalize = _config(run_dir).get("normalize")
+    if (best / policy.MODEL_ZIP).is_file():
+        model_path, manifest = best / policy.MODEL_ZIP, trustmod.read_manifest(best)
+    elif (best / "best_model.zip").is_file():  # the layout before model folders
+        model_path, manifest = best / "best_model.zip", None
+    else:
+        raise ValueError(f"'{run_dir}' has no best model (best/) to release")
+    vn = best / policy.VECNORMALIZE
+    files = [model_path] + ([vn] if normalize and vn.is_file() else [])
+    for f in files:
+        trustmod.check_file(f, manifest, trust)
+    model, norm = policy.load_sb3(model_path, algo, files[1] if len(files) > 1 else None)
+    policy.export(model, dest, **norm)
+
+
+def user_command(line: str, root=None) -> str:
+    """A recorded command as a user types it: ``auv-mujoco ...`` whatever virtualenv's executable ran it, and
+    absolute paths under ``root`` (default: the working directory) relative to it."""
+    root = Path(root or os.getcwd()).resolve()
+    try:
+        argv = shlex.split(line)
+    except ValueError:
+        return line
+    if argv and Path(argv[0]).name == "auv-mujoco":
+        argv[0] = "auv-mujoco"
+    out = []
+    for a in argv:
+        p = Path(a)
+        if p.is_absolute():
+            try:
+                a = str(p.relative_to(root))
+            except ValueError:
+                pass
+        out.append(a)
+    return shlex.join(out)
+
+
+def upgrade(folder, *, trust: bool = False) -> Path:
+    """Convert a folder released before the safe format (``best/best_model.zip``, optional
+    ``best/vecnormalize.pkl``) in place: ``policy.*`` written at its top, ``best/`` removed (the README is left to
+    edit). Unpickles the old model: only with ``trust`` (you made it, or trust its source)."""
+    from auv_mujoco.train import policy
+    from auv_mujoco.train import trust as trustmod
+
+    folder = Path(folder)
+    old = folder / "best" / "best_model.zip"
+    if not old.is_file():
+        raise ValueError(f"'{folder}' has no best/best_model.zip to convert")
+    if not trust:
+        raise trustmod.UntrustedFileError(f"converting '{folder}' unpickles '{old}', which could run any code it "
+                                          "holds: pass trust=True if you trust its source")
+    algo = json.loads((folder / "meta.json").read_text())["algo"]
+    vn = folder / "best" / policy.VECNORMALIZE
+    normalize = _config(folder).get("normalize")
+    model, norm = policy.load_sb3(old, algo, vn if normalize and vn.is_file() else None)
+    policy.export(model, folder, **norm)
+    policy.load_exported(folder)
+    shutil.rmtree(folder / "best")
+    return folder
 
 
 def _fmt(s) -> str:
@@ -61,29 +110,33 @@ def _fmt(s) -> str:
     return "–" if s is None else f"{s:.3g}"
 
 
-def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = "") -> Path:
+def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = "", trust: bool = False) -> Path:
     """Write the release folder ``dest`` of ``run_dir``'s best model.
 
     ``evaluations``: ``{label: evaluate() result}`` (the first is this policy's; others, e.g. PID on the same
-    seeds, are shown beside it); ``metrics``: ``[(summary key, row label)]`` for the README table.
+    seeds, are shown beside it); ``metrics``: ``[(summary key, row label)]`` for the README table. ``trust``: export
+    a best model this machine did not write (see :func:`_export_best`). ``command.txt`` is copied with each command
+    as a user types it (:func:`user_command`).
     """
+    from auv_mujoco.train.policy import WEIGHTS
+
     run_dir, dest = Path(run_dir), Path(dest)
-    model = run_dir / "best" / "best_model.zip"
-    if not model.exists():
-        raise ValueError(f"'{run_dir}' has no best model (best/best_model.zip) to release")
+    if not (run_dir / "best").is_dir():
+        raise ValueError(f"'{run_dir}' has no best model (best/) to release")
     if dest.exists():
         shutil.rmtree(dest)
-    (dest / "best").mkdir(parents=True)
+    dest.mkdir(parents=True)
     meta = json.loads((run_dir / "meta.json").read_text())
-    inference_only(model, dest / "best" / "best_model.zip", meta["algo"])
-    size = (dest / "best" / "best_model.zip").stat().st_size
+    _export_best(run_dir, dest, trust)
+    size = (dest / WEIGHTS).stat().st_size
     if size > MAX_MODEL_BYTES:
         raise ValueError(f"the released model of '{run_dir}' is {size} bytes, over the {MAX_MODEL_BYTES}-byte limit")
-    if (run_dir / "best" / "vecnormalize.pkl").exists():
-        shutil.copy(run_dir / "best" / "vecnormalize.pkl", dest / "best")
     for name in RUN_FILES:
         if (run_dir / name).exists():
             shutil.copy(run_dir / name, dest / name)
+    if (dest / "command.txt").exists():
+        lines = (dest / "command.txt").read_text().splitlines()
+        (dest / "command.txt").write_text("".join(user_command(ln) + "\n" for ln in lines if ln.strip()))
     from auv_mujoco.train import plots
 
     plots.training_curves(run_dir, dest)
@@ -99,13 +152,12 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     md = [f"# {title}", "", f"Task `{first['task']}`, {meta['algo'].upper()}, seed {meta['seed']}, trained at commit "
           f"`{meta['git_commit'][:7]}` (auv_mujoco {meta['package_version']}), started {meta['started']}; last "
           f"evaluation during training at {steps} steps. Training command(s), from `command.txt`:", "", "```",
-          *(run_dir / "command.txt").read_text().strip().splitlines(), "```", "",
+          *(dest / "command.txt").read_text().strip().splitlines(), "```", "",
           f"Held-out evaluation, mean ± std over the {n} episodes of seeds {start}..{start + n - 1}:", "", "```",
           cmd, "```", "", "| metric | " + " | ".join(evaluations) + " |", "|---|" + "---|" * len(evaluations)]
     for key, label in metrics:
         md.append(f"| {label} | " + " | ".join(_fmt(r["summary"].get(key)) for r in evaluations.values()) + " |")
-    md += ["", "Files: `best/best_model.zip` (the stable-baselines3 model, inference only: critic, target networks "
-           "and optimiser state emptied, the actor as trained), `config.yaml` (resolved configuration), "
+    md += ["", f"Files: {FILES_NOTE}, `config.yaml` (resolved configuration), "
            "`meta.json`, `command.txt`, `evaluations.json` and `training_curves.png` (the evaluation curve of the "
            "run), " + ", ".join(f"`{f}` ({label}, every metric per episode)" for label, f in files.items()) + "."]
     if notes:

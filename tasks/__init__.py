@@ -41,8 +41,16 @@ def load(domain: str, task: str, task_kwargs=None, environment_kwargs=None):
 ALL_TASKS = all_tasks()
 
 
-def hook_free_count() -> int:
-    """Number of MjData with hydrodynamics attached in this process (for leak checks)."""
-    from auv_mujoco.hydro import hook
+def resolve(name: str) -> tuple[str, str]:
+    """``(domain, task)`` of a Gymnasium id, a ``domain/task`` or a bare domain (its first task, as in
+    dm_control's suite); ValueError listing every valid name otherwise. Every command names tasks through this."""
+    from auv_mujoco.registration import GYM_IDS
 
-    return len(hook._HANDLES)
+    name = str(name)
+    if name in GYM_IDS:
+        return GYM_IDS[name]
+    domain, _, task = name.partition("/")
+    if domain in _DOMAINS and (task in tasks_of(domain) or not task):
+        return domain, task or tasks_of(domain)[0]
+    valid = [f"{d}/{t}" for d, t in ALL_TASKS] + sorted(_DOMAINS) + sorted(GYM_IDS)
+    raise ValueError(f"unknown task '{name}'; valid tasks: {', '.join(valid)}")

@@ -20,6 +20,7 @@ from dm_env import specs
 
 from auv_mujoco import hydro
 from auv_mujoco.sensors.schedule import disable_sensors, enable_sensors
+from auv_mujoco.vehicles import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF
 
 
 class AUVPhysics(dm_mujoco.Physics):
@@ -43,7 +44,7 @@ class AUVPhysics(dm_mujoco.Physics):
     # -- stepping ---------------------------------------------------------------------------------------
     def step(self, nstep: int = 1) -> None:
         m, d = self.model.ptr, self.data.ptr
-        self.hydro.check_controls()
+        self.hydro.check_ready()
         disable_sensors(m)
         try:
             with self.check_invalid_state():
@@ -63,8 +64,6 @@ class AUVPhysics(dm_mujoco.Physics):
     def render(self, *args, **kwargs):
         """dm_control's render with the videos' look: depth fog on, MuJoCo's own rangefinder rays off."""
         if not (kwargs.get("depth") or kwargs.get("segmentation")):
-            from auv_mujoco.render.backend import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF
-
             kwargs["render_flag_overrides"] = {**PHYSICS_RENDER_FLAGS, **(kwargs.get("render_flag_overrides") or {})}
             if kwargs.get("scene_option") is None:
                 option = wrapper.MjvOption()
@@ -104,11 +103,18 @@ class AUVPhysics(dm_mujoco.Physics):
         yaw = math.atan2(R[1, 0], R[0, 0])
         return roll, pitch, yaw
 
+    def world_down(self) -> np.ndarray:
+        """The world's down direction in the body frame FLU (unit): roll and pitch without a singularity."""
+        return -self.data.xmat[self._hull, 6:9]
+
+    def world_velocity(self) -> np.ndarray:
+        """Velocity of CO over ground in the world frame (m/s)."""
+        dof = self.hydro.dof
+        return self.data.qvel[dof:dof + 3].copy()
+
     def body_velocity(self) -> np.ndarray:
         """``nu`` = (u, v, w, p, q, r) in the body frame FLU, over ground (m/s, rad/s)."""
-        R = self.data.xmat[self._hull].reshape(3, 3)
-        dof = self.hydro.dof
-        return np.concatenate([R.T @ self.data.qvel[dof:dof + 3], self.data.qvel[dof + 3:dof + 6]])
+        return self.hydro.body_velocity()
 
     def relative_velocity(self) -> np.ndarray:
         """``nu_r``: body velocity relative to the current (FLU)."""
@@ -237,6 +243,11 @@ class AUVTask(base.Task):
         """Named error signals of the task (physical units), for evaluation metrics; none by default."""
         return {}
 
+    def criterion(self, t, signals) -> dict:
+        """The paper's success criterion of one finished episode, from its times ``t`` (s) and the per-step
+        :meth:`signals` (name -> list); ``{}`` where the task has none (the default)."""
+        return {}
+
     def info(self, physics) -> dict:
         """Per-step diagnostics for the Gymnasium ``info``: every reward term (``reward/<term>``), the task's
         error signals and the divergence flag."""
@@ -250,8 +261,3 @@ def make_environment(physics, task, time_limit, control_timestep, environment_kw
     """A dm_control ``control.Environment`` with the task's control step."""
     kwargs = dict(environment_kwargs or {})
     return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_timestep, **kwargs)
-
-
-def wrap_angle(a):
-    """Angle into [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from auv_mujoco import tasks
 
@@ -14,7 +15,8 @@ class AUVEnv(gymnasium.Env):
 
     Actions in ``[-1, 1]`` map linearly to the task's physical action bounds. Observations are the task's
     observation dict flattened in key order (float32). ``info`` holds every reward term and ``diverged``.
-    Episodes end as the task says: ``terminated`` on failure or success, ``truncated`` at the task's time limit.
+    Episodes end as the task says: ``terminated`` on failure or success, ``truncated`` at the task's time limit;
+    ``step`` after the end (or before the first ``reset``) raises ``gymnasium.error.ResetNeeded``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -41,6 +43,9 @@ class AUVEnv(gymnasium.Env):
         self.observation_space = spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
         self.control_dt = float(self.env.control_timestep())
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.control_dt)))
+        # Why step() must wait for reset(), or None. dm_control would silently start a new episode on the step after
+        # the last one (with reward None): that step is refused instead.
+        self._needs_reset = "before reset()"
 
     @property
     def physics(self):
@@ -55,10 +60,13 @@ class AUVEnv(gymnasium.Env):
         if seed is not None:  # the task's generator is the only source of randomness
             self.env.task._random = np.random.RandomState(seed)
         ts = self.env.reset()
+        self._needs_reset = None
         self.last_observation = ts.observation
         return self._flat(ts.observation), dict(self.env.task.info(self.env.physics))
 
     def step(self, action):
+        if self._needs_reset:
+            raise ResetNeeded(f"AUVEnv.step() called {self._needs_reset}; call reset() to start an episode")
         a = np.asarray(action, dtype=float)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action has shape {a.shape}, expected {self.action_space.shape}")
@@ -70,7 +78,14 @@ class AUVEnv(gymnasium.Env):
         info = dict(self.env.task.info(self.env.physics))
         terminated = bool(ts.last() and ts.discount == 0.0)
         truncated = bool(ts.last() and not terminated)
+        if ts.last():
+            self._needs_reset = f"after the episode ended ({'terminated' if terminated else 'truncated'})"
         return self._flat(ts.observation), float(ts.reward), terminated, truncated, info
+
+    def criterion(self, t, signals) -> dict:
+        """The task's success criterion of a finished episode (:meth:`auv_mujoco.tasks.base.AUVTask.criterion`), from
+        its times ``t`` (s) and per-step ``info`` signals (name -> list); ``{}`` where the task defines none."""
+        return self.env.task.criterion(t, signals)
 
     def to_physical(self, action):
         """[-1, 1] -> the task's physical action units."""

@@ -1,144 +1,97 @@
 """3-D obstacle course with the ECA A9 and a multibeam sonar (paper 002: PPO path planning among spheres).
 
-World z up (surface z = 0), body FLU, angles in rad unless stated. The vehicle starts at ``(0, 0, -50)`` m, level,
-at the cruise speed 1.5 m/s with the propeller already at cruise, heading toward the target's azimuth plus a
-uniform offset of up to ``heading_offset`` (default 30 deg, so the agent must turn onto the line first). The
-target lies ``target_distance`` (400 m, Table VI) away, azimuth uniform, elevation uniform in
-``+-target_elevation`` (0.1 rad: target depth 10-90 m). ``n_obstacles`` fixed spheres (10, Table VI) of radius
-uniform in ``radius`` (2-8 m, 1-4 hull lengths) are centred on the start-target segment (uniform along it) plus a
-lateral offset uniform in a disc of radius ``spread`` (15 m, so a few of them block the straight line); each keeps
-``gap`` (3 m) to the others, ``start_clearance`` (20 m, half the sonar range) to the start, ``target_radius +
-target_clearance`` (5 + 5 m) to the target and stays submerged; a candidate is redrawn up to ``max_attempts`` times.
+## Description
+Reach a target 400 m away through a field of spheres, seen by a 15 x 15 bow sonar, in an ocean current. World z up
+(surface z = 0), body FLU, angles in rad unless stated. The scene (:mod:`auv_mujoco.tasks.obstacle_course_scene`):
+``n_obstacles`` fixed spheres (10, Table VI) of radius uniform in ``radius`` (2-8 m, 1-4 hull lengths) centred on
+the start-target segment (uniform along it) plus a lateral offset uniform in a disc of radius ``spread`` (15 m, so a
+few of them block the straight line); each keeps ``gap`` (3 m) to the others, ``start_clearance`` (20 m, half the
+sonar range) to the start, ``target_radius + target_clearance`` (5 + 5 m) to the target and stays submerged; a
+candidate is redrawn up to ``max_attempts`` times. Variants: ``paper``, ``dense`` (30 spheres), ``current``.
 
-Actions (Table IV): thrust in [0, 32] N, rudder and elevator in +-30 deg (Table VI). Deviation: the paper's 0-14 N
-cannot reach its 2 m/s maximum speed on this plant (surge damping 8|u|u N: 14 N gives 1.32 m/s); 32 N (808 rad/s)
-gives exactly 2.0 m/s. ``rudder > 0`` turns the bow to port (r > 0), ``elevator > 0`` pitches it up; both go
-through the X-tail mix (:func:`auv_mujoco.validation.eca_fins`) and every fin is clipped to +-30 deg.
+## Action space (Table IV)
+| index | name | unit | range |
+|---|---|---|---|
+| 0 | ``thrust`` | N | [0, 32] (``thrust_max``) |
+| 1 | ``rudder`` | rad | [-30, 30] deg (``fin_max``, Table VI); > 0 turns the bow to port (r > 0) |
+| 2 | ``elevator`` | rad | [-30, 30] deg (``fin_max``); > 0 pitches the bow up |
 
-Observation (Table III): ``velocity`` (u, v, w) and ``angular_velocity`` (p, q, r), body FLU, relative to the
-water (no seafloor is in DVL range, so a DVL tracks the water); ``angle_errors``: target azimuth minus yaw (+ =
-target to port) and target elevation minus pitch (+ = target above the bow); ``sonar``: the 15 x 15 range image
-normalised (Eq. 5, 1 = touching) and max-pooled to 8 x 8. 72 values.
+Rudder and elevator go through the X-tail mix (:func:`auv_mujoco.vehicles.eca_fins`) and every fin is clipped to
++-30 deg; the thrust sets the rotor speed (``T = k w|w|``). Deviation: the paper's 0-14 N cannot reach its 2 m/s
+maximum speed on this plant (surge damping 8|u|u N: 14 N gives 1.32 m/s); 32 N (808 rad/s) gives exactly 2.0 m/s.
 
-Reward (Eqs. 6-10, Table VI): ``obstacle = r1 sum(w R')`` over the 225 beams (Eq. 7 weights), ``speed = r2
-min(|v - v_cruise| / v_max, 1)`` (v: speed through water; the clip, only active above 3.5 m/s, bounds it),
-``distance = r3 clip((d_last - d_new) / (v_cruise dt), -1, 1)``: progress *toward* the target is positive (the
-paper's ``d_new - d_last`` would reward moving away); ``target = +100`` on reaching it (CO within ``target_radius``),
-``collision = -100`` on touching a sphere (hull: capsule of radius 0.115 m around the axis +-0.875 m, which contains
-the 1.98 m hull ellipsoid; the fin tips, up to 9 cm outside it, are neglected). The episode ends on the target,
-a collision, a return below ``min_reward`` (-500), a distance beyond ``max_distance`` (default target distance +
-100 m) or the time limit, 400 s (the paper's 4000-step limit, Fig. 8).
+## Observation space (Table III, 72 values)
+| name | size | unit | meaning |
+|---|---|---|---|
+| ``velocity`` | 3 | m/s | (u, v, w), body FLU, relative to the water |
+| ``angular_velocity`` | 3 | rad/s | (p, q, r), body FLU |
+| ``angle_errors`` | 2 | rad | target azimuth - yaw (+ = target to port), target elevation - pitch (+ = above the bow) |
+| ``sonar`` | 8 x 8 | - | the 15 x 15 range image normalised (Eq. 5, 1 = touching), max-pooled |
+
+The velocities are relative to the water: no seafloor is in DVL range, so a DVL tracks the water.
+
+## Rewards (Eqs. 6-10, Table VI)
+| term | value |
+|---|---|
+| ``obstacle`` | ``r1 sum(w R')`` over the 225 beams (Eq. 7 weights), ``r1`` = -0.5 |
+| ``speed`` | ``r2 min(|v - v_cruise| / v_max, 1)``, ``r2`` = -0.08, ``v`` the speed through the water |
+| ``distance`` | ``r3 clip((d_last - d_new) / (v_cruise dt), -1, 1)``, ``r3`` = 1 |
+| ``target`` | +100 on reaching the target (CO within ``target_radius``) |
+| ``collision`` | -100 on touching a sphere |
+
+The speed clip, only active above 3.5 m/s, bounds the term. Progress *toward* the target is positive (the paper's
+``d_new - d_last`` would reward moving away). The hull is a capsule of radius 0.115 m around the axis +-0.875 m,
+which contains the 1.98 m hull ellipsoid; the fin tips, up to 9 cm outside it, are neglected. ``info`` holds every
+term as ``reward/<term>``.
+
+## Starting state
+At ``(0, 0, -50)`` m, level, at the cruise speed 1.5 m/s (``v_cruise``) through the water with the propeller
+already at cruise, heading toward the target's azimuth plus a uniform offset of up to ``heading_offset`` (default
+30 deg, so the agent must turn onto the line first). The target lies ``target_distance`` (400 m, Table VI) away,
+azimuth uniform, elevation uniform in ``+-target_elevation`` (0.1 rad: target depth 10-90 m).
 
 Ocean current (paper: speed and direction normally distributed, redrawn each reset): per episode a horizontal mean of
 speed ~ N(``current_speed``, ``current_speed_std``) (clipped at 0) and world azimuth ~ N(0, pi/2) (the course is
 uniform, so every relative direction occurs), plus a horizontal Gauss-Markov part (``current_sigma``, ``current_mu``
 = 0.05 1/s: a 20 s correlation time). Paper: 0.2 +- 0.05 m/s, sigma 0.05 m/s; ``current`` variant: 0.5 +- 0.1 m/s,
 sigma 0.2 m/s (a third of the cruise speed). Layout, target, current and sonar noise all come from ``self.random``.
+
+## Episode end
+The target reached, a collision, a return below ``min_reward`` (-500), a distance beyond ``max_distance`` (default
+target distance + 100 m) or the time limit, 400 s (the paper's 4000-step limit, Fig. 8).
+
+## Arguments
+``tasks.load("obstacle_course", variant, task_kwargs)``: ``time_limit`` (s), ``random`` (seed), ``n_obstacles``,
+``sonar`` (a :class:`~auv_mujoco.sensors.Multibeam`) and the :class:`ObstacleCourse` keyword arguments named above
+(``target_distance``, ``target_elevation``, ``heading_offset``, ``radius``, ``spread``, ``gap``,
+``start_clearance``, ``target_radius``, ``target_clearance``, ``max_distance``, ``min_reward``, ``r1``, ``r2``,
+``r3``, ``v_cruise``, ``v_max``, ``dt`` (control step, 0.1 s), ``thrust_max``, ``fin_max``, ``current_speed``,
+``current_speed_std``, ``current_sigma``, ``current_mu``, ``max_attempts``).
+
+## Version history
+- v0 (``auv_mujoco/ObstacleCourse-v0``, ``ObstacleCourseDense-v0``, ``ObstacleCourseCurrent-v0``): initial release.
 """
 
 from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
-from dm_control.mujoco import wrapper
 from dm_control.utils import containers
 from dm_env import specs
 
-import auv_mujoco
 from auv_mujoco.hydro import OceanCurrent
-from auv_mujoco.sensors import (
-    Multibeam,
-    MultibeamReader,
-    add_multibeam,
-    beam_influence,
-    max_pool,
-    normalise,
-    pooled_size,
-)
-from auv_mujoco.sensors.scenes import OBSTACLE_RGBA
+from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.sensors import max_pool, normalise, pooled_size
 from auv_mujoco.tasks import base, scenes
-from auv_mujoco.validation import eca_fins
+from auv_mujoco.tasks.obstacle_course_scene import START, Physics, beam_weights, layout_obstacles, make_physics
+from auv_mujoco.vehicles import eca_fins
 
-START = (0.0, 0.0, -50.0)  # m, world
-HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115
+__all__ = ["SUITE", "paper", "dense", "current", "ObstacleCourse", "Physics", "layout_obstacles", "START",
+           "EPISODE_S", "FIN_MAX"]
+
 EPISODE_S = 400.0
 FIN_MAX = math.radians(30.0)  # rudder, elevator and each fin (Table VI)
-
-
-def layout_obstacles(random, n, start, target, radius=(2.0, 8.0), spread=15.0, gap=3.0, start_clearance=20.0,
-                     target_keepout=10.0, max_attempts=1000):
-    """Sphere centres (n, 3) and radii (n,) (m, world) between ``start`` and ``target``, without overlaps (see the
-    module docstring). ``random``: a ``numpy.random.RandomState``. Raises ``ValueError`` when one sphere finds no
-    valid place in ``max_attempts`` draws."""
-    start, target = np.asarray(start, float), np.asarray(target, float)
-    axis = (target - start) / np.linalg.norm(target - start)
-    e1 = np.cross(axis, [0.0, 0.0, 1.0] if abs(axis[2]) < 0.9 else [1.0, 0.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(axis, e1)
-    centres, radii = np.zeros((n, 3)), np.zeros(n)
-    for i in range(n):
-        for _ in range(max_attempts):
-            r = random.uniform(*radius)
-            rho, phi = spread * math.sqrt(random.uniform()), random.uniform(0.0, 2 * math.pi)
-            c = start + random.uniform() * (target - start) + rho * (math.cos(phi) * e1 + math.sin(phi) * e2)
-            if (np.linalg.norm(c - start) >= r + start_clearance and np.linalg.norm(c - target) >= r + target_keepout
-                    and c[2] + r < 0.0 and np.all(np.linalg.norm(centres[:i] - c, axis=1) >= radii[:i] + r + gap)):
-                centres[i], radii[i] = c, r
-                break
-        else:
-            raise ValueError(f"could not place obstacle {i + 1} of {n} in {max_attempts} attempts (radius {radius} m, "
-                             f"spread {spread} m, gap {gap} m): ask for fewer or smaller obstacles")
-    return centres, radii
-
-
-class Physics(base.AUVPhysics):
-    """ECA A9 with the bow sonar, N obstacle spheres (re-laid per episode without recompiling) and a target site."""
-
-    @classmethod
-    def from_model(cls, model, current=None):
-        physics = super().from_model(model, current)
-        m = physics.model.ptr
-        physics.obstacle_ids = np.array([g for g in range(m.ngeom) if m.geom(g).name.startswith("obstacle_")])
-        physics.target_id = m.site("target").id
-        physics.sonar = MultibeamReader(m)
-        return physics
-
-    def set_obstacles(self, centres, radii):
-        """Move and resize the spheres; the bounding radius and box are what MuJoCo's ray culling reads."""
-        m, g = self.model.ptr, self.obstacle_ids
-        m.geom_pos[g], m.geom_size[g, 0], m.geom_rbound[g] = centres, radii, radii
-        m.geom_aabb[g, :3], m.geom_aabb[g, 3:] = 0.0, np.asarray(radii)[:, None]
-
-    def obstacles(self):
-        g = self.obstacle_ids
-        return self.model.geom_pos[g].copy(), self.model.geom_size[g, 0].copy()
-
-    def set_target(self, pos, radius):
-        self.model.site_pos[self.target_id], self.model.site_size[self.target_id, 0] = pos, radius
-
-    def target(self):
-        return self.model.site_pos[self.target_id].copy()
-
-    def target_distance(self):
-        return float(np.linalg.norm(self.target() - self.position()))
-
-    def clearance(self):
-        """Smallest distance (m) between the hull capsule and a sphere surface; <= 0 is a collision."""
-        ax = self.rotation()[:, 0]
-        c, r = self.obstacles()
-        if r.size == 0:
-            return math.inf
-        rel = c - self.position()
-        s = np.clip(rel @ ax, -HULL_HALF_AXIS, HULL_HALF_AXIS)
-        return float(np.min(np.linalg.norm(rel - s[:, None] * ax, axis=1) - r)) - HULL_RADIUS
-
-
-def _beam_weights(physics):
-    """Eq. 7 weights (xi = 0.05) of the physics' sonar, the maximum angles being its half fields of view."""
-    s = physics.sonar.sonar
-    return beam_influence(s.azimuths, s.elevations, s.fov_horizontal / 2, s.fov_vertical / 2)
 
 
 class ObstacleCourse(base.AUVTask):
@@ -164,7 +117,8 @@ class ObstacleCourse(base.AUVTask):
         self.min_reward, self.r1, self.r2, self.r3 = min_reward, r1, r2, r3
         self.v_cruise, self.v_max, self.dt = v_cruise, v_max, dt
         self.thrust_max, self.fin_max = thrust_max, fin_max
-        self.current = (current_speed, current_speed_std, current_sigma, current_mu)
+        #: per-episode current: mean speed (m/s) and its std, Gauss-Markov sigma (m/s) and mu (1/s)
+        self.current_distribution = (current_speed, current_speed_std, current_sigma, current_mu)
 
     # -- actions: thrust (N), rudder (rad, + bow to port), elevator (rad, + bow up) -----------------------------
     def action_spec(self, physics):
@@ -179,15 +133,15 @@ class ObstacleCourse(base.AUVTask):
     # -- episodes ---------------------------------------------------------------------------------------------
     def initialize_episode(self, physics):
         rnd = self.random
-        self._k_rotor = float(physics.model.ptr.numeric("hydro/rotor_constant").data[0])
-        self._w = _beam_weights(physics)
+        self._k_rotor = physics.hydro.plant.rotor_constant  # N s^2: T = k w|w|
+        self._w = beam_weights(physics)
         az, el = rnd.uniform(-math.pi, math.pi), rnd.uniform(-self.target_elevation, self.target_elevation)
         start = np.array(START)
         target = start + self.target_distance * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
                                                           math.sin(el)])
         physics.set_obstacles(*layout_obstacles(rnd, len(physics.obstacle_ids), start, target, **self.layout))
         physics.set_target(target, self.target_radius)
-        speed, speed_std, sigma, mu = self.current
+        speed, speed_std, sigma, mu = self.current_distribution
         c_speed, c_dir = max(0.0, rnd.normal(speed, speed_std)), rnd.normal(0.0, math.pi / 2)
         current_rng, self._sonar_rng = (np.random.default_rng(rnd.randint(2**31)) for _ in range(2))
         # Physics.reset's mj_forward has already set the plugin's clock back to t = 0: the new current's Gauss-Markov
@@ -196,10 +150,8 @@ class ObstacleCourse(base.AUVTask):
                                              sigma=(sigma, sigma, 0.0), mu=mu, rng=current_rng)
         yaw = az + rnd.uniform(-self.heading_offset, self.heading_offset)
         w0 = math.sqrt(8.0 * self.v_cruise**2 / self._k_rotor)  # steady rotor speed: thrust = surge damping 8|u|u
-        scenes.place_vehicle(physics, start, yaw=yaw, speed=self.v_cruise, act={"thruster": w0})
-        dof = physics.hydro.dof
-        physics.data.qvel[dof:dof + 3] += physics.hydro.current.velocity  # cruise through the water: steady start
-        physics.forward()
+        scenes.place_vehicle(physics, start, yaw=yaw, speed=self.v_cruise, act={"thruster": w0},
+                             drift=physics.hydro.current.velocity)  # cruise through the water: a steady start
         self.episode_return, self._d_now = 0.0, physics.target_distance()
         super().initialize_episode(physics)  # dm_control's calls after_step: the first scan
 
@@ -222,7 +174,7 @@ class ObstacleCourse(base.AUVTask):
         """(target azimuth - yaw, target elevation - pitch), rad: + = target to port, above the bow."""
         _, pitch, yaw = physics.euler()
         dx, dy, dz = physics.target() - physics.position()
-        return base.wrap_angle(math.atan2(dy, dx) - yaw), math.atan2(dz, math.hypot(dx, dy)) - pitch
+        return wrap_angle(math.atan2(dy, dx) - yaw), math.atan2(dz, math.hypot(dx, dy)) - pitch
 
     def features(self, physics):
         nu = physics.relative_velocity()
@@ -255,7 +207,7 @@ class ObstacleCourse(base.AUVTask):
 
     def reward_bounds(self, physics):
         """Per-step bounds; the +100 and -100 terms exclude each other (no sphere reaches into the target zone)."""
-        w = float(_beam_weights(physics).sum())
+        w = float(beam_weights(physics).sum())
         lo = min(0.0, self.r1) * w + min(0.0, self.r2) - abs(self.r3) - 100.0
         return lo, max(0.0, self.r1) * w + max(0.0, self.r2) + abs(self.r3) + 100.0
 
@@ -269,21 +221,9 @@ class ObstacleCourse(base.AUVTask):
 SUITE = containers.TaggedTasks()
 
 
-def _physics(n_obstacles: int, sonar: Multibeam | None) -> Physics:
-    spec = auv_mujoco.load_spec("eca_a9")
-    spec.delete(spec.geom("seafloor"))  # the paper's course has spheres only; the plane also costs ray casts
-    add_multibeam(spec, sonar or Multibeam())
-    for i in range(n_obstacles):  # placeholders far above the surface, re-laid every episode; rays only, no contacts
-        spec.worldbody.add_geom(name=f"obstacle_{i:02d}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.0, 0, 0],
-                                pos=[0.0, 0.0, 1e4 + 3.0 * i], contype=0, conaffinity=0, rgba=OBSTACLE_RGBA)
-    spec.worldbody.add_site(name="target", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.0, 0, 0],
-                            rgba=[0.1, 0.8, 0.2, 0.4])
-    return Physics.from_model(wrapper.MjModel(spec.compile()))
-
-
 def _environment(n_obstacles, time_limit, random, environment_kwargs, sonar, task_kwargs):
     task = ObstacleCourse(random=random, **task_kwargs)
-    return base.make_environment(_physics(n_obstacles, sonar), task, time_limit, task.dt, environment_kwargs)
+    return base.make_environment(make_physics(n_obstacles, sonar), task, time_limit, task.dt, environment_kwargs)
 
 
 @SUITE.add("paper")

@@ -45,10 +45,11 @@ def set_heightfield(physics, name: str, surface) -> None:
     m.hfield_data[adr:adr + nrow * ncol] = np.tile(h, nrow).astype(np.float32)
 
 
-def place_vehicle(physics, pos, roll=0.0, pitch=0.0, yaw=0.0, speed=0.0, act=None) -> None:
+def place_vehicle(physics, pos, roll=0.0, pitch=0.0, yaw=0.0, speed=0.0, act=None, drift=None) -> None:
     """Put the hull at ``pos`` with ZYX attitude (pitch bow-up), moving ahead at ``speed`` m/s.
 
-    ``act`` maps actuator names to initial lag states (e.g. the propeller already at cruise).
+    ``act`` maps actuator names to initial lag states (e.g. the propeller already at cruise); ``drift`` (world, m/s)
+    is added to the hull's velocity (e.g. the current, for a start at ``speed`` through the water).
     """
     m, d = physics.model.ptr, physics.data.ptr
     h = physics.hydro
@@ -60,6 +61,8 @@ def place_vehicle(physics, pos, roll=0.0, pitch=0.0, yaw=0.0, speed=0.0, act=Non
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, quat)
     d.qvel[h.dof:h.dof + 3] = R.reshape(3, 3) @ np.array([speed, 0.0, 0.0])
+    if drift is not None:
+        d.qvel[h.dof:h.dof + 3] += drift
     d.qvel[h.dof + 3:h.dof + 6] = 0.0
     for name, value in (act or {}).items():
         a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)

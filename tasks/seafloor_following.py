@@ -1,25 +1,66 @@
 """Seafloor following with the NPS AUV (paper 001): hold 10 m altitude above a curved seafloor, parallel to it.
 
+## Description
 Seafloor ``S(x) = 2 sin(0.0209 x + pi/2) - 40`` m (sea surface z = 0, z up) as a heightfield; the reference is
 10 m above it with the pitch of the surface. The agent drives the stern planes (the paper's ``N_t``); the
-propeller holds 1000 rpm (1.257 m/s, MSS's cruise; the paper only says "constant speed").
+propeller holds 1000 rpm (1.257 m/s, MSS's cruise; the paper only says "constant speed"), rudder and bow planes
+stay at 0. Variants: ``paper`` (1 s control step), ``fast`` (0.1 s), ``terrain`` (1 s, a new random seafloor every
+episode: the paper's mean depth plus three sines of 0.5-2.5 m amplitude and 80-400 m wavelength, seeded).
 
-Observation (the paper's 10 values): ``dz = z_ref - z``, ``sin/cos dtheta`` (``dtheta = theta_ref - theta``),
-``d(dtheta)/dt``, ``sin/cos theta_ref``, heave ``w``, pitch rate ``q``, ``sin/cos theta``; pitch bow-up positive,
-``w`` and ``q`` in Fossen's FRD sign (w down, q bow-up) as the paper's MSS plant.
+## Action space
+| index | name | unit | range |
+|---|---|---|---|
+| 0 | ``stern_planes`` | rad | [-0.349066, 0.349066] (the model's ctrlrange, 20 deg) |
 
-Reward (paper): ``-(c1 dz^2 + c2 dtheta^2 + c3 q^2 + c4 (N_t - N_{t-1})^2) + A + P + B``, ``A = 1`` when ``dz^2 <=
-0.01``, ``P = 1`` when ``dtheta^2 <= 0.00524``, ``B = -10000`` and the episode ends on hitting the seafloor or
-breaking the surface (the hull, radius 0.644 m, touches either). The paper leaves ``c1..c4`` open ("derived
-empirically") and names the third term ``p``; in its 3-DOF longitudinal simulation the only rate is pitch, so we
-read it as ``q``. Defaults ``c = (1, 10, 10, 10)`` weigh 1 m of altitude error like 0.32 rad of pitch error, a 0.32
-rad/s pitch rate or a 0.32 rad plane jump; all are keyword arguments. Measured with DDPG (``paper001-ddpg``,
-10-20 minute runs): with ``c1 = 0.1`` the agent learns to hold the surface's pitch and keeps a 1.2 m altitude
-offset (there the altitude term costs 0.14 per step, a seventh of the pitch bonus); with ``c1 = 5`` or ``10`` the
-training returns stayed at -1e4 to -1e6 per episode under the paper's exploration noise and the evaluations did
-not improve; ``c1 = 1`` learned to track both (experiments/policies/paper001-ddpg-100-50-25-fast-s3). Per-step
-reward lies in ``[-10000 - R_pen, 2]`` with ``R_pen = c1 32^2 + c2 pi^2 + c3 q_max^2 + c4 (2 delta_max)^2``
-(|dz| <= 32 m before a termination, |q| <= 1 rad/s).
+## Observation space (the paper's 10 values)
+| name | unit | meaning |
+|---|---|---|
+| ``dz`` | m | ``z_ref - z`` |
+| ``sin_dtheta``, ``cos_dtheta`` | - | of ``dtheta = theta_ref - theta`` |
+| ``dtheta_rate`` | rad/s | ``d(dtheta)/dt`` |
+| ``sin_theta_ref``, ``cos_theta_ref`` | - | of the reference pitch |
+| ``w`` | m/s | heave |
+| ``q`` | rad/s | pitch rate |
+| ``sin_theta``, ``cos_theta`` | - | of the pitch |
+
+Pitch is bow-up positive; ``w`` and ``q`` are in Fossen's FRD sign (w down, q bow-up) as the paper's MSS plant.
+
+## Rewards (paper)
+``-(c1 dz^2 + c2 dtheta^2 + c3 q^2 + c4 (N_t - N_{t-1})^2) + A + P + B``, one ``info`` term (``reward/<term>``)
+each:
+
+| term | value |
+|---|---|
+| ``altitude`` | ``-c1 dz^2`` |
+| ``pitch`` | ``-c2 dtheta^2`` |
+| ``pitch_rate`` | ``-c3 q^2`` |
+| ``control_change`` | ``-c4 (N_t - N_{t-1})^2`` |
+| ``altitude_bonus`` (A) | 1 when ``dz^2 <= 0.01`` |
+| ``pitch_bonus`` (P) | 1 when ``dtheta^2 <= 0.00524`` |
+| ``crash`` (B) | -10000 on hitting the seafloor or breaking the surface |
+
+The paper leaves ``c1..c4`` open ("derived empirically") and names the third term ``p``; in its 3-DOF longitudinal
+simulation the only rate is pitch, so we read it as ``q``. Defaults ``c = (1, 10, 10, 10)`` weigh 1 m of altitude
+error like 0.32 rad of pitch error, a 0.32 rad/s pitch rate or a 0.32 rad plane jump (how ``c1`` was chosen:
+``docs/tuning.md``). Per-step reward lies in ``[-10000 - R_pen, 2]`` with ``R_pen = c1 32^2 + c2 pi^2 + c3
+q_max^2 + c4 (2 delta_max)^2`` (|dz| <= 32 m before a termination, |q| <= 1 rad/s).
+
+## Starting state
+At x = 0, ``S(0) + 10`` m plus a uniform offset of ``+-depth_offset`` (2 m), pitched along the surface plus a
+uniform ``+-pitch_offset`` (5 deg), moving ahead at 1.2566 m/s with the propeller at cruise.
+
+## Episode end
+A crash (the hull, radius 0.644 m, touches the seafloor or breaks the surface) or the time limit, 600 s.
+Success criterion (:func:`paper001_criterion`, :meth:`SeafloorFollowing.criterion`): within 0.1 m and 4 deg of the
+reference for at least 90 % of the last 300 s; a crashed episode scores 0.
+
+## Arguments
+``tasks.load("seafloor_following", variant, task_kwargs)``: ``time_limit`` (s), ``random`` (seed), ``c`` (c1..c4),
+``depth_offset`` (m), ``pitch_offset`` (rad), ``terrain`` (a random seafloor per episode).
+
+## Version history
+- v0 (``auv_mujoco/SeafloorFollowing-v0``, ``SeafloorFollowingFast-v0``, ``SeafloorFollowingTerrain-v0``): initial
+  release.
 """
 
 from __future__ import annotations
@@ -30,6 +71,7 @@ import numpy as np
 from dm_control.mujoco import wrapper
 from dm_control.utils import containers
 
+from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.tasks import base, scenes
 
 ALTITUDE = 10.0  # m
@@ -41,6 +83,25 @@ EPISODE_S = 600.0
 def paper_seafloor(x):
     """``(S(x), dS/dx)`` of paper 001's seafloor."""
     return 2.0 * math.sin(0.0209 * x + math.pi / 2) - 40.0, 2.0 * 0.0209 * math.cos(0.0209 * x + math.pi / 2)
+
+
+def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.1, pitch_tol=0.06981317):
+    """Paper 001's criterion: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <= 4 deg (rad)."""
+    t = np.asarray(t, dtype=float)
+    last = t >= t[-1] - window_s
+    ok = (np.abs(np.asarray(altitude_error)[last]) <= dz_tol) & (np.abs(np.asarray(pitch_error)[last]) <= pitch_tol)
+    return float(np.mean(ok))
+
+
+def paper001_criterion(t, signals) -> dict:
+    """``paper001_criterion_fraction`` (:func:`seafloor_criterion` of the ``altitude_error`` and ``pitch_error``
+    signals) and ``success`` (fraction >= 0.9), as paper 001 judges a trained agent; an episode ended by a crash
+    scores 0. ``{}`` for an empty episode or one without those signals."""
+    if "altitude_error" in signals and "pitch_error" in signals and len(t):
+        crashed = bool(np.any(np.asarray(signals.get("crash", [0.0])) > 0))
+        fraction = 0.0 if crashed else seafloor_criterion(t, signals["altitude_error"], signals["pitch_error"])
+        return {"paper001_criterion_fraction": fraction, "success": fraction >= 0.9}
+    return {}
 
 
 class RandomTerrain:
@@ -105,25 +166,26 @@ class SeafloorFollowing(base.AUVTask):
         self._prev_dtheta = None
         super().initialize_episode(physics)
 
-    def _errors(self, physics):
+    def _errors_and_pitch(self, physics):
+        """``(dz, dtheta, theta, theta_ref)``: altitude error (m), pitch error, pitch and reference pitch (rad)."""
         _, theta, _ = physics.euler()
         theta_ref = physics.reference_pitch()
-        return physics.altitude_error(), base.wrap_angle(theta_ref - theta), theta, theta_ref
+        return physics.altitude_error(), wrap_angle(theta_ref - theta), theta, theta_ref
 
     def features(self, physics):
-        dz, dtheta, theta, theta_ref = self._errors(physics)
+        dz, dtheta, theta, theta_ref = self._errors_and_pitch(physics)
         nu = physics.body_velocity()
         q_up = -nu[4]  # FLU q is about port: bow-up rate is -q
         # d(dtheta)/dt = dtheta_ref/dt - q_up; the reference changes as the vehicle moves along the slope.
         x = physics.position()[0]
-        u_x = physics.data.qvel[physics.hydro.dof]
+        u_x = physics.world_velocity()[0]
         dref = (math.atan(physics.seafloor(x + 0.5)[1]) - math.atan(physics.seafloor(x - 0.5)[1])) * u_x
         return {"dz": dz, "sin_dtheta": math.sin(dtheta), "cos_dtheta": math.cos(dtheta),
                 "dtheta_rate": dref - q_up, "sin_theta_ref": math.sin(theta_ref), "cos_theta_ref": math.cos(theta_ref),
                 "w": -nu[2], "q": q_up, "sin_theta": math.sin(theta), "cos_theta": math.cos(theta)}
 
     def reward_terms(self, physics):
-        dz, dtheta, _, _ = self._errors(physics)
+        dz, dtheta, _, _ = self._errors_and_pitch(physics)
         q = physics.body_velocity()[4]
         n = self.last_action[0] if self.last_action is not None else 0.0
         n_prev = self.previous_action[0] if self.previous_action is not None else n
@@ -135,8 +197,12 @@ class SeafloorFollowing(base.AUVTask):
                 "crash": -10000.0 if self._crashed(physics) else 0.0}
 
     def signals(self, physics):
-        dz, dtheta, _, _ = self._errors(physics)
+        dz, dtheta, _, _ = self._errors_and_pitch(physics)
         return {"altitude_error": dz, "pitch_error": dtheta, "crash": float(self._crashed(physics))}
+
+    def criterion(self, t, signals):
+        """Paper 001's: :func:`paper001_criterion`."""
+        return paper001_criterion(t, signals)
 
     def reward_bounds(self, physics):
         c1, c2, c3, c4 = self.c

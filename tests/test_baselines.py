@@ -1,13 +1,13 @@
 """PID baselines through the evaluation's own episode loop (``run_episode``) on held-out seeds (the gains were tuned
 on seeds 100-119; ``auv-mujoco evaluate`` starts at 100000)."""
 
-import math
 
 import gymnasium
 import numpy as np
 import pytest
 
 import auv_mujoco  # noqa: F401  (registers the Gymnasium ids)
+from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.train import baselines, metrics
 from auv_mujoco.train.evaluate import run_episode
 
@@ -46,7 +46,7 @@ def test_obstacle_course_pid_reaches_the_paper_target_without_collision():
 def test_posture_pid_holds_the_target_attitude():
     hist, env = _run("auv_mujoco/Posture-v0", time_limit=30.0)
     task, physics = env.unwrapped.env.task, env.unwrapped.physics
-    e0 = np.abs((task.target - np.array(hist["euler"][0]) + math.pi) % (2 * math.pi) - math.pi)
+    e0 = np.abs(wrap_angle(task.target - np.array(hist["euler"][0])))
     e = np.abs(task.error(physics))
     assert not hist["terminated"] and e0.max() > 0.5  # a real manoeuvre, held to the end of the episode
     assert e.max() < 0.01, e  # the integrals remove the PD's 0.02-0.05 rad roll / pitch offsets

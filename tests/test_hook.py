@@ -2,8 +2,10 @@
 
 import gc
 import math
+import re
 import tracemalloc
 import warnings
+import weakref
 
 import mujoco
 import numpy as np
@@ -112,22 +114,46 @@ def test_dm_control_physics_matches_mj_step():
 
 
 def test_thousand_attach_detach_cycles_leak_nothing():
+    """Python memory after 1000 attach / step / detach cycles, measured after 1000 more: caches that earlier tests
+    (rendering, above all) leave to fill give a one-off ~50 kB in the first window, a leak grows with the cycles."""
     m, d = _make()
     for _ in range(50):
         hydro.attach(m, d).detach()
     gc.collect()
     tracemalloc.start()
-    before = tracemalloc.take_snapshot()
-    for _ in range(1000):
-        h = hydro.attach(m, d)
-        mujoco.mj_step(m, d)
-        h.detach()
-    gc.collect()
-    after = tracemalloc.take_snapshot()
+
+    def cycles(n):
+        for _ in range(n):
+            h = hydro.attach(m, d)
+            mujoco.mj_step(m, d)
+            h.detach()
+        gc.collect()
+        return tracemalloc.take_snapshot()
+
+    first = cycles(1000)
+    after = cycles(1000)
     tracemalloc.stop()
-    growth = sum(s.size_diff for s in after.compare_to(before, "filename"))
-    assert growth < 64 * 1024, growth
+    growth = sum(s.size_diff for s in after.compare_to(first, "filename"))
+    assert growth < 16 * 1024, growth  # 16 bytes a cycle
     assert m.opt.density == 1027
+
+
+def test_a_dropped_handle_detaches_and_frees_its_data():
+    """The registry holds handles weakly: dropping the last reference detaches (no gc pass needed)."""
+    m = auv_mujoco.load_model("nps_auv")
+    d1, d2 = mujoco.MjData(m), mujoco.MjData(m)
+    h1, h2 = hydro.attach(m, d1), hydro.attach(m, d2)
+    ref = weakref.ref(d1)
+    gc.disable()
+    try:
+        del h1, d1
+        assert ref() is None and len(hook._HANDLES) == 1
+        assert m.opt.density == 0  # still used by d2
+        del h2
+        assert m.opt.density == 1025 and m.body_gravcomp.max() > 0
+        assert mujoco.get_mjcb_passive() is None
+    finally:
+        gc.enable()
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
@@ -169,6 +195,56 @@ def test_foreign_passive_callback_is_refused_untouched():
         mujoco.set_mjcb_passive(None)
 
 
+def test_data_of_another_model_is_refused():
+    nps, eca = auv_mujoco.load_model("nps_auv"), auv_mujoco.load_model("eca_a9")
+    with pytest.raises(ValueError, match=r"MjData was not made for this MjModel \(signature \d+ != \d+"):
+        hydro.attach(nps, mujoco.MjData(eca))
+    assert nps.opt.density == 1025  # untouched
+    with hydro.attach(nps, mujoco.MjData(auv_mujoco.load_model("nps_auv"))) as h:  # same model compiled twice
+        h.step()
+
+
+_PASSIVE_NOOP = hook._PASSIVE(lambda m, d: None)
+
+
+@pytest.mark.parametrize("other", [lambda m, d: None, _PASSIVE_NOOP], ids=["python", "ctypes"])
+def test_a_replaced_passive_callback_makes_step_raise(other):
+    m, d = _make()
+    h = hydro.attach(m, d)
+    h.step()
+    t = d.time
+    mujoco.set_mjcb_passive(other)
+    try:
+        with pytest.raises(RuntimeError, match="mjcb_passive callback of auv_mujoco.hydro was replaced"):
+            h.step()
+        assert d.time == t
+        with pytest.raises(RuntimeError, match="another mjcb_passive"):
+            hydro.attach(m, mujoco.MjData(m))
+        h.detach()
+        assert mujoco.get_mjcb_passive() is other  # not ours to clear
+    finally:
+        mujoco.set_mjcb_passive(None)
+    with pytest.raises(RuntimeError, match="detached"):
+        h.step()
+
+
+def test_a_replaced_passive_callback_makes_the_task_physics_step_raise():
+    from auv_mujoco import tasks
+
+    env = tasks.load("eca_a9", "posture", {"random": 0})
+    env.reset()
+    action = np.zeros(env.action_spec().shape)
+    env.step(action)
+    mujoco.set_mjcb_passive(_PASSIVE_NOOP)
+    try:
+        with pytest.raises(RuntimeError, match="replaced"):
+            env.step(action)
+    finally:
+        mujoco.set_mjcb_passive(hook._dispatch)
+        env.physics.free()
+    assert mujoco.get_mjcb_passive() is None
+
+
 def test_mujoco_warnings_are_surfaced():
     m, d = _make()
     with hydro.attach(m, d) as h:
@@ -177,6 +253,21 @@ def test_mujoco_warnings_are_surfaced():
         with pytest.warns(hydro.MujocoWarning, match="BADQVEL"):
             for _ in range(h.WARNING_CHECK_INTERVAL + 1):
                 mujoco.mj_step(m, d)
+
+
+@pytest.mark.parametrize("kick", ["qvel", "force"])
+def test_divergence_warning_gives_the_time_before_mujocos_reset(kick):
+    m, d = _make()
+    with hydro.attach(m, d) as h:
+        h.step(37)
+        t = d.time  # 0.37 s
+        if kick == "qvel":  # checked at the start of the next step: the last time the hook saw is one step earlier
+            d.qvel[3], name, t_seen = 1e12, "BADQVEL", t - m.opt.timestep
+        else:  # a huge acceleration, checked after this step's forward pass at t
+            d.xfrc_applied[h.body_id, 2], name, t_seen = 1e15, "BADQACC", t
+        with pytest.warns(hydro.MujocoWarning, match=rf"{name} x1 by t={t_seen:.4f} s"):
+            h.step()
+        assert d.time < t  # MuJoCo did reset
 
 
 def test_random_controls_for_60_s_are_finite_and_warning_free():
@@ -195,8 +286,8 @@ def test_random_controls_for_60_s_are_finite_and_warning_free():
         assert all(w.number == 0 for w in d.warning)
 
 
-def _spec_with(edit):
-    spec = auv_mujoco.load_spec("eca_a9")
+def _spec_with(edit, vehicle="eca_a9"):
+    spec = auv_mujoco.load_spec(vehicle)
     edit(spec)
     m = spec.compile()
     return m, mujoco.MjData(m)
@@ -218,6 +309,48 @@ def test_malformed_parameters_name_the_problem(edit, message):
         hydro.attach(m, d)
 
 
+def _set_numeric(name, value, index=None):
+    """Spec edit: ``<numeric name>`` = ``[value]``, or its entry ``index`` = ``value``."""
+    def edit(spec):
+        n = spec.numeric(name)
+        data = [value] if index is None else [value if i == index else x for i, x in enumerate(n.data)]
+        n.data = data
+    return edit
+
+
+@pytest.mark.parametrize("vehicle, name, value, allowed", [
+    ("eca_a9", "hydro/fin_lift_slope", -13.98, "a number > 0"),
+    ("eca_a9", "hydro/fin_lift_slope", 0.0, "a number > 0"),
+    ("eca_a9", "hydro/rotor_constant", -4.9e-5, "a number > 0"),
+    ("eca_a9", "hydro/fin_stall_angle", 2.0, "a number > 0 and <= 1.5708"),
+    ("nps_auv", "hydro/crossflow_strips", 1e8, "an integer >= 2 and <= 1000"),  # hung building 1e8 strips
+    ("nps_auv", "hydro/crossflow_strips", 1.0, "an integer >= 2 and <= 1000"),
+    ("nps_auv", "hydro/crossflow_strips", 10.5, "an integer >= 2 and <= 1000"),
+    ("nps_auv", "hydro/Cd0", -0.00385, "a number > 0"),
+    ("nps_auv", "hydro/prop_speed_ratio", -0.012, "a number > 0"),
+    ("nps_auv", "hydro/Ct_coeff", 0.0, "a number > 0"),  # divides by sqrt(1 + Ct) - 1
+    ("nps_auv", "hydro/Cdy", -0.5, "a number >= 0"),
+    ("nps_auv", "hydro/Cdz", -0.6, "a number >= 0"),
+    ("nps_auv", "hydro/crossflow_height", -0.53, "a number > 0"),
+    ("nps_auv", "hydro/crossflow_width", 0.0, "a number > 0"),
+])
+def test_out_of_range_parameters_name_the_value_and_the_range(vehicle, name, value, allowed):
+    m, d = _spec_with(_set_numeric(name, value), vehicle)
+    with pytest.raises(hydro.ParameterError, match=re.escape(f"'{name}' must be {allowed}, got {value:.10g}")):
+        hydro.attach(m, d)
+
+
+def test_anti_damping_diagonal_is_refused_and_boundary_values_are_accepted():
+    m, d = _spec_with(_set_numeric("hydro/damping_forward_speed", 8.0, index=0))
+    with pytest.raises(hydro.ParameterError, match=r"'hydro/damping_forward_speed' must have a diagonal <= 0"):
+        hydro.attach(m, d)
+    for vehicle, name, value in [("eca_a9", "hydro/fin_stall_angle", math.pi / 2), ("nps_auv", "hydro/Cdy", 0.0),
+                                 ("nps_auv", "hydro/crossflow_strips", 2.0),
+                                 ("nps_auv", "hydro/crossflow_strips", 1000.0)]:
+        m, d = _spec_with(_set_numeric(name, value), vehicle)
+        hydro.attach(m, d).detach()
+
+
 def test_unknown_vehicle_lists_valid_names():
     with pytest.raises(ValueError, match="eca_a9, nps_auv"):
         auv_mujoco.load_model("remus")
@@ -231,3 +364,22 @@ def test_current_is_written_to_wind_and_relative_velocity_uses_it():
         assert np.allclose(m.opt.wind, [0.4, -0.1, 0.0])
         assert np.allclose(h.body_velocity_relative()[:3], [-0.4, 0.1, 0.0])
     assert np.allclose(m.opt.wind, 0)
+
+
+@pytest.mark.parametrize("vehicle", ["eca_a9", "nps_auv"])
+def test_the_hot_path_relative_velocity_is_the_reference_one(vehicle):
+    from auv_mujoco.hydro import fossen
+
+    m, d = _make(vehicle)
+    d.qvel[3:6] = [0.05, -0.1, 0.2]
+    with hydro.attach(m, d, hydro.OceanCurrent(mean=(0.3, -0.2, 0.05))) as h:
+        mujoco.mj_forward(m, d)
+        seen = []
+        tau = h.plant.tau
+        h.plant.tau = lambda nu_r, *args: seen.append(nu_r) or tau(nu_r, *args)
+        expected = fossen.flu_to_frd(h.body_velocity_relative())
+        mujoco.mj_forward(m, d)
+        del h.plant.tau
+        assert np.allclose(seen[-1], expected, rtol=0, atol=1e-12)
+        R = d.xmat[h.body_id].reshape(3, 3)
+        assert np.array_equal(h.body_velocity(), np.r_[R.T @ d.qvel[:3], d.qvel[3:6]])

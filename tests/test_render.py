@@ -1,7 +1,9 @@
 """Videos: frames, timing true to simulated time, files read back, overlay, cameras, and the GL error path."""
 
+import ast
 import math
 import types
+from pathlib import Path
 
 import imageio.v3 as iio
 import mujoco
@@ -14,17 +16,27 @@ from auv_mujoco.render import backend, overlay
 from auv_mujoco.render import cli as render_cli
 from auv_mujoco.render.backend import GLBackendError, OffscreenRenderer
 from auv_mujoco.render.camera import ChaseCamera, FixedCamera, make_camera
-from auv_mujoco.render.policy import Policy, resolve_task
 from auv_mujoco.render.video import Recorder, render_video
+from auv_mujoco.tasks import resolve
 from auv_mujoco.tasks.gym_env import AUVEnv
+from auv_mujoco.train.policy import load_policy
 
 W, H = 160, 120
+
+
+def _render(task, policy, out, task_kwargs=None, **kwargs):
+    """``render_video`` of ``policy`` (a name, as the command line takes) on ``task`` (a name); the env closed."""
+    env = AUVEnv(*resolve(task), task_kwargs)
+    try:
+        return render_video(env, load_policy(policy, env, seed=kwargs.get("seed", 0)), out, **kwargs)
+    finally:
+        env.close()
 
 
 def _recording(domain="seafloor_following", task="paper", policy="pid", fps=10.0, overlay_on=False, seed=1,
                camera="chase", samples=0, max_frames=None):
     env = AUVEnv(domain, task)
-    pol = Policy(policy, env, domain, seed)
+    pol = load_policy(policy, env, seed=seed)
     ph = env.physics
     r = OffscreenRenderer(ph.model.ptr, W, H, samples)
     frames = []
@@ -54,7 +66,7 @@ def test_ten_frames_have_the_shape_vary_and_show_the_vehicle():
     rec.attach()
     rec.begin_episode()
     while not rec.full:  # 10 frames at 10 fps: 0.9 s, inside the first 1 s control step
-        flat, *_ = env.step(pol(env, flat))
+        flat, *_ = env.step(pol(flat))
     rec.detach()
     assert len(frames) == 10
     assert all(f.shape == (H, W, 3) and f.dtype == np.uint8 for f in frames)
@@ -85,16 +97,16 @@ def test_frames_are_at_simulated_frame_times_and_filming_changes_nothing():
     rec.attach()
     rec.begin_episode()
     for _ in range(2):
-        flat, *_ = env.step(pol(env, flat))
+        flat, *_ = env.step(pol(flat))
     rec.detach()
     assert np.allclose(times, np.arange(21) / 10.0, atol=1e-12)  # t = 0, 0.1, ..., 2.0
 
     ref = AUVEnv("seafloor_following", "paper")  # the same episode, stepped substep by substep, no camera
-    rpol = Policy("pid", ref, "seafloor_following", 1)
+    rpol = load_policy("pid", ref, seed=1)
     flat, _ = ref.reset(seed=3)
     t, x = [0.0], [ref.physics.position()]
     for _ in range(2):
-        ref.env.task.before_step(ref.to_physical(rpol(ref, flat)), ref.physics)
+        ref.env.task.before_step(ref.to_physical(rpol(flat)), ref.physics)
         for _ in range(50):
             ref.physics.step(1)
             t.append(ref.physics.data.time)
@@ -117,7 +129,7 @@ def test_frames_are_at_simulated_frame_times_and_filming_changes_nothing():
 
 def test_mp4_reads_back_with_frame_count_size_and_rate(tmp_path):
     out = tmp_path / "v.mp4"
-    s = render_video("seafloor_following", "pid", out, seconds=1.5, fps=10, width=W, height=H, overlay=True)
+    s = _render("seafloor_following", "pid", out, seconds=1.5, fps=10, width=W, height=H, overlay=True)
     assert s["frames"] == 15 and s["duration_s"] == pytest.approx(1.5)
     video = iio.imread(out, plugin="pyav") if _has_pyav() else iio.imread(out)
     assert video.shape == (15, H, W, 3)
@@ -136,21 +148,21 @@ def _has_pyav():
 
 
 def test_whole_episodes_gif_and_png_frames(tmp_path):
-    s = render_video("seafloor_following/fast", "zero", tmp_path / "x.gif", episodes=2, fps=10, width=W, height=H,
-                     task_kwargs={"time_limit": 0.5})
+    s = _render("seafloor_following/fast", "zero", tmp_path / "x.gif", episodes=2, fps=10, width=W, height=H,
+                task_kwargs={"time_limit": 0.5})
     assert [r["frames"] for r in s["episodes"]] == [6, 6]  # t = 0, 0.1, ..., 0.5 in each
     assert [r["seed"] for r in s["episodes"]] == [0, 1] and all(r["ended"] for r in s["episodes"])
     with Image.open(tmp_path / "x.gif") as gif:
         assert gif.size == (W, H) and gif.n_frames >= 2
-    s = render_video("seafloor_following/fast", "zero", tmp_path / "frames", seconds=0.4, fps=10, width=W, height=H)
+    s = _render("seafloor_following/fast", "zero", tmp_path / "frames", seconds=0.4, fps=10, width=W, height=H)
     pngs = sorted((tmp_path / "frames").glob("frame_*.png"))
     assert len(pngs) == s["frames"] == 4
     assert iio.imread(pngs[0]).shape == (H, W, 3)
 
 
 def test_seconds_span_episodes_with_the_next_seed(tmp_path):
-    s = render_video("seafloor_following/fast", "pid", tmp_path / "f", seconds=1.0, fps=10, width=W, height=H,
-                     task_kwargs={"time_limit": 0.5})
+    s = _render("seafloor_following/fast", "pid", tmp_path / "f", seconds=1.0, fps=10, width=W, height=H,
+                task_kwargs={"time_limit": 0.5})
     assert s["frames"] == 10
     assert [(r["seed"], r["frames"]) for r in s["episodes"]] == [(0, 6), (1, 4)]
 
@@ -230,14 +242,48 @@ def test_same_look_as_dm_control_physics_render():
     env.close()
 
 
-def test_task_names_resolve():
-    assert resolve_task("seafloor_following") == ("seafloor_following", "paper")
-    assert resolve_task("seafloor_following/terrain") == ("seafloor_following", "terrain")
-    assert resolve_task("auv_mujoco/Posture-v0") == ("eca_a9", "posture")
-    with pytest.raises(ValueError, match="unknown"):
-        resolve_task("kelp_forest")
-    with pytest.raises(ValueError, match="neither a run directory"):
-        render_video("seafloor_following", "no/such/run", "x.mp4", seconds=0.1, width=W, height=H)
+def test_task_names_resolve(tmp_path, capsys):
+    """The command line resolves the names (tasks as every command does, :func:`auv_mujoco.tasks.resolve`); a bad
+    one is bad usage, status 2, before any file is written."""
+    assert resolve("seafloor_following/terrain") == ("seafloor_following", "terrain")
+    out = tmp_path / "x.mp4"
+    for argv, msg in ((["--task", "kelp_forest", "--policy", "pid"], "unknown task 'kelp_forest'"),
+                      (["--task", "seafloor_following", "--policy", "no/such/run"], "neither a run directory"),
+                      (["--policy", "pid"], "--task is required with a baseline policy")):
+        assert render_cli.main([*argv, "--seconds", "0.1", "--out", str(out)]) == 2, argv
+        assert msg in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_render_video_takes_an_env_and_a_callable_and_leaves_the_env_open(tmp_path):
+    """Any callable policy (``reset`` and ``name`` optional), a Gymnasium wrapper of the env, which stays open."""
+    import gymnasium
+
+    env = AUVEnv("seafloor_following", "fast", {"time_limit": 0.5})
+
+    def still(flat_obs):
+        return np.zeros(env.action_space.shape)
+
+    s = render_video(gymnasium.wrappers.PassiveEnvChecker(env), still, tmp_path / "f", seconds=0.3, fps=10,
+                     width=W, height=H)
+    assert s["frames"] == 3 and s["task"] == "seafloor_following/fast" and s["policy"] == "still"
+    flat, _ = env.reset(seed=0)  # still usable: render_video did not close it
+    env.step(still(flat))
+    env.close()
+
+
+def test_the_video_layer_imports_neither_tasks_nor_train():
+    """``render_video`` takes an environment and a policy; names are the command line's (issue #20)."""
+    import auv_mujoco.render.video as video
+
+    found = set()
+    for node in ast.walk(ast.parse(Path(video.__file__).read_text())):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            found |= {node.module or ""} | {f"{node.module}.{a.name}" for a in node.names}
+    bad = sorted(m for m in found if m.startswith(("auv_mujoco.tasks", "auv_mujoco.train")))
+    assert not bad and any(m.startswith("auv_mujoco.render") for m in found), bad
 
 
 # -- GL backends --------------------------------------------------------------------------------------------
@@ -251,7 +297,7 @@ def _no_gl(monkeypatch):
 def test_no_gl_backend_is_a_clear_error(monkeypatch, tmp_path):
     _no_gl(monkeypatch)
     with pytest.raises(GLBackendError) as exc:
-        render_video("seafloor_following", "pid", tmp_path / "v.mp4", seconds=0.1, width=W, height=H)
+        _render("seafloor_following", "pid", tmp_path / "v.mp4", seconds=0.1, width=W, height=H)
     msg = str(exc.value)
     assert isinstance(exc.value, RuntimeError)
     assert "simulated" in msg and "libegl1" in msg and "libgl1-mesa-dri" in msg and "libosmesa6" in msg

@@ -63,22 +63,35 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
 
 
 def _check_release(run_dir, rel, eval_file):
-    """A released folder: under 1 MB, acts exactly as the run's best model, and `evaluate` on it gives the
-    evaluation stored next to it."""
+    """A released folder: the safe format only (no pickle at all), under 1 MB, acts exactly as the run's best SB3
+    model (same process: bit for bit by construction), and `evaluate` on it gives the evaluation stored next to it
+    (written by the same process on the same machine from the same weights: bit for bit too)."""
     import numpy as np
+    import yaml
 
     from auv_mujoco.experiments.release import MAX_MODEL_BYTES
+    from auv_mujoco.train import trust
     from auv_mujoco.train.evaluate import evaluate
-    from auv_mujoco.train.runner import ALGO_CLASSES
+    from auv_mujoco.train.policy import load_exported, load_sb3
 
-    assert (rel / "best" / "best_model.zip").stat().st_size <= MAX_MODEL_BYTES
+    assert (rel / "policy.safetensors").stat().st_size <= MAX_MODEL_BYTES and (rel / "policy.json").is_file()
+    assert not [p for p in rel.rglob("*") if p.suffix in (".zip", ".pkl")]
     saved = json.loads((rel / eval_file).read_text())
     assert f"auv-mujoco evaluate experiments/policies/{rel.name} --episodes {saved['episodes']}" in \
         (rel / "README.md").read_text()
-    algo = ALGO_CLASSES[json.loads((run_dir / "meta.json").read_text())["algo"]]
-    a, b = algo.load(run_dir / "best" / "best_model.zip"), algo.load(rel / "best" / "best_model.zip")
-    x = np.random.default_rng(0).normal(size=(64, *a.observation_space.shape)).astype(np.float32)
-    assert np.array_equal(a.predict(x, deterministic=True)[0], b.predict(x, deterministic=True)[0])
+    best, cfg = run_dir / "best", yaml.safe_load((run_dir / "config.yaml").read_text())
+    manifest = trust.read_manifest(best)
+    files = [best / "model.zip"] + ([best / "vecnormalize.pkl"] if cfg.get("normalize") else [])
+    for f in files:
+        trust.check_file(f, manifest)  # written here: its signed manifest vouches for it
+    model, norm = load_sb3(files[0], cfg["algo"], files[1] if len(files) > 1 else None)
+    x = np.random.default_rng(0).normal(size=(64, *model.observation_space.shape)).astype(np.float32)
+    seen = x
+    if norm["obs_rms"] is not None:
+        rms = norm["obs_rms"]
+        seen = np.clip((x - rms.mean) / np.sqrt(rms.var + norm["epsilon"]), -norm["clip_obs"],
+                       norm["clip_obs"]).astype(np.float32)
+    assert np.array_equal(load_exported(rel).predict(x), model.predict(seen, deterministic=True)[0])
     again = evaluate(str(rel), episodes=saved["episodes"], seed_start=saved["seed_start"],
                      task_kwargs=saved["task_kwargs"])
     assert json.loads(json.dumps(again["per_episode"], default=float)) == saved["per_episode"]
@@ -98,16 +111,16 @@ def test_released_paper001_policy_still_meets_the_criterion():
     assert ep["paper001_criterion_fraction"] == 1.0 and ep["altitude_error_mse"] < 0.05
 
 
-def test_reproduce_max_minutes_is_checked():
-    import pytest
-
-    with pytest.raises(SystemExit, match="budget.max_minutes in experiments/sweeps"):
-        cli.main(["reproduce", "paper001", "--max-minutes", "10"])
-    with pytest.raises(SystemExit, match="--max-minutes must be positive, got 0"):
-        cli.main(["reproduce", "paper000", "--max-minutes", "0"])
-    with pytest.raises(SystemExit, match="--workers must be at least 1, got 0"):
-        cli.main(["reproduce", "paper002", "--workers", "0"])
-
+def test_reproduce_max_minutes_is_checked(capsys):
+    """Bad usage: exit status 2 and one line naming the problem, as every command."""
+    cases = ((["paper001", "--max-minutes", "10"], "budget.max_minutes in experiments/sweeps"),
+             (["paper000", "--max-minutes", "0"], "--max-minutes must be positive, got 0"),
+             (["paper002", "--workers", "0"], "--workers must be at least 1, got 0"))
+    for argv, message in cases:
+        argv = ["reproduce", *argv]
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("auv-mujoco reproduce: error: ") and message in err
 
 def test_start_records_the_budget_and_the_command(tmp_path):
     from auv_mujoco.experiments import common
@@ -157,13 +170,143 @@ RELEASED = sorted(p.parent for pattern in ("paper00[02]-*/README.md", "paper001-
                   for p in POLICIES.glob(pattern))
 
 
+FLAGS = ("success", "failure", "crash", "collision", "diverged")
+# Closed loops that amplify the last bits of a step into different trajectories (see the test's docstring); every
+# other release is a stable loop.
+CHAOTIC = ("paper000-ddpg-position-s0", "paper000-ddpg-trajectory-s0")
+# |re-run - stored| <= rtol * |stored|, per kind of metric.
+RTOL_STABLE = dict(ret=1e-5, time=1e-5, error=1e-5)
+RTOL_CHAOTIC = dict(ret=0.5, time=0.25, error=1.2)
+CRITERION_ATOL = 2e-3  # paper001's criterion fraction: 6 control steps of the last 300 s
+
+
+def _kind(key: str) -> str | None:
+    """What a per-episode metric is compared as: ``flag`` (exactly), ``ret``, ``time``, ``error``, ``criterion``,
+    or None (not compared: the seed, and the control-signal statistics)."""
+    if key in FLAGS:
+        return "flag"
+    if key == "return":
+        return "ret"
+    if key in ("length", "duration_s", "time_to_success_s"):
+        return "time"
+    if key == "paper001_criterion_fraction":
+        return "criterion"
+    if key.endswith(("_mse_to_smooth", "_high_freq_power_fraction", "_total_variation")) or key == "seed":
+        return None
+    if key.endswith(("_mse", "_mean_abs", "_max_abs")):
+        return "error"
+    return None
+
+
 @pytest.mark.parametrize("rel", RELEASED, ids=[p.name for p in RELEASED])
 def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     """The first episode of each released policy's stored evaluation, re-run: a change to the hydrodynamics, the
-    tasks or the policy loading that would move its table row shows here (the whole row: the README's command)."""
+    tasks or the policy loading that would move its table row shows here (the whole row: the README's command).
+
+    Compared is what the release claims: the success / failure / crash / collision / divergence flags exactly, the
+    return, the error metrics (``*_mse``, ``*_mean_abs``, ``*_max_abs``), the episode length and time to success
+    within a relative tolerance of the stored value, paper001's criterion fraction within 2e-3. The control-signal
+    statistics (smoothness, high-frequency power, total variation) are not compared: they are the most sensitive.
+
+    The tolerances are measured. An episode is deterministic on one machine, but torch, MKL and numpy pick their
+    kernels by CPU, and a closed loop amplifies the last bits. The first episode of each release was re-run on a
+    2-core Xeon (AVX-512) with the kernels of this machine, with ``ATEN_CPU_CAPABILITY=default``, with an AVX2
+    machine's (``ATEN_CPU_CAPABILITY=avx2 MKL_ENABLE_INSTRUCTIONS=AVX2 DNNL_MAX_CPU_ISA=AVX2
+    NPY_DISABLE_CPU_FEATURES="AVX512_ICL AVX512_SPR X86_V4"``) and with an SSE4.2 one's (``default``, ``SSE4_2``,
+    ``SSE41``, also without ``X86_V3``). The largest relative difference between any two of those runs and the
+    stored episode (|a - b| / |stored|; ``ATEN_CPU_CAPABILITY=default`` alone changed nothing: 0 on every metric of
+    every release, the MLP's products run in MKL):
+
+    ==========================  ========  =============  ==============  ===========
+    release                     return    errors         length, time    criterion
+    ==========================  ========  =============  ==============  ===========
+    paper000 posture            0         0              0               –
+    paper000 position           3.3e-2    7.9e-2         8.7e-2          –
+    paper000 trajectory         2.1e-1    5.9e-1         0               –
+    paper001 64-64              2.5e-9    5.0e-8         0               0
+    paper001 100-50-25          7.7e-10   4.1e-8         0               0
+    paper001 256-256            1.3e-8    2.0e-8         0               0
+    paper001 400-300            4.1e-8    3.6e-8         0               0
+    paper002 PPO (best)         2.5e-9    8.8e-9         0               –
+    paper002 PPO (final)        1.6e-10   5.9e-8         0               –
+    ==========================  ========  =============  ==============  ===========
+
+    (The stored paper001 / paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that
+    made them took those paths.) Stable loops (paper001, paper002, paper000 posture): 1e-5, over 100 times the
+    largest difference. The paper000 position and trajectory episodes are chaotic (the trajectory's first episode
+    moves by up to 2 standard deviations of its own 20 held-out episodes): return 0.5, length and times 0.25,
+    errors 1.2, about twice what was measured; there the flags carry the check. Bit-exact comparisons are kept
+    where they hold by construction, in one process (``tests/test_policy.py``, ``_check_release``).
+    """
     from auv_mujoco.train.evaluate import evaluate
 
     algo = json.loads((rel / "meta.json").read_text())["algo"]
     saved = json.loads(next(rel.glob(f"eval_{algo}_*.json")).read_text())
     again = evaluate(str(rel), episodes=1, seed_start=saved["seed_start"], task_kwargs=saved["task_kwargs"])
-    assert json.loads(json.dumps(again["per_episode"], default=float))[0] == saved["per_episode"][0]
+    got, want = json.loads(json.dumps(again["per_episode"], default=float))[0], saved["per_episode"][0]
+    rtol = RTOL_CHAOTIC if rel.name in CHAOTIC else RTOL_STABLE
+    assert set(got) == set(want)
+    compared = [k for k in want if _kind(k) is not None]
+    assert "return" in compared and any(_kind(k) == "error" for k in compared)
+    bad = []
+    for key in compared:
+        kind, a, b = _kind(key), got[key], want[key]
+        if kind == "flag":
+            ok = a == b
+        elif kind == "criterion":
+            ok = abs(a - b) <= CRITERION_ATOL
+        else:
+            ok = abs(a - b) <= rtol[kind] * abs(b)
+        if not ok:
+            bad.append(f"{key}: {a!r} re-run, {b!r} stored")
+    assert not bad, f"{rel.name} (rtol {rtol}): " + "; ".join(bad)
+
+
+def test_released_folders_hold_no_pickle_and_user_commands():
+    """Every released folder: the safe policy format (no SB3 zip, no .pkl) and its commands as a user types them
+    (``auv-mujoco ...``, no virtualenv executable, no machine's absolute path)."""
+    from auv_mujoco.train.policy import load_exported
+
+    folders = sorted(p for p in POLICIES.iterdir() if p.is_dir())
+    assert len(folders) == 18
+    for rel in folders:
+        assert not [p for p in rel.rglob("*") if p.suffix in (".zip", ".pkl")], rel.name
+        load_exported(rel)
+        lines = (rel / "command.txt").read_text().splitlines()
+        assert lines and all(ln.startswith("auv-mujoco ") for ln in lines), rel.name
+        assert not any(" /" in ln for ln in lines), rel.name
+        readme = (rel / "README.md").read_text()
+        assert "`policy.safetensors` and `policy.json`" in readme and "best/" not in readme, rel.name
+
+
+def test_release_records_commands_as_a_user_types_them(tmp_path):
+    from auv_mujoco.experiments.release import user_command
+
+    line = f"/tmp/venvtest/bin/auv-mujoco train a/b --out {tmp_path}/results/x --config /etc/c.yml"
+    assert user_command(line, tmp_path) == "auv-mujoco train a/b --out results/x --config /etc/c.yml"
+    assert user_command("auv-mujoco reproduce paper000 --quick", tmp_path) == "auv-mujoco reproduce paper000 --quick"
+
+
+def test_a_release_made_before_the_safe_format_is_upgraded_only_with_trust(tmp_path):
+    import gymnasium
+    import numpy as np
+    import yaml
+    from stable_baselines3 import DDPG
+
+    from auv_mujoco.experiments.release import upgrade
+    from auv_mujoco.train import trust
+    from auv_mujoco.train.policy import load_exported
+
+    rel = tmp_path / "old-release"
+    (rel / "best").mkdir(parents=True)
+    (rel / "meta.json").write_text(json.dumps(dict(algo="ddpg")))
+    (rel / "config.yaml").write_text(yaml.safe_dump(dict(algo="ddpg", task="seafloor_following/fast")))
+    env = gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")
+    model = DDPG("MlpPolicy", env, device="cpu", policy_kwargs=dict(net_arch=[8, 8]), buffer_size=10)
+    env.close()
+    model.save(rel / "best" / "best_model.zip")
+    with pytest.raises(trust.UntrustedFileError, match="trust=True"):
+        upgrade(rel)
+    assert upgrade(rel, trust=True) == rel and not (rel / "best").exists()
+    x = np.random.default_rng(0).normal(size=(16, 10)).astype(np.float32)
+    assert np.array_equal(load_exported(rel).predict(x), model.predict(x, deterministic=True)[0])

@@ -23,7 +23,7 @@ from auv_mujoco.sensors import (
     normalise,
     pooled_size,
 )
-from auv_mujoco.sensors.scenes import add_heightfield, add_spheres, heightfield_grid
+from auv_mujoco.sensors.sonar_scenes import add_heightfield, add_spheres, heightfield_grid
 
 Q_TILTED = np.array([0.9, 0.1, -0.2, 0.35]) / np.linalg.norm([0.9, 0.1, -0.2, 0.35])
 

@@ -1,7 +1,6 @@
 """``auv-mujoco sweep``: sweep files, the local backend (resume, a killed worker, a failing trial) and Ray Tune on a
 real local cluster, with the same table from both backends."""
 
-import argparse
 import csv
 import io
 import json
@@ -21,6 +20,7 @@ import yaml
 
 from auv_mujoco import cli
 from auv_mujoco.train import sweep as sweepmod
+from auv_mujoco.train.rundir import RunDir
 
 PAPER_SWEEP = Path(__file__).resolve().parents[1] / "experiments" / "sweeps" / "paper001-architectures.yaml"
 # 2 settings x 2 seeds, a few hundred steps each, 20 s training episodes, one held-out evaluation episode.
@@ -38,20 +38,8 @@ def _write(tmp_path, spec, name="sweep.yaml") -> Path:
 
 
 def _main(argv) -> int:
-    """``auv-mujoco sweep ...`` through the real CLI once it registers the command, else through add_parser/run
-    with the CLI's error handling."""
-    parser = cli.build_parser()
-    choices = next(a.choices for a in parser._subparsers._group_actions if isinstance(a, argparse._SubParsersAction))
-    if "sweep" in choices:
-        return cli.main(["sweep"] + argv)
-    p = argparse.ArgumentParser(prog="auv-mujoco")
-    sweepmod.add_parser(p.add_subparsers(dest="command", required=True))
-    args = p.parse_args(["sweep"] + argv)
-    try:
-        return sweepmod.run(args)
-    except ValueError as exc:
-        print(f"auv-mujoco sweep: error: {exc}", file=sys.stderr)
-        return 2
+    """``auv-mujoco sweep ...`` through the real command line."""
+    return cli.main(["sweep"] + argv)
 
 
 def _table(sweep_dir) -> list[dict]:
@@ -130,7 +118,7 @@ def test_local_sweep_writes_runs_table_and_plots(local_sweep):
     assert [r["arch"] for r in rows] == ["8-8", "8-8", "16-16", "16-16"] and [r["seed"] for r in rows] == list("0101")
     for tid in TINY_IDS:  # each trial is an ordinary run directory, evaluated on the held-out seeds
         t = d / "trials" / tid
-        for f in ("config.yaml", "meta.json", "command.txt", "checkpoints/latest.zip", "best/best_model.zip",
+        for f in ("config.yaml", "meta.json", "command.txt", "checkpoints/latest.json", "best/model.zip",
                   "evaluations.json", "eval.json", "result.json", "trial.json"):
             assert (t / f).exists(), (tid, f)
         assert json.loads((t / "eval.json").read_text())["seed_start"] == 100_000
@@ -160,17 +148,19 @@ def test_rerun_skips_finished_trials_and_a_changed_sweep_is_refused(local_sweep,
 
 
 def test_failing_trial_records_its_error_and_the_others_finish(tmp_path, capsys):
+    # a replay buffer of 10^13 transitions passes the checks (an integer >= 1) and fails when it is allocated
     spec = {k: v for k, v in TINY.items() if k != "grid"}
-    spec.update(settings=[{"arch": "8-8"}, {"arch": "8-8", "task_kwargs.bogus": 1}], seeds=[0])
+    spec.update(settings=[{"arch": "8-8"}, {"arch": "8-8", "buffer_size": 10**13}], seeds=[0])
     out = tmp_path / "sweep"
     assert _main([str(_write(tmp_path, spec)), "--out", str(out), "--workers", "2"]) == 1  # finished, with failures
     rows = {r["trial_id"]: r for r in _table(out)}
-    assert list(rows) == ["arch=8-8_s0", "arch=8-8_task_kwargs.bogus=1_s0"]
-    ok, bad = rows["arch=8-8_s0"], rows["arch=8-8_task_kwargs.bogus=1_s0"]
+    bad_id = "arch=8-8_buffer_size=10000000000000_s0"
+    assert list(rows) == ["arch=8-8_s0", bad_id]
+    ok, bad = rows["arch=8-8_s0"], rows[bad_id]
     assert ok["status"] == "ok" and ok["return"] and not ok["error"]
-    assert bad["status"] == "failed" and "bogus" in bad["error"] and not bad["return"]
-    assert "Traceback" in (out / "trials" / "arch=8-8_task_kwargs.bogus=1_s0" / "error.txt").read_text()
-    assert "failed arch=8-8_task_kwargs.bogus=1_s0" in capsys.readouterr().out
+    assert bad["status"] == "failed" and "allocate" in bad["error"] and not bad["return"]
+    assert "Traceback" in (out / "trials" / bad_id / "error.txt").read_text()
+    assert f"failed {bad_id}" in capsys.readouterr().out
 
 
 def test_killed_worker_is_retried_from_its_checkpoint(tmp_path):
@@ -193,9 +183,11 @@ def test_killed_worker_is_retried_from_its_checkpoint(tmp_path):
     deadline = time.time() + 240
     while time.time() < deadline and thread.is_alive():  # kill the worker right after its first checkpoint
         try:
-            steps = json.loads((victim / "checkpoints" / "state.json").read_text())["num_timesteps"]
+            steps = RunDir(victim).steps_done()
             pid = int((victim / "worker.pid").read_text().split()[0])
-        except (OSError, ValueError, KeyError):
+            if steps == 0:
+                raise ValueError("no checkpoint yet")
+        except (OSError, ValueError, KeyError, IndexError):
             time.sleep(0.05)
             continue
         if 0 < steps < 400:
@@ -273,6 +265,6 @@ def test_ray_backend_on_a_local_cluster_gives_the_same_table(ray_cluster, local_
     # the same seeds give the same numbers: the whole table is identical to the local backend's
     assert (out / "results.csv").read_text() == (local_sweep["dir"] / "results.csv").read_text()
     assert (out / "results.md").read_text() == (local_sweep["dir"] / "results.md").read_text()
-    assert all((out / "trials" / tid / "checkpoints" / "latest.zip").exists() for tid in TINY_IDS)
+    assert all(RunDir(out / "trials" / tid).latest_checkpoint() is not None for tid in TINY_IDS)
     assert "4/4 done" in log.getvalue()
     assert json.loads((out / "progress.json").read_text())["backend"] == "ray"

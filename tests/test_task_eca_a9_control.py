@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
+from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.tasks import eca_a9_control as eca
 from auv_mujoco.tasks.scenes import place_vehicle
-from auv_mujoco.validation import eca_fins
+from auv_mujoco.vehicles import eca_fins
 
 TASKS = ("posture", "position", "trajectory")
 
@@ -19,14 +20,10 @@ def _env(task, seed=0, **kwargs):
     return env
 
 
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
-
-
 def attitude_pd(physics, ref, speed):
     """PD on (roll, pitch, yaw) through the X-tail mix plus a speed loop. Signs of the mix: +roll command rolls
     to port (roll < 0), +pitch pitches bow-down, +yaw turns counter-clockwise; bow-up rate is -q (FLU)."""
-    e = _wrap(np.asarray(ref) - physics.euler())
+    e = wrap_angle(np.asarray(ref) - physics.euler())
     u, _, _, p, q, r = physics.body_velocity()
     roll = np.clip(-(0.4 * e[0] - 0.05 * p), -0.1, 0.1)
     pitch = np.clip(-(0.3 * e[1] + 0.3 * q), -0.15, 0.15)

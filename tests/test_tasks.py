@@ -1,9 +1,12 @@
 """dm_control suite-style checks over every task, the Gymnasium adapter, and seafloor-following specifics."""
 
+import ctypes
 import gc
 import math
 import os
+import time
 import warnings
+import weakref
 
 import gymnasium
 import numpy as np
@@ -13,10 +16,17 @@ from dm_env import StepType
 import auv_mujoco  # noqa: F401  (importing the package registers the Gymnasium ids)
 from auv_mujoco import tasks
 from auv_mujoco.registration import GYM_IDS
-from auv_mujoco.tasks import hook_free_count, seafloor_following
+from auv_mujoco.tasks import seafloor_following
 
 ALL = tasks.ALL_TASKS
 IDS = [f"{d}-{t}" for d, t in ALL]
+
+
+def attached_hydrodynamics_count() -> int:
+    """Number of MjData with hydrodynamics attached in this process (for leak checks)."""
+    from auv_mujoco.hydro import hook
+
+    return len(hook._HANDLES)
 
 
 def _rollout(env, n, seed):
@@ -119,6 +129,45 @@ def test_gymnasium_and_sb3_env_checkers_pass_without_warnings(env_id):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", list(GYM_IDS))
+def test_step_after_the_end_or_before_reset_raises_reset_needed(env_id):
+    """dm_control auto-resets on the step after the last one (reward None); the adapter refuses that step."""
+    from gymnasium.error import ResetNeeded
+
+    from auv_mujoco.tasks.gym_env import AUVEnv
+
+    # truncated: a time limit shorter than one control step ends every episode at its first step
+    env = gymnasium.make(env_id, task_kwargs={"time_limit": 1e-6})
+    a = np.zeros(env.action_space.shape, np.float32)
+    with pytest.raises(ResetNeeded, match=r"before reset\(\); call reset\(\)"):
+        env.unwrapped.step(a)  # unwrapped: no OrderEnforcing wrapper in front
+    env.reset(seed=0)
+    *_, terminated, truncated, _ = env.step(a)
+    assert truncated and not terminated
+    for _ in range(2):
+        with pytest.raises(ResetNeeded, match=r"ended \(truncated\); call reset\(\)"):
+            env.step(a)
+    env.reset(seed=0)
+    _, reward, _, truncated, _ = env.step(a)
+    assert truncated and isinstance(reward, float)
+    env.close()
+    # terminated: divergence at the first step (no time limit in the way)
+    domain, task = GYM_IDS[env_id]
+    env = AUVEnv(domain, task)
+    env.reset(seed=0)
+    env.physics.data.qvel[:] = 1e15
+    _, _, terminated, truncated, info = env.step(a)
+    assert terminated and not truncated and info["diverged"]
+    last = env.last_observation
+    with pytest.raises(ResetNeeded, match=r"ended \(terminated\); call reset\(\)"):
+        env.step(a)
+    assert env.last_observation is last  # no new episode started behind the error
+    env.reset(seed=0)
+    _, reward, terminated, _, _ = env.step(a)
+    assert not terminated and isinstance(reward, float)
+    env.close()
+
+
 def test_unknown_domain_and_task():
     with pytest.raises(ValueError, match="valid domains"):
         tasks.load("nope", "paper")
@@ -138,16 +187,62 @@ def test_ten_thousand_resets_leak_nothing():
         for _ in range(300):
             env.reset()
     gc.collect()
-    rss, handles = _rss_bytes(), hook_free_count()
+    rss, handles = _rss_bytes(), attached_hydrodynamics_count()
     for env in envs:
         for _ in range(10_000 // len(envs)):
             env.reset()
     gc.collect()
     assert _rss_bytes() - rss < 8 * 2**20
-    assert hook_free_count() == handles
+    assert attached_hydrodynamics_count() == handles
     for env in envs:
         env.physics.free()
-    assert hook_free_count() == handles - len(envs)
+    assert attached_hydrodynamics_count() == handles - len(envs)
+
+
+def _trimmed_rss_bytes():
+    """RSS once the allocator has handed its free heap back (glibc keeps freed MjData-sized chunks resident, a few
+    envs' worth of noise); memory still referenced stays resident, so a leak still shows."""
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: plain RSS
+        pass
+    return _rss_bytes()
+
+
+def _unclosed_env_growth(n, warmup=10):
+    """(RSS growth in bytes, seconds) over ``n`` ``gymnasium.make`` calls never closed, after ``warmup`` of them."""
+    env_id = "auv_mujoco/SeafloorFollowingFast-v0"
+    for _ in range(warmup):
+        gymnasium.make(env_id)
+    gc.collect()
+    rss, handles, t0 = _trimmed_rss_bytes(), attached_hydrodynamics_count(), time.perf_counter()
+    for _ in range(n):
+        gymnasium.make(env_id)
+    elapsed = time.perf_counter() - t0
+    assert attached_hydrodynamics_count() == handles
+    gc.collect()
+    return _trimmed_rss_bytes() - rss, elapsed
+
+
+def test_an_unclosed_env_frees_its_model_and_data():
+    """A dropped env takes its MjModel / MjData with it (reference counting alone: no cycle keeps them)."""
+    env = gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")
+    refs = [weakref.ref(env.unwrapped.physics.model.ptr), weakref.ref(env.unwrapped.physics.data.ptr)]
+    gc.disable()
+    try:
+        del env
+        assert all(r() is None for r in refs)
+    finally:
+        gc.enable()
+    growth, _ = _unclosed_env_growth(40)
+    assert growth / 40 < 0.1 * 2**20, growth  # each env held 7.4 MB
+
+
+@pytest.mark.slow
+def test_five_hundred_unclosed_envs_grow_rss_by_under_50_mb():
+    growth, elapsed = _unclosed_env_growth(500)
+    print(f"500 unclosed envs: RSS +{growth / 2**20:.1f} MB in {elapsed:.1f} s")
+    assert growth < 50 * 2**20, growth
 
 
 # -- seafloor following ---------------------------------------------------------------------------------
@@ -223,3 +318,24 @@ def test_pd_controller_keeps_altitude_within_a_metre_for_the_whole_episode(varia
 def test_gym_ids_registered_on_import():
     assert all(i in gymnasium.registry for i in GYM_IDS)
     assert sorted(GYM_IDS.values()) == sorted(tasks.ALL_TASKS)  # every task has exactly one Gymnasium id
+
+
+def test_each_task_declares_its_criterion_and_the_vec_env_reaches_it():
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    t = np.arange(1.0, 601.0)
+    ok = {"altitude_error": np.full(600, 0.05), "pitch_error": np.zeros(600), "crash": np.zeros(600)}
+    late = dict(ok, altitude_error=np.r_[np.zeros(540), np.full(60, 0.5)])  # 60 of the last 300 s off
+    env = gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")
+    assert env.unwrapped.criterion(t, ok) == {"paper001_criterion_fraction": 1.0, "success": True}
+    assert env.unwrapped.criterion(t, dict(ok, crash=np.r_[np.zeros(599), 1.0])) == \
+        {"paper001_criterion_fraction": 0.0, "success": False}  # a crash scores 0
+    assert env.unwrapped.criterion(t, late)["paper001_criterion_fraction"] == pytest.approx(0.8, abs=0.005)
+    env.close()
+    vec = VecNormalize(DummyVecEnv([lambda: gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")]), training=False)
+    assert vec.env_method("criterion", t, ok, indices=0)[0] == {"paper001_criterion_fraction": 1.0, "success": True}
+    vec.close()
+    for env_id in ("auv_mujoco/Position-v0", "auv_mujoco/ObstacleCourse-v0"):  # no paper criterion: the default
+        env = gymnasium.make(env_id)
+        assert env.unwrapped.criterion(t, ok) == {}
+        env.close()

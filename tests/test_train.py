@@ -13,6 +13,7 @@ import pytest
 from auv_mujoco import cli
 from auv_mujoco.train import config, evaluate, metrics
 from auv_mujoco.train.noise import DecayingOUNoise
+from auv_mujoco.train.rundir import RunDir
 
 COMMON = ["--set", "task_kwargs.time_limit=20", "--set", "eval_episodes=1", "--no-progress"]
 SHORT = COMMON + ["--set", "learning_starts=50"]
@@ -84,7 +85,9 @@ def test_smoothness_metrics():
     n = metrics.smoothness(t, noisy)
     assert n["mse_to_smooth"] > 0.05 and n["high_freq_power_fraction"] > 0.3
     assert n["total_variation"] > 10 * m["total_variation"]
-    assert metrics.seafloor_criterion([0, 100, 200, 300, 400], [1, 0.05, 0.05, 0.2, 0.0], [0] * 5) == 0.75
+    from auv_mujoco.tasks.seafloor_following import seafloor_criterion
+
+    assert seafloor_criterion([0, 100, 200, 300, 400], [1, 0.05, 0.05, 0.2, 0.0], [0] * 5) == 0.75
 
 
 @pytest.mark.parametrize("algo", ["ddpg", "td3", "sac", "ppo"])
@@ -93,9 +96,10 @@ def test_train_smoke_run_is_evaluable(algo, tmp_path):
     extra = COMMON + ["--set", "n_steps=64", "--set", "batch_size=32"] if algo == "ppo" else SHORT
     args = ["train", "seafloor_following/fast", "--algo", algo, "--timesteps", "300", "--out", str(out)]
     assert cli.main(args + extra) == 0
-    for f in ("config.yaml", "command.txt", "meta.json", "checkpoints/latest.zip", "best/best_model.zip",
-              "logs/progress.csv", "evaluations.json"):
+    for f in ("config.yaml", "command.txt", "meta.json", "checkpoints/latest.json", "best/model.zip",
+              "best/policy.safetensors", "best/manifest.json", "logs/progress.csv", "evaluations.json"):
         assert (out / f).exists(), f
+    assert (RunDir(out).latest_checkpoint() / "model.zip").exists()
     meta = json.loads((out / "meta.json").read_text())
     assert meta["package_version"] and meta["git_commit"] and meta["task"] == "seafloor_following/fast"
     assert list((out / "monitor").glob("*.monitor.csv"))
@@ -107,14 +111,13 @@ def test_resume_continues_steps_and_replay_buffer(tmp_path):
     out = tmp_path / "run"
     base = ["train", "seafloor_following/fast", "--algo", "ddpg", "--out", str(out)] + SHORT
     assert cli.main(base + ["--timesteps", "200"]) == 0
-    first = json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"]
-    assert first == 200
+    assert RunDir(out).steps_done() == 200
     assert cli.main(["train", "seafloor_following/fast", "--resume", str(out), "--timesteps", "350",
                      "--no-progress"]) == 0
     from stable_baselines3.common.save_util import load_from_pkl
 
-    assert json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"] == 350
-    assert load_from_pkl(out / "checkpoints" / "replay_buffer.pkl").size() == 350
+    assert RunDir(out).steps_done() == 350
+    assert load_from_pkl(RunDir(out).latest_checkpoint() / "replay_buffer.pkl").size() == 350
     assert len((out / "command.txt").read_text().splitlines()) == 2
 
 
@@ -130,26 +133,28 @@ def test_ctrl_c_leaves_a_usable_checkpoint(tmp_path):
     proc.send_signal(signal.SIGINT)  # it lands inside mj_step's callback most of the time: must still stop
     proc.wait(timeout=120)
     assert proc.returncode == 130, proc.stdout.read().decode()[-2000:]
-    latest = out / "checkpoints" / "latest.zip"
+    latest = RunDir(out).latest_checkpoint() / "model.zip"
     assert latest.exists() and zipfile.is_zipfile(latest)
-    steps = json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"]
+    steps = RunDir(out).steps_done()
     assert 0 < steps < 100000
     assert evaluate.evaluate(str(out), episodes=1)["episodes"] == 1
 
 
 def test_task_criterion_scores_crashes_as_failures():
+    from auv_mujoco.tasks.seafloor_following import paper001_criterion
+
     t = np.arange(1.0, 601.0)
     ok = {"altitude_error": np.full(600, 0.05), "pitch_error": np.zeros(600), "crash": np.zeros(600)}
-    assert metrics.task_criterion(t, ok) == {"paper001_criterion_fraction": 1.0, "success": True}
+    assert paper001_criterion(t, ok) == {"paper001_criterion_fraction": 1.0, "success": True}
     crashed = dict(ok, crash=np.r_[np.zeros(599), 1.0])
-    assert metrics.task_criterion(t, crashed) == {"paper001_criterion_fraction": 0.0, "success": False}
+    assert paper001_criterion(t, crashed) == {"paper001_criterion_fraction": 0.0, "success": False}
     late = dict(ok, altitude_error=np.r_[np.zeros(540), np.full(60, 0.5)])  # 60 of the last 300 s off
-    assert metrics.task_criterion(t, late)["paper001_criterion_fraction"] == pytest.approx(0.8, abs=0.005)
-    assert metrics.task_criterion(t, {"clearance": np.ones(600)}) == {}
+    assert paper001_criterion(t, late)["paper001_criterion_fraction"] == pytest.approx(0.8, abs=0.005)
+    assert paper001_criterion(t, {"clearance": np.ones(600)}) == {}
 
 
 def test_checkpoints_rank_by_success_then_criterion_then_return():
-    from auv_mujoco.train.runner import _score
+    from auv_mujoco.train.callback import score as _score
 
     reached = dict(mean_return=10.0, success_rate=0.6)  # obstacle course: success, no criterion
     assert _score(reached) > _score(dict(mean_return=900.0, success_rate=0.4))
@@ -167,15 +172,15 @@ def test_normalize_setting_is_validated():
 
 
 def test_stop_on_success_ends_training_at_the_first_successful_evaluation(tmp_path, monkeypatch):
-    from auv_mujoco.train import runner
+    from auv_mujoco.tasks.seafloor_following import SeafloorFollowing
 
     calls = []
 
-    def criterion(t, signals):  # the real criterion is tested above; here: "met" from the second evaluation
+    def criterion(self, t, signals):  # the real criterion is tested above; here: "met" from the second evaluation
         calls.append(len(t))
         return {"paper001_criterion_fraction": 1.0, "success": len(calls) > 1}
 
-    monkeypatch.setattr(runner.metrics, "task_criterion", criterion)
+    monkeypatch.setattr(SeafloorFollowing, "criterion", criterion)
     out = tmp_path / "run"
     args = ["train", "seafloor_following/fast", "--timesteps", "2000", "--out", str(out),
             "--set", "eval_freq=100", "--set", "stop_on_success=true",
@@ -183,7 +188,7 @@ def test_stop_on_success_ends_training_at_the_first_successful_evaluation(tmp_pa
     assert cli.main(args) == 0
     history = json.loads((out / "evaluations.json").read_text())
     assert [e["success_rate"] for e in history] == [0.0, 1.0] and history[-1]["timesteps"] == 200
-    assert json.loads((out / "checkpoints" / "state.json").read_text())["num_timesteps"] == 200
+    assert RunDir(out).steps_done() == 200
     assert (out / "best" / "vecnormalize.pkl").exists()
     assert evaluate.evaluate(str(out), episodes=1)["episodes"] == 1
 
@@ -191,9 +196,9 @@ def test_stop_on_success_ends_training_at_the_first_successful_evaluation(tmp_pa
 def test_corrupt_checkpoint_is_a_clear_error_and_nothing_is_overwritten(tmp_path):
     out = tmp_path / "run"
     assert cli.main(["train", "seafloor_following/fast", "--timesteps", "100", "--out", str(out)] + SHORT) == 0
-    best = out / "best" / "best_model.zip"
+    best = out / "best" / "policy.safetensors"
     best.write_bytes(b"not a zip")
-    with pytest.raises(ValueError, match="cannot read the checkpoint"):
+    with pytest.raises(ValueError, match="cannot read|SHA-256 differs"):
         evaluate.evaluate(str(out), episodes=1)
     assert best.read_bytes() == b"not a zip"
     assert cli.main(["train", "seafloor_following/fast", "--timesteps", "100", "--out", str(out)] + SHORT) == 2
@@ -228,3 +233,29 @@ def test_pid_altitude_error_after_the_initial_offset():
     t = np.asarray(hist["t"])
     assert dz[t > 100].max() <= 0.5
     env.close()
+
+
+def test_training_prints_progress_lines_when_not_on_a_terminal(tmp_path, monkeypatch, capsys):
+    from auv_mujoco.train import runner
+
+    monkeypatch.setattr(runner, "PROGRESS_SECONDS", 0.5)
+    assert cli.main(["train", "seafloor_following/fast", "--timesteps", "400", "--out", str(tmp_path / "run"),
+                     *COMMON[:-1], "--set", "learning_starts=50"]) == 0  # no --no-progress; stderr is no terminal
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "steps (" in ln]
+    assert lines and all("/400 steps (" in ln and "steps/s" in ln for ln in lines)
+
+
+def test_the_demo_films_the_released_policy_and_shows_its_training():
+    """``make demo``: the video is of the released paper-001 policy (which meets the criterion, see
+    test_reproduce), the PID baseline and the short run are printed beside it, and the training is not silent."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    make = (root / "Makefile").read_text()
+    recipe = make.split("\ndemo:", 1)[1].split("\n\n", 1)[0]
+    released = make.split("RELEASED     := ", 1)[1].split()[0]
+    assert (root / released / "policy.json").exists()
+    assert "render --task $(DEMO_TASK) --policy $(RELEASED)" in recipe
+    assert "compare demo/eval_released.json demo/eval_pid.json" in recipe
+    train_line = next(ln for ln in recipe.splitlines() if "auv-mujoco train" in ln)
+    assert "--no-progress" not in train_line

@@ -1,7 +1,8 @@
 """Classical baselines, run through the same evaluation as trained agents: ``--policy pid|zero|random``.
 
 Each controller maps the task's observation dict (dm_control) to a physical action. Per-domain PID
-controllers are registered in :data:`PID`; their gains and their tuning are documented on each class.
+controllers are registered in :data:`PID`; their gains are documented on each class, their tuning in
+``docs/tuning.md``.
 """
 
 from __future__ import annotations
@@ -10,9 +11,10 @@ import math
 
 import numpy as np
 
+from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.sensors import Multibeam
-from auv_mujoco.tasks.eca_a9_control import STEADY_ROTOR
-from auv_mujoco.validation import eca_fins
+from auv_mujoco.tasks.eca_a9_base import STEADY_ROTOR
+from auv_mujoco.vehicles import eca_fins
 
 
 class SeafloorPID:
@@ -21,9 +23,7 @@ class SeafloorPID:
     Outer loop, PI on the altitude error: ``theta_c = clip(k_z dz + k_i int dz, +-0.3 rad)`` (integral clamped at
     +-20 m s against wind-up). Inner loop on the pitch error to the surface slope plus that command, with rate
     damping: ``delta = -(k_t (dtheta + theta_c) + k_d d(dtheta)/dt)`` (a negative stern-plane angle pitches the
-    bow up). Gains k_z = 0.3 rad/m, k_i = 0.02 rad/(m s), k_t = 2, k_d = 4 s, tuned by a small grid on seed 1 at
-    both control steps: without the integral the altitude error swings +-0.25 m with the 300 m seafloor wave;
-    with it, it stays within 0.02 m after the initial offset has been removed.
+    bow up). Gains k_z = 0.3 rad/m, k_i = 0.02 rad/(m s), k_t = 2, k_d = 4 s (their tuning: ``docs/tuning.md``).
     """
 
     def __init__(self, control_dt, k_z=0.3, k_i=0.02, k_theta=2.0, k_d=4.0, theta_max=0.3, i_max=20.0):
@@ -54,18 +54,9 @@ class ObstacleCoursePID:
     ``rudder_max`` toward the emptier half of the image (column 0 is port).
 
     Gains k_h = 0.5, k_r = 0.5 s, k_v = 0.3, k_q = 0.5 s, rudder clipped to +-0.3 rad, elevator to +-0.1 rad:
-    the hand-set pilot of ``tests/test_task_obstacle_course.py``, with two changes (reached / mean time of
-    those, per variant paper / dense / current). Thrust ``thrust`` = 32 N, the action maximum (2.0 m/s through
-    the water, the paper's v_max), instead of 18 N (1.5 m/s cruise): on seeds 100-109, 18 N reached 10/10 /
-    302 s, 9/10 / 313 s, 7/10 / 256 s, every miss running out of the 400 s against the current or around
-    spheres; 25 N 10/10, 10/10, 9/10; 32 N 10/10 / 224 s, 10/10 / 243 s, 10/10 / 233 s. The speed penalty this
-    costs (-0.02 per step) is small against the distance term (+1 per step). The corridor replaces the pilot's
-    "anything within 24 m in the central 6 x 6 cells (+-50 deg)", which pushed the vehicle away from spheres
-    beside a target it had just missed (held-out seed 100003 of ``current`` circled there until the time
-    limit): on seeds 100-119, 20/20, 20/20, 20/20 / 215 s, 220 s, 224 s, no collision, closest approach 5.4,
-    6.0, 1.6 m (a 5 m corridor: the same rates, 3-6 s faster, closest 3.4, 3.9, 2.0 m). Held out (seeds
-    100000-100009 and 200000-200009): 20/20 on each variant, 211 s, 229 s, 214 s, closest approach 6.4, 5.7,
-    5.1 m.
+    the hand-set pilot of ``tests/test_task_obstacle_course.py`` with two changes, thrust ``thrust`` = 32 N (the
+    action maximum: 2.0 m/s through the water, the paper's v_max) and the corridor rule. Their tuning and held-out
+    results: ``docs/tuning.md``.
     """
 
     def __init__(self, control_dt, thrust=32.0, k_h=0.5, k_r=0.5, k_v=0.3, k_q=0.5, rudder_max=0.3,
@@ -103,10 +94,6 @@ class ObstacleCoursePID:
                          np.clip(elevator, -self.elevator_max, self.elevator_max)])
 
 
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
-
-
 def _line_of_sight(gravity, direction):
     """Roll, pitch and the (pitch, yaw) errors that point the bow along ``direction`` (body frame), from the
     world-down vector ``gravity`` (body frame): the direction is expressed in the yaw-aligned level frame."""
@@ -138,15 +125,7 @@ class ECA9PID:
 
     Gains: the PD of ``tests/test_task_eca_a9_control.py`` (k_roll 0.4, d_roll 0.05 s, k_pitch 0.3, d_pitch
     0.3 s, k_yaw 0.3, d_yaw 0.3 s, k_u 400 rad/m, k_along 0.3 1/s) plus integrals i_roll 0.1, i_pitch 0.3,
-    i_yaw 0.1 (1/s): i_roll x i_pitch over {0, 0.05, 0.1, 0.2}^2 (and i_pitch 0.3, 0.5) on posture seeds
-    100-109, then i_yaw over {0, 0.05, 0.1, 0.2} on trajectory seeds 100-119. Posture (60 s): the PD leaves
-    roll / pitch offsets up to 0.047 rad; the PID ends below 1e-4 rad on every axis and settles within 0.05 rad
-    in 7.0 s mean, 8.6 s max (PD 7.7 s, 9.8 s); i_yaw 0.2 settles slower (10.3 s mean). Trajectory (120 s): the
-    yaw integral removes the carrot's steady cross-track offset on curves, mean path error 0.56 -> 0.15 m
-    (circle 0.62 -> 0.09 m, helix 0.83 -> 0.18 m, lemniscate 0.66 -> 0.25 m); the max, 2.96 m, is the initial
-    offset. Position: 20/20 reached, 23.7 s mean (PD 23.8 s). Held out (seeds 100000-100009): posture final
-    error below 2e-7 rad, settled in 7.0 s mean, 9.7 s max; position 10/10 in 24.6 s mean; trajectory no
-    failure, mean path error 0.14 m, max 2.76 m.
+    i_yaw 0.1 (1/s). Their tuning and held-out results: ``docs/tuning.md``.
     """
 
     def __init__(self, control_dt, k_roll=0.4, i_roll=0.1, d_roll=0.05, k_pitch=0.3, i_pitch=0.3, d_pitch=0.3,
@@ -179,7 +158,7 @@ class ECA9PID:
 
     def __call__(self, obs):
         e, speed = self.errors_and_speed(obs)
-        e = _wrap(e)
+        e = wrap_angle(np.asarray(e))
         u = obs["velocity"][0]
         p, q, r = obs["angular_velocity"]
         # integrate only near the target attitude: large manoeuvres would wind it up; the clamp bounds the fin share

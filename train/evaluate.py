@@ -1,66 +1,27 @@
-"""``auv-mujoco evaluate``: a trained run or a baseline on held-out seeds, with metrics, JSON and plots."""
+"""``auv-mujoco evaluate``: a released policy, a trained run or a baseline on held-out seeds, with metrics, JSON and
+plots. Policies are loaded by :func:`auv_mujoco.train.policy.load_policy` (no unpickling unless vouched for)."""
 
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 
 import gymnasium
 import numpy as np
-import yaml
 
-from auv_mujoco.train import baselines, metrics
-from auv_mujoco.train.tasks import gym_id, task_name
+from auv_mujoco.train import metrics
+from auv_mujoco.train import policy as policy_mod
+from auv_mujoco.train.envs import gym_id, task_name
+from auv_mujoco.train.policy import Policy
 
 # Signals in rad reported in degrees (as paper 001's tables); controls named here likewise.
 DEGREES = ("pitch_error", "attitude_error", "roll_error", "yaw_error", "heading_error", "stern_planes")
 
 
-class TrainedPolicy:
-    """A stable-baselines3 model (best or latest checkpoint) of a run directory, deterministic."""
-
-    def __init__(self, run_dir: Path, env):
-        from auv_mujoco.train.runner import ALGO_CLASSES
-
-        run_dir = Path(run_dir)
-        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-        path = run_dir / "best" / "best_model.zip"
-        if not path.exists():
-            path = run_dir / "checkpoints" / "latest.zip"
-        if not path.exists():
-            raise ValueError(f"'{run_dir}' holds no model (best/best_model.zip or checkpoints/latest.zip)")
-        try:
-            self.model = ALGO_CLASSES[cfg["algo"]].load(path, device="cpu")
-        except (zipfile.BadZipFile, EOFError, KeyError, ValueError) as exc:
-            raise ValueError(f"cannot read the checkpoint {path}: {exc}") from exc
-        if self.model.observation_space.shape != env.observation_space.shape or \
-                self.model.action_space.shape != env.action_space.shape:
-            raise ValueError(f"checkpoint {path} was trained on observations {self.model.observation_space.shape} "
-                             f"and actions {self.model.action_space.shape}, but task has "
-                             f"{env.observation_space.shape} and {env.action_space.shape}")
-        self.obs_rms = None
-        vn = path.parent / "vecnormalize.pkl"
-        if cfg.get("normalize") and vn.exists():
-            import pickle
-
-            with open(vn, "rb") as f:
-                vec_normalize = pickle.load(f)
-            self.obs_rms = vec_normalize.obs_rms if vec_normalize.norm_obs else None
-        self.env = env
-
-    def reset(self):
-        pass
-
-    def act_normalised(self, flat_obs):
-        if self.obs_rms is not None:
-            flat_obs = np.clip((flat_obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + 1e-8), -10, 10)
-        action, _ = self.model.predict(flat_obs.astype(np.float32), deterministic=True)
-        return action
-
-
 def run_episode(env, policy, seed: int) -> dict:
-    """One episode; returns the per-step record used by :func:`metrics.episode_metrics`."""
+    """One episode of ``policy`` (a :class:`~auv_mujoco.train.policy.Policy` on ``env``, or a baseline controller:
+    observation dict -> physical action); returns the per-step record used by :func:`metrics.episode_metrics`."""
+    policy = Policy.of(policy, env)
     flat, info = env.reset(seed=seed)
     policy.reset()
     base = env.unwrapped
@@ -71,11 +32,7 @@ def run_episode(env, policy, seed: int) -> dict:
                                  start=base.physics.position().tolist())
     done = False
     while not done:
-        if isinstance(policy, TrainedPolicy):
-            a = np.asarray(policy.act_normalised(flat), dtype=float)
-        else:
-            a = base.to_normalised(policy(base.last_observation))
-        a = np.clip(a, -1.0, 1.0)
+        a = policy(flat)
         flat, reward, terminated, truncated, info = env.step(a)
         done = terminated or truncated
         ph = base.physics
@@ -95,26 +52,25 @@ def run_episode(env, policy, seed: int) -> dict:
 
 
 def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_start: int = 100_000,
-             json_path=None, plots_dir=None, task_kwargs=None) -> dict:
-    """Evaluate a run directory or a baseline (``pid``, ``zero``, ``random``) on seeds ``seed_start..``;
-    ``task_kwargs``: the task's constructor arguments (e.g. a shorter ``time_limit``), default the task's own."""
-    run_dir = None
-    if policy not in ("pid", "zero", "random"):
-        run_dir = Path(policy)
-        if not (run_dir / "config.yaml").exists():
-            raise ValueError(f"'{policy}' is neither a run directory (with config.yaml) nor one of pid, zero, random")
-        trained_task = yaml.safe_load((run_dir / "config.yaml").read_text())["task"]
-        task = task or trained_task
+             json_path=None, plots_dir=None, task_kwargs=None, trust: bool = False) -> dict:
+    """Evaluate a released policy folder, a run directory or a baseline (``pid``, ``zero``, ``random``) on seeds
+    ``seed_start..``; ``task_kwargs``: the task's constructor arguments (e.g. a shorter ``time_limit``), default
+    the task's own. ``trust``: load a run directory's pickled model even when this machine did not write it (see
+    :func:`auv_mujoco.train.policy.load_policy`; a released folder never needs it)."""
+    kind = policy_mod.source_kind(policy)
+    run_dir = Path(policy) if kind == "run" else None
+    if kind != "baseline":
+        task = task or policy_mod.source_task(policy)
     if task is None:
         raise ValueError("--task is required with a baseline policy")
     name = task_name(task)
-    domain = name.split("/")[0]
     env = gymnasium.make(gym_id(name), task_kwargs=task_kwargs)
     base = env.unwrapped
-    if run_dir is not None:
-        pol = TrainedPolicy(run_dir, env)
-    else:
-        pol = baselines.make(policy, domain, base._lo, base._hi, base.control_dt, seed=seed_start)
+    try:
+        pol = policy_mod.load_policy(policy, env, trust=trust, seed=seed_start)
+    except BaseException:
+        env.close()
+        raise
     n_actions = base.action_space.shape[0]
     names = (base.env.action_spec().name or "").split("\t")  # the task's action names, in action order
     controls = names if len(names) == n_actions else [f"a{i}" for i in range(n_actions)]
@@ -122,7 +78,7 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
     for k in range(episodes):
         hist = run_episode(env, pol, seed_start + k)
         m = metrics.episode_metrics(hist, controls, degrees=DEGREES)
-        m.update(metrics.task_criterion(hist["t"], hist["signals"]))
+        m.update(base.criterion(hist["t"], hist["signals"]))
         m["diverged"] = hist["diverged"]
         m["seed"] = seed_start + k
         episodes_out.append(m)

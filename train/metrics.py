@@ -78,24 +78,3 @@ def episode_metrics(history: dict, control_names, degrees=()) -> dict:
         for k, value in smoothness(t, u).items():
             out[f"{name}_{k}"] = value
     return out
-
-
-def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.1, pitch_tol=0.06981317):
-    """Paper 001's criterion: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <= 4 deg (rad)."""
-    t = np.asarray(t, dtype=float)
-    last = t >= t[-1] - window_s
-    ok = (np.abs(np.asarray(altitude_error)[last]) <= dz_tol) & (np.abs(np.asarray(pitch_error)[last]) <= pitch_tol)
-    return float(np.mean(ok))
-
-
-def task_criterion(t, signals) -> dict:
-    """The paper's success criterion of an episode where the task defines one, else ``{}``.
-
-    Seafloor following (signals ``altitude_error`` and ``pitch_error``): ``paper001_criterion_fraction`` and
-    ``success`` (fraction >= 0.9), as paper 001 judges a trained agent. An episode ended by a crash scores 0.
-    """
-    if "altitude_error" in signals and "pitch_error" in signals and len(t):
-        crashed = bool(np.any(np.asarray(signals.get("crash", [0.0])) > 0))
-        fraction = 0.0 if crashed else seafloor_criterion(t, signals["altitude_error"], signals["pitch_error"])
-        return {"paper001_criterion_fraction": fraction, "success": fraction >= 0.9}
-    return {}

@@ -1,81 +1,56 @@
-"""``auv-mujoco train``: stable-baselines3 training with run directories that survive crashes.
+"""``auv-mujoco train``: stable-baselines3 training in run directories that survive kills and resumes.
 
-A run directory holds ``config.yaml`` (resolved), ``command.txt``, ``meta.json`` (package version, git commit,
-task, seed), ``checkpoints/`` (``latest.zip`` + replay buffer + VecNormalize + noise state, and periodic
-``model_<steps>.zip``), ``best/best_model.zip`` (best evaluation: the task's success criterion where it has one,
-else return), ``evaluations.json``, ``monitor/``
-(episode CSV per worker) and ``logs/`` (``progress.csv`` and TensorBoard events). Every file is written to a
-temporary name and renamed, so an interrupted write never leaves a corrupt file; Ctrl-C or an exception saves
-``latest`` before leaving.
+Stages: :func:`open_run` (a new run, validated before anything is written, or a resumed one, whose flags must
+agree with its record), :func:`make_envs`, :func:`make_model` (new, or from the latest checkpoint), :func:`learn`
+(checkpoints on steps and wall time, evaluation, Ctrl-C / SIGTERM saves), all under the run's lock. The layout is
+:class:`~auv_mujoco.train.rundir.RunDir`'s.
 """
 
 from __future__ import annotations
 
-import json
-import os
 import shlex
 import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import torch as th
-import yaml
-from stable_baselines3 import DDPG, PPO, SAC, TD3
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.logger import configure
-from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.logger import Logger, TensorBoardOutputFormat
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
 import auv_mujoco
+from auv_mujoco.train import checkpoint, metrics, schema, yamlio  # noqa: F401 - metrics: patched by tests
 from auv_mujoco.train import config as cfgmod
-from auv_mujoco.train import metrics
-from auv_mujoco.train.noise import DecayingOUNoise
-from auv_mujoco.train.tasks import gym_id, make_env
+from auv_mujoco.train.algos import ACTIVATIONS, ALGO_CLASSES, make_noise
+from auv_mujoco.train.callback import RunCallback, score
+from auv_mujoco.train.csvlog import AppendingCSV
+from auv_mujoco.train.envs import gym_id, make_env, task_name
+from auv_mujoco.train.rundir import RunDir, atomic_write, check_new_run_dir
+
+__all__ = ["ALGO_CLASSES", "train", "open_run", "make_envs", "make_model", "learn"]
+
+#: Seconds between progress lines (``progress="lines"``: the default when output is not a terminal).
+PROGRESS_SECONDS = 30.0
+# Flags that define a run: on --resume they must be left out (or agree with the run's record).
+_FIXED_ON_RESUME = ("task", "algo", "config", "arch", "seed", "n_envs", "overrides", "out")
 
 
-class _SplitLR:
-    """Mixin: the critic optimiser keeps its own learning rate (paper 001: actor 1e-4, critic 1e-3).
+@dataclass
+class Session:
+    """One invocation of ``train`` on a run: what it continues from and what it may spend."""
 
-    SB3 sets one learning rate on every optimiser each update; this re-applies the critic's afterwards.
-    """
-
-    def __init__(self, *args, critic_learning_rate=None, **kwargs):
-        self.critic_learning_rate = critic_learning_rate
-        super().__init__(*args, **kwargs)
-
-    def _update_learning_rate(self, optimizers):
-        super()._update_learning_rate(optimizers)
-        if self.critic_learning_rate is not None:
-            for group in self.critic.optimizer.param_groups:
-                group["lr"] = self.critic_learning_rate
-
-
-class DDPGSplitLR(_SplitLR, DDPG):
-    pass
-
-
-class TD3SplitLR(_SplitLR, TD3):
-    pass
-
-
-ALGO_CLASSES = {"ddpg": DDPGSplitLR, "td3": TD3SplitLR, "sac": SAC, "ppo": PPO}
-_ACT = {"relu": th.nn.ReLU, "tanh": th.nn.Tanh, "elu": th.nn.ELU}
-
-
-def _atomic_save(save, path: Path) -> None:
-    """``save(tmp)`` then rename: readers never see a half-written file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    save(tmp)
-    written = tmp if tmp.exists() else Path(str(tmp) + ".zip")  # SB3 appends .zip when missing
-    os.replace(written, path)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    _atomic_save(lambda p: Path(p).write_text(text), path)
+    run: RunDir
+    cfg: dict
+    meta: dict
+    resumed: bool
+    total: int
+    max_minutes: float | None
+    command: str
+    trust: bool = False
+    manifest: dict | None = field(default=None, repr=False)
+    clock_start: float = 0.0  # the run's training clock (monitor times, elapsed_s) reads time.time() - this
 
 
 def _git_commit() -> str:
@@ -87,215 +62,170 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def _noise(cfg, n_actions, control_dt, seed):
-    spec = cfg.get("noise")
-    if not spec:
-        return None
-    sigma = float(spec.get("sigma", 0.1)) * 2.0  # fractions of the action range; SB3 actions span [-1, 1]
-    mean, sig = np.zeros(n_actions), np.full(n_actions, sigma)
-    if spec["type"] == "normal":
-        return NormalActionNoise(mean, sig)
-    if spec["type"] == "ou":
-        return OrnsteinUhlenbeckActionNoise(mean, sig, theta=float(spec.get("theta", 0.15)), dt=control_dt)
-    return DecayingOUNoise(mean, sig, theta=float(spec.get("theta", 0.15)), dt=control_dt,
-                           decay=float(spec.get("decay", 0.0)), sigma_min=float(spec.get("sigma_min", 0.0)) * 2.0,
-                           rng=np.random.default_rng(seed + 7919))
+def user_command(argv) -> str:
+    """The command as a user types it: ``auv-mujoco ...`` whatever executable or virtualenv ran it."""
+    argv = list(argv)
+    if argv and (Path(argv[0]).name in ("auv-mujoco", "cli.py", "__main__.py") or argv[0] == "-m"):
+        argv = ["auv-mujoco"] + argv[1:]
+    return shlex.join(argv)
 
 
-def build_vec_env(task, n_envs, seed, cfg, monitor_dir=None):
-    if monitor_dir is not None:
-        Path(monitor_dir).mkdir(parents=True, exist_ok=True)
-    envs = [make_env(task, seed + i, cfg.get("task_kwargs"),
-                     None if monitor_dir is None else str(Path(monitor_dir) / f"worker{i}")) for i in range(n_envs)]
-    vec = SubprocVecEnv(envs, start_method="forkserver") if n_envs > 1 else DummyVecEnv(envs)
-    vec.seed(seed)
-    return vec
+def _check_resume_flags(given: dict, cfg: dict, meta: dict, path: Path) -> None:
+    recorded = dict(task=cfg["task"], algo=cfg["algo"], seed=meta["seed"], n_envs=meta["n_envs"])
+    bad = []
+    for key in _FIXED_ON_RESUME:
+        value = given.get(key)
+        if value in (None, (), []):
+            continue
+        if key == "task" and task_name(value) == recorded["task"]:
+            continue
+        if key in ("algo", "seed", "n_envs") and value == recorded[key]:
+            continue
+        bad.append(f"--{key.replace('_', '-') if key != 'overrides' else 'set'} {value!r}")
+    if bad:
+        raise ValueError(f"--resume {path} continues the run as it was started (task {recorded['task']}, "
+                         f"{recorded['algo']}, seed {recorded['seed']}, {recorded['n_envs']} env(s), its "
+                         f"configuration): leave out {', '.join(bad)}; only --timesteps and --max-minutes may change")
 
 
-class RunCallback(BaseCallback):
-    """Periodic atomic checkpoints, evaluation on held-out seeds with the best model kept, and progress."""
-
-    def __init__(self, run_dir: Path, cfg: dict, eval_env, noise=None, wall_limit_s=None):
-        super().__init__()
-        self.run_dir, self.cfg, self.eval_env, self.noise = run_dir, cfg, eval_env, noise
-        self.best = None
-        self.history = []
-        self.t0 = time.time()
-        self.eval_dt = None if eval_env is None else float(eval_env.get_attr("control_dt")[0])
-        self.succeeded = False  # stop_on_success: every evaluation episode met the task's criterion
-        self.deadline = None if wall_limit_s is None else time.time() + wall_limit_s
-        self.stop_requested = False
-
-    def request_stop(self, signum, frame):
-        # Most of the time is spent inside mj_step, in the hydrodynamics' C-level callback, where a
-        # KeyboardInterrupt would be swallowed: the signal only sets a flag that the next step honours.
-        self.stop_requested = True
-
-    def _on_step(self) -> bool:
-        n = self.num_timesteps
-        if self.stop_requested:
-            return False  # Ctrl-C / SIGTERM: stop cleanly, the final checkpoint follows
-        if self.deadline is not None and time.time() > self.deadline:
-            return False  # wall-clock budget spent: stop cleanly (the final checkpoint follows)
-        if n % int(self.cfg.get("checkpoint_freq", 10000)) < self.training_env.num_envs:
-            save_checkpoint(self.model, self.run_dir, self.noise, periodic=True)
-        if self.eval_env is not None and n % int(self.cfg.get("eval_freq", 5000)) < self.training_env.num_envs:
-            self.evaluate()
-        return not self.succeeded
-
-    def evaluate(self):
-        """Deterministic episodes on the held-out evaluation environment; the best model is kept.
-
-        Where the task defines the paper's success criterion (seafloor following) or signals reaching its goal
-        (obstacle course, position), models are ranked by success rate, then mean criterion fraction (where
-        defined), then return; otherwise by return. ``stop_on_success`` ends training
-        once every evaluation episode succeeds.
-        """
-        if isinstance(self.model.get_env(), VecNormalize):
-            self.eval_env.obs_rms = self.model.get_env().obs_rms
-        rows = [self._episode() for _ in range(int(self.cfg.get("eval_episodes", 3)))]
-        returns = np.array([r["return"] for r in rows])
-        entry = dict(timesteps=self.num_timesteps, mean_return=float(returns.mean()), std_return=float(returns.std()),
-                     wall_s=time.time(), elapsed_s=time.time() - self.t0)
-        if "success" in rows[0]:
-            entry["success_rate"] = float(np.mean([r["success"] for r in rows]))
-            self.logger.record("eval/success_rate", entry["success_rate"])
-        if "paper001_criterion_fraction" in rows[0]:
-            entry["criterion_fraction"] = float(np.mean([r["paper001_criterion_fraction"] for r in rows]))
-            self.logger.record("eval/criterion_fraction", entry["criterion_fraction"])
-        self.history.append(entry)
-        self.logger.record("eval/mean_return", entry["mean_return"])
-        _atomic_write_text(self.run_dir / "evaluations.json", json.dumps(self.history, indent=1))
-        score = _score(entry)
-        if self.best is None or score > self.best:
-            self.best = score
-            _atomic_save(self.model.save, self.run_dir / "best" / "best_model.zip")
-            if isinstance(self.model.get_env(), VecNormalize):
-                _atomic_save(self.model.get_env().save, self.run_dir / "best" / "vecnormalize.pkl")
-        if self.cfg.get("stop_on_success") and entry.get("success_rate") == 1.0:
-            self.succeeded = True
-
-    def _episode(self) -> dict:
-        """One deterministic evaluation episode: its return and, where defined, the task's criterion or success."""
-        env, dt = self.eval_env, self.eval_dt
-        obs, done, total, t, signals = env.reset(), False, 0.0, [], {}
-        while not done:
-            action, _ = self.model.predict(obs, deterministic=True)
-            obs, reward, dones, infos = env.step(action)
-            done, total = bool(dones[0]), total + float(reward[0])
-            t.append(len(t) * dt + dt)
-            for key, value in infos[0].items():
-                if isinstance(value, (float, int, np.floating)) and not isinstance(value, bool) \
-                        and not key.startswith("reward/"):
-                    signals.setdefault(key, []).append(float(value))
-        out = dict(metrics.task_criterion(t, signals), **{"return": total})
-        if "success" not in out and "success" in signals:  # the task signals reaching its goal
-            out["success"] = bool(max(signals["success"]) > 0)
-        return out
-
-
-def _score(entry: dict) -> tuple:
-    """Ranking of an evaluation: success rate, criterion fraction, return where the task has them."""
-    if "success_rate" in entry:
-        return entry["success_rate"], entry.get("criterion_fraction", 0.0), entry["mean_return"]
-    return (entry["mean_return"],)
-
-
-def save_checkpoint(model, run_dir: Path, noise=None, periodic=False) -> None:
-    ck = run_dir / "checkpoints"
-    _atomic_save(model.save, ck / "latest.zip")
-    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
-        _atomic_save(model.save_replay_buffer, ck / "replay_buffer.pkl")
-    if isinstance(model.get_env(), VecNormalize):
-        _atomic_save(model.get_env().save, ck / "vecnormalize.pkl")
-    state = dict(num_timesteps=int(model.num_timesteps))
-    if isinstance(noise, DecayingOUNoise):
-        state["noise"] = noise.state_dict()
-    _atomic_write_text(ck / "state.json", json.dumps(state))
-    if periodic:
-        _atomic_save(model.save, ck / f"model_{model.num_timesteps}.zip")
-
-
-def train(task: str, algo: str = "ddpg", config: str | None = None, arch: str | None = None, seed: int = 0,
-          n_envs: int = 1, timesteps: int | None = None, out: str | None = None, resume: str | None = None,
-          overrides=(), progress_bar: bool = True, max_minutes: float | None = None, argv=None) -> Path:
-    """Train and return the run directory. ``resume``: continue that run (its configuration and seed);
-    ``max_minutes``: stop cleanly after this wall-clock time."""
-    th.set_num_threads(1)  # small networks: threads cost more than they give, and workers share the cores
+def open_run(task=None, *, algo=None, config=None, arch=None, seed=None, n_envs=None, timesteps=None, out=None,
+             resume=None, overrides=(), max_minutes=None, argv=None, trust=False, allow_files=()) -> Session:
+    """Validate everything and return the session; writes nothing (:func:`start` does, under the lock)."""
+    schema.check_run(timesteps=timesteps, n_envs=n_envs, max_minutes=max_minutes, seed=seed)
+    command = user_command(argv if argv is not None else sys.argv)
     if resume is not None:
-        run_dir = Path(resume)
-        if not (run_dir / "checkpoints" / "latest.zip").exists():
-            raise ValueError(f"'{resume}' is not a run directory with a checkpoint (checkpoints/latest.zip)")
-        cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-        meta = json.loads((run_dir / "meta.json").read_text())
-        task, algo, seed, n_envs = cfg["task"], cfg["algo"], meta["seed"], meta["n_envs"]
-    else:
-        gym_id(task)  # validates the name
-        cfg = cfgmod.resolve(algo, task, config, arch, overrides)
-        run_dir = Path(out or f"runs/{task.replace('/', '-')}-{algo}-{cfg['net_arch']}-s{seed}")
-        if (run_dir / "checkpoints" / "latest.zip").exists():
-            raise ValueError(f"'{run_dir}' already holds a run; use --resume {run_dir} or another --out")
-        run_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
-        meta = dict(package_version=auv_mujoco.__version__, git_commit=_git_commit(), task=task, algo=algo,
-                    seed=seed, n_envs=n_envs, gym_id=gym_id(task), started=time.strftime("%Y-%m-%dT%H:%M:%S"))
-        _atomic_write_text(run_dir / "meta.json", json.dumps(meta, indent=1))
+        run = RunDir(resume)
+        run.check_unlocked()
+        if not run.is_run():
+            raise ValueError(f"'{resume}' is not a run directory (no config.yaml and meta.json)")
+        cfg, meta = run.config(), run.meta()
+        _check_resume_flags(dict(task=task, algo=algo, config=config, arch=arch, seed=seed, n_envs=n_envs,
+                                 overrides=list(overrides), out=out), cfg, meta, run.path)
+        budget = meta.get("budget", {})
+        total = int(timesteps if timesteps is not None else budget.get("timesteps", cfg["n_timesteps"]))
+        return Session(run, cfg, meta, True, total, max_minutes, command, trust)
+    if task is None:
+        raise ValueError("give a task (auv-mujoco list) or --resume RUN_DIR")
+    name, algo, seed, n_envs = task_name(task), algo or "ddpg", 0 if seed is None else seed, n_envs or 1
+    cfg = cfgmod.resolve(algo, name, config, arch, overrides)
+    run = RunDir(out or f"runs/{name.replace('/', '-')}-{algo}-{cfg['net_arch']}-s{seed}")
+    run.check_unlocked()
+    check_new_run_dir(run.path, allow_files)
     total = int(timesteps if timesteps is not None else cfg["n_timesteps"])
-    with open(run_dir / "command.txt", "a") as f:
-        f.write(shlex.join(argv if argv is not None else sys.argv) + "\n")
+    meta = dict(package_version=auv_mujoco.__version__, git_commit=_git_commit(), task=name, algo=algo, seed=seed,
+                n_envs=n_envs, gym_id=gym_id(name), started=time.strftime("%Y-%m-%dT%H:%M:%S"),
+                budget=dict(timesteps=total), sessions=[])
+    return Session(run, cfg, meta, False, total, max_minutes, command, trust)
 
-    env = build_vec_env(task, n_envs, seed, cfg, run_dir / "monitor")
-    eval_env = build_vec_env(task, 1, 10_000 + seed, cfg)  # held-out seeds
+
+def start(session: Session) -> None:
+    """Under the lock: write the record of a new run, or clean a resumed one back to its checkpoint."""
+    run, meta = session.run, session.meta
+    if session.resumed:
+        run.clean_stale()
+        session.manifest = run.checkpoint_state()  # None: killed before its first checkpoint, so it starts over
+        state = session.manifest or {}
+        checkpoint.truncate_history(run, state.get("history", {}), state.get("num_timesteps", 0))
+    else:
+        run.path.mkdir(parents=True, exist_ok=True)
+        atomic_write(run.config_path, yamlio.dumps(session.cfg))
+    meta["budget"] = dict(meta.get("budget", {}), timesteps=session.total)
+    meta.setdefault("sessions", []).append(dict(
+        started=time.strftime("%Y-%m-%dT%H:%M:%S"), command=session.command, timesteps=session.total,
+        max_minutes=session.max_minutes, resumed_from=run.steps_done() if session.resumed else None))
+    run.write_meta(meta)
+    with open(run.command_path, "a") as f:
+        f.write(session.command + "\n")
+
+
+def make_envs(session: Session):
+    """Training (monitored, seeds ``seed..``) and evaluation (held-out seeds) vector environments."""
+    cfg, meta, run = session.cfg, session.meta, session.run
+    seed, n_envs, task = meta["seed"], meta["n_envs"], cfg["task"]
+    elapsed = float((session.manifest or {}).get("elapsed_s", 0.0)) if session.resumed else 0.0
+    session.clock_start = time.time() - elapsed  # before the monitors start theirs: their times never run ahead
+    run.monitor.mkdir(parents=True, exist_ok=True)
+    envs = [make_env(task, seed + i, cfg.get("task_kwargs"), str(run.monitor / f"worker{i}"), elapsed)
+            for i in range(n_envs)]
+    env = SubprocVecEnv(envs, start_method="forkserver") if n_envs > 1 else DummyVecEnv(envs)
+    env.seed(seed)
+    eval_env = DummyVecEnv([make_env(task, run.eval_seed(seed), cfg.get("task_kwargs"))])
+    eval_env.seed(run.eval_seed(seed))
     if cfg.get("normalize"):
         opts = cfgmod.normalize_options(cfg["normalize"])
         env = VecNormalize(env, gamma=float(cfg.get("gamma", 0.99)), **opts)
         eval_env = VecNormalize(eval_env, training=False, norm_obs=opts["norm_obs"], norm_reward=False)
-    control_dt = float(env.get_attr("control_dt")[0])
-    noise = _noise(cfg, env.action_space.shape[0], control_dt, seed) if algo != "ppo" else None
+    return env, eval_env
 
+
+def make_model(session: Session, env):
+    """``(model, noise)``: a new model, or the latest checkpoint's with its replay buffer and noise state."""
+    cfg, meta = session.cfg, session.meta
+    algo, seed = cfg["algo"], meta["seed"]
+    control_dt = float(env.get_attr("control_dt")[0])
+    noise = make_noise(cfg, env.action_space.shape[0], control_dt, seed) if algo != "ppo" else None
     cls = ALGO_CLASSES[algo]
-    if resume is not None:
-        ck = run_dir / "checkpoints"
-        if cfg.get("normalize"):
-            env = VecNormalize.load(str(ck / "vecnormalize.pkl"), env.venv)
-        model = cls.load(ck / "latest.zip", env=env, device="cpu")
-        if (ck / "replay_buffer.pkl").exists() and hasattr(model, "load_replay_buffer"):
-            model.load_replay_buffer(ck / "replay_buffer.pkl")
-        state = json.loads((ck / "state.json").read_text())
-        if isinstance(noise, DecayingOUNoise) and "noise" in state:
-            noise.load_state_dict(state["noise"])
-        if noise is not None:
-            model.action_noise = noise
-    else:
-        kwargs = {k: cfg[k] for k in cfgmod._SB3_KEYS[algo] if k in cfg}
-        policy_kwargs = dict(net_arch=cfgmod.parse_arch(cfg["net_arch"]), activation_fn=_ACT[cfg.get("activation",
+    if session.resumed and session.manifest is not None:
+        model, _ = checkpoint.load(session.run, cls, env, noise=noise, trust_files=session.trust)
+        return model, noise
+    kwargs = {k: cfg[k] for k in cfgmod.SB3_KEYS[algo] if k in cfg}
+    policy_kwargs = dict(net_arch=cfgmod.parse_arch(cfg["net_arch"]), activation_fn=ACTIVATIONS[cfg.get("activation",
                                                                                                        "relu")])
-        if cfg.get("weight_decay"):
-            policy_kwargs["optimizer_kwargs"] = dict(weight_decay=float(cfg["weight_decay"]))
-        if algo in ("ddpg", "td3"):
-            kwargs["critic_learning_rate"] = cfg.get("critic_learning_rate")
-        if noise is not None:
-            kwargs["action_noise"] = noise
-        model = cls("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, verbose=0, **kwargs)
-    model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
-    wall_limit = None if max_minutes is None else 60.0 * max_minutes
-    callback = RunCallback(run_dir, cfg, eval_env, noise, wall_limit_s=wall_limit)
-    if resume is not None and (run_dir / "evaluations.json").exists():  # the best so far stays the bar to beat
-        callback.history = json.loads((run_dir / "evaluations.json").read_text())
-        callback.best = max((_score(e) for e in callback.history), default=None)
-    remaining = max(0, total - model.num_timesteps)
+    if cfg.get("weight_decay"):
+        policy_kwargs["optimizer_kwargs"] = dict(weight_decay=float(cfg["weight_decay"]))
+    if algo in ("ddpg", "td3"):
+        kwargs["critic_learning_rate"] = cfg.get("critic_learning_rate")
+    if noise is not None:
+        kwargs["action_noise"] = noise
+    model = cls("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, verbose=0, **kwargs)
+    return model, noise
+
+
+def learn(session: Session, model, noise, eval_env, progress: str = "lines") -> RunCallback:
+    """Train to the session's budget; the latest state is on disk whatever ends it (budget, Ctrl-C, a crash)."""
+    run, cfg = session.run, session.cfg
+    run.logs.mkdir(parents=True, exist_ok=True)
+    model.set_logger(Logger(str(run.logs), [AppendingCSV(str(run.progress_csv)),
+                                            TensorBoardOutputFormat(str(run.logs / "tb"))]))
+    history = run.evaluations() if session.resumed else []
+    kept = run.best_score()  # best/ may hold a model evaluated after the checkpoint: it stays the bar to beat
+    best = max([score(e) for e in history] + ([kept] if kept is not None else []), default=None)
+    callback = RunCallback(run, cfg, eval_env, total=session.total, noise=noise,
+                           wall_limit_s=None if session.max_minutes is None else 60.0 * session.max_minutes,
+                           checkpoint_seconds=float(cfg.get("checkpoint_seconds", cfgmod.DEFAULT_CHECKPOINT_SECONDS)),
+                           clock_start=session.clock_start, history=history, best=best,
+                           progress_s=PROGRESS_SECONDS if progress == "lines" else None)
+    remaining = max(0, session.total - model.num_timesteps)
     previous = {s: signal.signal(s, callback.request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        model.learn(remaining, callback=callback, reset_num_timesteps=False, progress_bar=progress_bar,
+        model.learn(remaining, callback=callback, reset_num_timesteps=False, progress_bar=progress == "bar",
                     tb_log_name="tb")
         if not callback.history and not callback.stop_requested:  # a short run still gets an evaluated best
             callback.evaluate()
     finally:  # Ctrl-C, a crash or the end: the latest state is always on disk
         for s, handler in previous.items():
             signal.signal(s, handler)
-        save_checkpoint(model, run_dir, noise)
-        env.close()
-        eval_env.close()
+        callback.model = model
+        callback.finish_interrupted_step()
+        callback.save_checkpoint()
+    return callback
+
+
+def train(task: str | None = None, *, progress: str = "lines", **kwargs) -> Path:
+    """Train (or ``resume=``) a run and return its directory; ``progress``: ``bar``, ``lines`` or ``none``.
+    Keyword arguments: those of :func:`open_run`."""
+    th.set_num_threads(1)  # small networks: threads cost more than they give, and workers share the cores
+    session = open_run(task, **kwargs)
+    with session.run.locked():
+        start(session)
+        env, eval_env = make_envs(session)
+        try:
+            model, noise = make_model(session, env)
+            callback = learn(session, model, noise, eval_env, progress)
+        finally:
+            env.close()
+            eval_env.close()
     if callback.stop_requested:
-        raise KeyboardInterrupt(f"training stopped at {model.num_timesteps} steps; resume with --resume {run_dir}")
-    return run_dir
+        raise KeyboardInterrupt(f"training stopped at {model.num_timesteps} steps; resume with --resume "
+                                f"{session.run.path}")
+    return session.run.path

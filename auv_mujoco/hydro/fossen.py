@@ -12,6 +12,8 @@ The two differ by ``T3 = diag(1, -1, -1)`` on every 3-vector, so a 6-vector conv
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 T3 = np.diag([1.0, -1.0, -1.0])
@@ -21,6 +23,19 @@ T6 = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 def skew(a) -> np.ndarray:
     """Cross-product matrix ``S(a)`` with ``S(a) b = a x b``."""
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def wrap_angle(a):
+    """Angle (rad, a float or an array) into [-pi, pi): Fossen's smallest signed angle ``ssa``."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def body_velocity(R, qvel, v_current=None) -> np.ndarray:
+    """``nu`` = (u, v, w, p, q, r) of a free joint, in its body frame (FLU, m/s and rad/s), from its body-to-world
+    rotation ``R`` (3x3) and its ``qvel`` (world linear velocity, then body angular velocity). With
+    ``v_current`` (world, m/s), ``nu_r``: the velocity relative to the water."""
+    v = qvel[:3] if v_current is None else qvel[:3] - v_current
+    return np.concatenate([R.T @ v, qvel[3:6]])
 
 
 def flu_to_frd(vec6):

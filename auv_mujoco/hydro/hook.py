@@ -10,7 +10,7 @@ evaluation (once per ``mj_step`` with Euler / implicitfast, four times with RK4,
 
 While attached, the MuJoCo fluid model, the buoyancy ``gravcomp`` and the plain-MuJoCo thrust gain of the
 model are switched off (the plant replaces them) and the current is written to ``opt.wind``; ``detach()``
-restores all of it.
+restores all of it, and so does dropping the handle (the dispatcher holds handles weakly).
 """
 
 from __future__ import annotations
@@ -18,15 +18,18 @@ from __future__ import annotations
 import ctypes
 import math
 import warnings
+import weakref
 
 import mujoco
 import numpy as np
 
 from auv_mujoco.hydro.current import OceanCurrent
-from auv_mujoco.hydro.fossen import T6
+from auv_mujoco.hydro.fossen import T6, body_velocity
 from auv_mujoco.hydro.params import ParameterError, build_plant, text
 
-_HANDLES: dict[int, Hydrodynamics] = {}  # address of the mjData -> handle
+# Weak: a handle nobody holds (an env dropped without close()) is detached by its finalizer, which frees its
+# MjModel / MjData; a strong registry kept every one alive (7 MB per env).
+_HANDLES: dict[int, weakref.ref[Hydrodynamics]] = {}  # address of the mjData -> handle
 _MODELS: dict[int, list] = {}  # id(model) -> [handle count, saved model fields]
 _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
@@ -40,9 +43,39 @@ def _dispatch(m_ptr, d_ptr):
     # A C-level callback, called with raw pointers: MuJoCo also runs it on the temporary mjData of every model
     # compilation, which a Python-level callback cannot receive. Exceptions cannot cross it, so controls are
     # validated in Hydrodynamics.step() and bad states surface through MuJoCo's warnings.
-    h = _HANDLES.get(d_ptr)
+    ref = _HANDLES.get(d_ptr)
+    h = ref() if ref is not None else None
     if h is not None:
         h._apply(h.model, h.data)
+
+
+def _release(key: int, model: mujoco.MjModel, entry: list) -> None:
+    """Forget one handle: what ``detach()`` does, also run when a handle is garbage-collected (so it must not
+    reference the handle). Restores the model's fields once no handle uses it."""
+    _HANDLES.pop(key, None)
+    entry[0] -= 1
+    if entry[0] == 0:
+        saved = entry[1]
+        model.opt.density, model.opt.viscosity = saved["density"], saved["viscosity"]
+        model.opt.wind[:] = saved["wind"]
+        for b, g in saved["gravcomp"].items():
+            model.body_gravcomp[b] = g
+        for a, gain in saved["gain"].items():
+            model.actuator_gainprm[a, :] = gain
+        del _MODELS[id(model)]
+    if not _HANDLES and mujoco.get_mjcb_passive() is _dispatch:  # a foreign callback is not ours to clear
+        mujoco.set_mjcb_passive(None)
+
+
+def _check_pair(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """ValueError unless ``data`` was made for ``model`` (a foreign pair makes the callback index out of range)."""
+    sizes = {"qpos": model.nq, "qvel": model.nv, "act": model.na, "ctrl": model.nu, "M": model.nM,
+             "xmat": model.nbody}
+    wrong = [f"{k} {len(getattr(data, k))} != {n}" for k, n in sizes.items() if len(getattr(data, k)) != n]
+    if data.signature != model.signature:
+        wrong.insert(0, f"signature {data.signature} != {model.signature}")
+    if wrong:
+        raise ValueError(f"this MjData was not made for this MjModel ({', '.join(wrong)}); use mujoco.MjData(model)")
 
 
 class Hydrodynamics:
@@ -52,6 +85,7 @@ class Hydrodynamics:
     WARNING_CHECK_INTERVAL = 100
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
+        _check_pair(model, data)
         self.model, self.data = model, data
         body = text(model, "hydro/body")
         self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
@@ -85,6 +119,7 @@ class Hydrodynamics:
         self._warn_counts = [self._warnings[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
         self._steps = 0
         self._subtree = [b for b in range(model.nbody) if self._in_subtree(b)]
+        self._finalizer = None
         self.attached = False
 
     def _in_subtree(self, b):
@@ -110,7 +145,8 @@ class Hydrodynamics:
         key = self.data._address
         if key in _HANDLES:
             raise RuntimeError("hydrodynamics are already attached to this MjData")
-        if not _HANDLES and mujoco.get_mjcb_passive() is not None:
+        installed = mujoco.get_mjcb_passive()
+        if installed is not None and installed is not _dispatch:
             raise RuntimeError("another mjcb_passive callback is installed; remove it before attaching")
         m = self.model
         entry = _MODELS.get(id(m))
@@ -127,9 +163,13 @@ class Hydrodynamics:
                 m.actuator_gainprm[a, :] = 0.0
             entry = _MODELS[id(m)] = [0, saved]
         entry[0] += 1
-        if not _HANDLES:
+        _HANDLES[key] = weakref.ref(self)
+        self._finalizer = weakref.finalize(self, _release, key, m, entry)
+        self._finalizer.atexit = False  # at interpreter exit the models go too; nothing to restore
+        # Installed after registering: a gc pass in between may finalize the last other handle, which clears the
+        # callback when the registry is empty.
+        if mujoco.get_mjcb_passive() is None:
             mujoco.set_mjcb_passive(_dispatch)
-        _HANDLES[key] = self
         m.opt.wind[:] = self.current.velocity
         self.attached = True
         return self
@@ -138,21 +178,8 @@ class Hydrodynamics:
         """Restore plain MuJoCo for this data (and the model's fields once no handle uses it)."""
         if not self.attached:
             return
-        self._surface_warnings(self.data)
-        del _HANDLES[self.data._address]
-        entry = _MODELS[id(self.model)]
-        entry[0] -= 1
-        if entry[0] == 0:
-            m, saved = self.model, entry[1]
-            m.opt.density, m.opt.viscosity = saved["density"], saved["viscosity"]
-            m.opt.wind[:] = saved["wind"]
-            for b, g in saved["gravcomp"].items():
-                m.body_gravcomp[b] = g
-            for a, gain in saved["gain"].items():
-                m.actuator_gainprm[a, :] = gain
-            del _MODELS[id(m)]
-        if not _HANDLES:
-            mujoco.set_mjcb_passive(None)
+        self._surface_warnings(self.data.time)
+        self._finalizer()  # _release, once
         self.attached = False
 
     def __enter__(self):
@@ -166,25 +193,27 @@ class Hydrodynamics:
         t = d.time
         if t < self._t_current:  # reset by the user, or by MuJoCo after a bad state (with a warning)
             self.current.reset()
+            # d.time is already the reset's: a divergence happened by the last time seen before it
+            self._surface_warnings(self._t_current)
             self._t_current = t
-            self._surface_warnings(d)
             m.opt.wind[:] = self.current.velocity
         elif t - self._t_current >= 0.999 * m.opt.timestep:
             self.current.step(t - self._t_current)
             self._t_current = t
             self._steps += 1
             if self._steps % self.WARNING_CHECK_INTERVAL == 0:
-                self._surface_warnings(d)
+                self._surface_warnings(t)
             if self.current.stochastic:
                 m.opt.wind[:] = self.current.velocity
 
-    def _surface_warnings(self, d):
-        """Re-raise MuJoCo's warnings as Python :class:`MujocoWarning` (reading them costs ~1 us each)."""
+    def _surface_warnings(self, t):
+        """Re-raise MuJoCo's warnings, raised by simulated time ``t``, as Python :class:`MujocoWarning` (reading them
+        costs ~1 us each)."""
         counts = [self._warnings[i].number for i in range(len(self._warn_counts))]
         for i, (new, old) in enumerate(zip(counts, self._warn_counts)):
             if new > old:
                 name = mujoco.mjtWarning(i).name
-                warnings.warn(MujocoWarning(f"MuJoCo {name} x{new - old} by t={d.time:.4f} s "
+                warnings.warn(MujocoWarning(f"MuJoCo {name} x{new - old} by t={t:.4f} s "
                                             f"(info {self._warnings[i].lastinfo})"), stacklevel=3)
         self._warn_counts = counts
 
@@ -197,9 +226,20 @@ class Hydrodynamics:
                    for i in np.flatnonzero(~np.isfinite(ctrl))}
             raise ValueError(f"non-finite control: {bad}")
 
-    def step(self, nstep: int = 1) -> None:
-        """``mj_step`` after checking the controls: bad input raises before anything moves."""
+    def check_ready(self) -> None:
+        """Everything a step needs, checked before it: RuntimeError unless this handle is attached and its callback
+        is MuJoCo's (``mujoco.set_mjcb_passive`` elsewhere replaces it, and the steps would then run without any
+        hydrodynamics); then :meth:`check_controls`."""
+        if not self.attached:
+            raise RuntimeError("hydrodynamics are detached from this MjData; attach them again before stepping")
+        if mujoco.get_mjcb_passive() is not _dispatch:  # the setter keeps the very object given to it
+            raise RuntimeError("the mjcb_passive callback of auv_mujoco.hydro was replaced "
+                               f"(now {mujoco.get_mjcb_passive()!r}): stepping would run without hydrodynamics")
         self.check_controls()
+
+    def step(self, nstep: int = 1) -> None:
+        """``mj_step`` after :meth:`check_ready`: a replaced callback or bad input raises before anything moves."""
+        self.check_ready()
         mujoco.mj_step(self.model, self.data, nstep)
 
     def _apply(self, m, d):
@@ -213,6 +253,8 @@ class Hydrodynamics:
         act = d.act.tolist()
         if not math.isfinite(math.fsum(act)):
             return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
+        # nu_r in FRD: T6 fossen.body_velocity(R, qvel, v_c), unrolled into scalars on this hot path (tests/test_hook.py
+        # holds it to the reference).
         tau = self.plant.tau(
             (r0 * wx + r3 * wy + r6 * wz, -(r1 * wx + r4 * wy + r7 * wz), -(r2 * wx + r5 * wy + r8 * wz),
              p, -q, -r),
@@ -241,12 +283,17 @@ class Hydrodynamics:
             mujoco.mj_projectConstraint(m, d)
 
     # -- conveniences ---------------------------------------------------------------------------------------
+    def body_velocity(self):
+        """``nu`` (FLU: u, v, w, p, q, r; m/s, rad/s) of the hull now, over ground."""
+        return body_velocity(self._R, self._qvel)
+
     def body_velocity_relative(self):
-        """``nu_r`` (FLU: u, v, w, p, q, r) of the hull now, relative to the current."""
-        qv = self._qvel
-        return np.concatenate([self._R.T @ (qv[:3] - np.asarray(self.current.velocity)), qv[3:]])
+        """``nu_r`` (FLU: u, v, w, p, q, r; m/s, rad/s) of the hull now, relative to the current."""
+        return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
 
 def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None) -> Hydrodynamics:
-    """Attach the hydrodynamics plugin to ``(model, data)``; returns the handle (also a context manager)."""
+    """Attach the hydrodynamics plugin to ``(model, data)``; returns the handle (also a context manager).
+
+    The plugin holds the handle weakly: dropping its last reference detaches it, so keep it while stepping."""
     return Hydrodynamics(model, data, current).attach()

@@ -12,19 +12,24 @@ import math
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro.fossen import T3
 from auv_mujoco.hydro.healey import COEFFICIENTS, CONSTANTS, HealeyPlant
 from auv_mujoco.hydro.uuvsim import UUVSimPlant
 
-T3 = np.diag([1.0, -1.0, -1.0])
+_REQUIRED = object()
 
 
 class ParameterError(ValueError):
     """A ``<custom>`` hydrodynamic parameter is missing or malformed."""
 
 
-def text(model: mujoco.MjModel, name: str) -> str:
+def text(model: mujoco.MjModel, name: str, default=_REQUIRED) -> str:
+    """The ``<custom><text>`` called ``name``: the one reader of MJCF text parameters (hydrodynamics, sensors,
+    overlay). A missing one returns ``default`` when given, else raises :class:`ParameterError`."""
     i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, name)
     if i < 0:
+        if default is not _REQUIRED:
+            return default
         raise ParameterError(f"model has no <custom><text name='{name}'> parameter")
     adr, size = model.text_adr[i], model.text_size[i]
     return bytes(model.text_data[adr:adr + size]).split(b"\0", 1)[0].decode()
@@ -44,18 +49,34 @@ def numeric(model: mujoco.MjModel, name: str, size: int = 1):
     return float(data[0]) if size == 1 else data
 
 
-def _positive(model, name):
+def _ranged(model, name, low=0.0, high=math.inf, low_open=True, integer=False):
+    """Scalar ``name`` in ``(low, high]`` (``[low, high]`` when not ``low_open``), an integer if asked; the error
+    names the parameter, its value and the allowed range."""
     value = numeric(model, name)
-    if value <= 0:
-        raise ParameterError(f"<custom> parameter '{name}' must be > 0, got {value}")
-    return value
+    ok = (low < value if low_open else low <= value) and value <= high
+    if integer:
+        ok = ok and math.isclose(value, round(value))
+    if not ok:
+        what = "an integer" if integer else "a number"
+        allowed = f"{what} {'>' if low_open else '>='} {low:g}" + ("" if high == math.inf else f" and <= {high:g}")
+        raise ParameterError(f"<custom> parameter '{name}' must be {allowed}, got {value:.10g}")
+    return int(round(value)) if integer else value
 
 
-def _matrix6(model, name, symmetric=False):
+def _positive(model, name):
+    return _ranged(model, name)
+
+
+def _matrix6(model, name, symmetric=False, damping=False):
+    """6x6 matrix; ``symmetric``: symmetric positive semi-definite (an added mass); ``damping``: no positive
+    diagonal entry (``tau_D = |u_r| D nu_r``, so a positive ``D_ii`` feeds energy into its own DOF)."""
     A = numeric(model, name, 36).reshape(6, 6)
     if symmetric and (not np.allclose(A, A.T, atol=1e-9 * max(1.0, np.abs(A).max()))
                       or np.linalg.eigvalsh(A).min() < -1e-9):
         raise ParameterError(f"<custom> parameter '{name}' must be a symmetric positive semi-definite 6x6 matrix")
+    if damping and np.any(np.diag(A) > 0):
+        raise ParameterError(f"<custom> parameter '{name}' must have a diagonal <= 0 (damping, not anti-damping), "
+                             f"got diagonal {np.diag(A).tolist()}")
     return A
 
 
@@ -92,6 +113,15 @@ def _thruster_geometry(model, actuator_id):
     return T3 @ R[:, 0], T3 @ p
 
 
+#: Allowed range of each Healey constant (keyword arguments of :func:`_ranged`; default: > 0). Drag coefficients
+#: may be 0 (no drag); the crossflow integral needs two stations and more than 1000 only costs time (1e8 hung).
+_HEALEY_RANGES = {
+    "Cdy": dict(low_open=False),
+    "Cdz": dict(low_open=False),
+    "crossflow_strips": dict(low=2, high=1000, low_open=False, integer=True),
+}
+
+
 def build_plant(model: mujoco.MjModel, body_id: int):
     """Plant named by ``hydro/model`` (``uuvsim`` or ``healey1993``) with its parameters from ``model``."""
     kind = text(model, "hydro/model")
@@ -105,22 +135,18 @@ def build_plant(model: mujoco.MjModel, body_id: int):
         axis, pos = _thruster_geometry(model, act_ids[-1])
         plant = UUVSimPlant(
             M_A=_matrix6(model, "hydro/added_mass", symmetric=True),
-            D_fwd=_matrix6(model, "hydro/damping_forward_speed"),
+            D_fwd=_matrix6(model, "hydro/damping_forward_speed", damping=True),
             buoyancy=rho * g * _positive(model, "hydro/volume"), r_bb=r_bb, rho=rho, fins=fins,
-            fin_area=_positive(model, "hydro/fin_area"), lift_slope=numeric(model, "hydro/fin_lift_slope"),
-            stall_angle=_positive(model, "hydro/fin_stall_angle"),
-            rotor_constant=numeric(model, "hydro/rotor_constant"), thrust_axis=axis, thrust_pos=pos,
+            fin_area=_positive(model, "hydro/fin_area"), lift_slope=_positive(model, "hydro/fin_lift_slope"),
+            # the angle of attack is folded into [-pi/2, pi/2] (a plate has no leading edge)
+            stall_angle=_ranged(model, "hydro/fin_stall_angle", high=0.5 * math.pi),
+            # positive: a positive rotor command thrusts along the site's x (README "Frames and signs")
+            rotor_constant=_positive(model, "hydro/rotor_constant"), thrust_axis=axis, thrust_pos=pos,
             controls=controls)
     elif kind == "healey1993":
+        # The coefficients' signs carry the physics (and differ between vehicles): finite is all we can ask.
         coeffs = {k: numeric(model, f"hydro/coef/{k}") for k in COEFFICIENTS}
-        consts = {k: numeric(model, f"hydro/{k}") for k in CONSTANTS if k != "rho"}
-        for k in ("L", "crossflow_strips"):
-            if consts[k] <= 0:
-                raise ParameterError(f"<custom> parameter 'hydro/{k}' must be > 0, got {consts[k]}")
-        strips = consts["crossflow_strips"]
-        if not math.isclose(strips, round(strips)):
-            raise ParameterError(f"<custom> parameter 'hydro/crossflow_strips' must be an integer, got {strips}")
-        consts["crossflow_strips"] = int(round(strips))
+        consts = {k: _ranged(model, f"hydro/{k}", **_HEALEY_RANGES.get(k, {})) for k in CONSTANTS if k != "rho"}
         plant = HealeyPlant(coeffs=coeffs, rho=rho, buoyancy=_positive(model, "hydro/buoyancy"), r_bb=r_bb,
                             controls=controls, **consts)
     else:

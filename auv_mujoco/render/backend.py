@@ -158,13 +158,8 @@ def probe(name: str, timeout: float = 120.0) -> str | None:
     return lines[-1] if lines else f"exit status {res.returncode}"
 
 
-#: Render flags of the underwater look: MuJoCo draws the model's fog (``<visual><map fogstart fogend>``) only with
-#: ``mjRND_FOG`` on. For dm_control: ``physics.render(..., render_flag_overrides=PHYSICS_RENDER_FLAGS)``.
-RENDER_FLAGS = {mujoco.mjtRndFlag.mjRND_FOG: True}
-PHYSICS_RENDER_FLAGS = {"fog": True}
-#: Visualisation flags turned off: MuJoCo's own rangefinder rays (on by default) would draw every sonar beam up to
-#: its cutoff; ``--overlay`` draws the sonar's echoes instead.
-VIS_FLAGS_OFF = (mujoco.mjtVisFlag.mjVIS_RANGEFINDER,)
+# The underwater look (fog on, MuJoCo's own rangefinder rays off) is the models', shared with dm_control's render.
+from auv_mujoco.vehicles import PHYSICS_RENDER_FLAGS, RENDER_FLAGS, VIS_FLAGS_OFF  # noqa: E402, F401
 
 
 class OffscreenRenderer:

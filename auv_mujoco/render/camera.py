@@ -12,6 +12,8 @@ import math
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro.fossen import wrap_angle
+
 SMOOTH = "chase"
 MODEL_PREFIX = "model:"
 
@@ -67,7 +69,7 @@ class ChaseCamera:
             self._lookat, self._azimuth = p.copy(), heading
         else:  # lead dt (1 - a) / a (-> tau for small dt): the discrete filter's exact lag on a ramp
             self._lookat += a * (p + dt * (1.0 - a) / a * np.asarray(velocity, float) - self._lookat)
-            self._azimuth += a * ((heading - self._azimuth + math.pi) % (2 * math.pi) - math.pi)
+            self._azimuth += a * wrap_angle(heading - self._azimuth)
         self.cam.lookat[:] = self._lookat
         self.cam.azimuth = math.degrees(self._azimuth) + self.azimuth_offset
         return self.cam

@@ -21,8 +21,11 @@ _NO_FALLBACK = "AUV_MUJOCO_RENDER_NO_FALLBACK"
 
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--task", help="domain (its first task), domain/task or Gymnasium id (default: the run's task)")
-    p.add_argument("--policy", required=True, metavar="{RUN_DIR,pid,zero,random}",
-                   help="a run directory (auv-mujoco train) or a baseline")
+    p.add_argument("--policy", required=True, metavar="{FOLDER,RUN_DIR,pid,zero,random}",
+                   help="a released policy folder (policy.json), a run directory (auv-mujoco train) or a baseline")
+    p.add_argument("--trust", action="store_true",
+                   help="load a run directory's pickled model (model.zip, vecnormalize.pkl) even though this machine "
+                        "did not write it: it can run any code it holds (released folders never need this)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (then seed + 1, ...)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--seconds", type=float, help="video length in simulated seconds, over episodes (default 20)")
@@ -62,13 +65,14 @@ def _argv(args) -> list[str]:
                         ("--json", args.json)):
         if value is not None:
             out += [flag, repr(value) if isinstance(value, float) else str(value)]
-    flags = (("--overlay", args.overlay), ("--no-snow", args.no_snow), ("--no-progress", args.no_progress))
+    flags = (("--overlay", args.overlay), ("--no-snow", args.no_snow), ("--no-progress", args.no_progress),
+             ("--trust", args.trust))
     return out + [f for f, on in flags if on]
 
 
-def _error(msg: str) -> int:
+def _error(msg: str, status: int = 1) -> int:
     print(f"auv-mujoco render: error: {msg}", file=sys.stderr)
-    return 1
+    return status
 
 
 def _gl_or_rerun(args) -> int | None:
@@ -95,28 +99,42 @@ def _gl_or_rerun(args) -> int | None:
     return _error(str(backend.GLBackendError(here, tried)))
 
 
+def _task_of(args) -> tuple[str, str]:
+    """``(domain, task)`` of ``--task``, else of the run's or released folder's own task."""
+    from auv_mujoco.tasks import resolve
+    from auv_mujoco.train.policy import source_task
+
+    task = args.task
+    if task is None:
+        task = source_task(args.policy)
+        if task is None:
+            raise ValueError("--task is required with a baseline policy")
+    return resolve(task)
+
+
 def run(args) -> int:
-    """``auv-mujoco render``; 0 on success, 1 when no GL backend works (message on stderr)."""
+    """``auv-mujoco render``; 0 on success, 1 when no GL backend works (message on stderr); ValueError on bad
+    names (the callers make it status 2)."""
     status = _gl_or_rerun(args)
     if status is not None:
         return status
     from auv_mujoco.render.backend import GLBackendError
-    from auv_mujoco.render.policy import BASELINES, run_task
     from auv_mujoco.render.video import render_video
+    from auv_mujoco.tasks.gym_env import AUVEnv
+    from auv_mujoco.train.policy import load_policy, source_kind
 
-    task = args.task
-    if task is None:
-        if args.policy in BASELINES:
-            raise ValueError("--task is required with a baseline policy")
-        task = run_task(args.policy)
+    source_kind(args.policy)  # a bad policy name fails before the task is built
+    env = AUVEnv(*_task_of(args))
     try:
-        summary = render_video(task, args.policy, args.out, seconds=args.seconds, episodes=args.episodes,
+        policy = load_policy(args.policy, env, trust=args.trust, seed=args.seed)
+        summary = render_video(env, policy, args.out, seconds=args.seconds, episodes=args.episodes,
                                seed=args.seed, camera=args.camera, width=args.width, height=args.height,
                                fps=args.fps, overlay=args.overlay, quality=args.quality, samples=args.samples,
-                               snow=not args.no_snow,
-                               progress=not args.no_progress and sys.stderr.isatty())
+                               snow=not args.no_snow, progress=not args.no_progress and sys.stderr.isatty())
     except GLBackendError as exc:
         return _error(str(exc))
+    finally:
+        env.close()
     eps = ", ".join(f"seed {r['seed']}: {r['sim_time_s']:.1f} s, return {r['episode_return']:.1f}"
                     + (" (terminated)" if r["terminated"] else "") for r in summary["episodes"])
     print(f"wrote {summary['out']}: {summary['frames']} frames, {summary['duration_s']:.2f} s at "
@@ -136,8 +154,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return run(args)
-    except ValueError as exc:
-        return _error(str(exc))
+    except ValueError as exc:  # bad usage: status 2, as ``auv-mujoco``'s other commands
+        return _error(str(exc), 2)
 
 
 if __name__ == "__main__":

@@ -15,16 +15,10 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from auv_mujoco.hydro import params
+
 #: Rotor-speed unit of each hydrodynamic model (``hydro/model`` in the MJCF).
 ROTOR_UNITS = {"healey1993": "rpm", "uuvsim": "rad/s"}
-
-
-def _model_text(model: mujoco.MjModel, name: str) -> str:
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, name)
-    if i < 0:
-        return ""
-    adr, size = model.text_adr[i], model.text_size[i]
-    return bytes(model.text_data[adr:adr + size]).split(b"\0", 1)[0].decode()
 
 
 class Sonar:
@@ -61,7 +55,7 @@ class Sonar:
 
 def actuator_labels(model: mujoco.MjModel, actuator_ids) -> list[tuple[str, float, str]]:
     """(name, scale, unit) per hydrodynamic actuator: hinge joints in deg, rotors in the model's unit."""
-    rotor = ROTOR_UNITS.get(_model_text(model, "hydro/model"), "")
+    rotor = ROTOR_UNITS.get(params.text(model, "hydro/model", default=""), "")
     out = []
     for a in actuator_ids:
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, int(a)) or f"actuator {a}"

@@ -124,26 +124,20 @@ class Recorder:
         self.count += 1
 
 
-def _make_env(task: str, task_kwargs):
-    from auv_mujoco.render.policy import resolve_task
-    from auv_mujoco.tasks.gym_env import AUVEnv
-
-    domain, name = resolve_task(task)
-    return AUVEnv(domain, name, task_kwargs), domain, name
-
-
 def _film(env, pol, rec: Recorder, seed: int, episodes: int | None) -> list[dict]:
     """Episodes until ``rec`` is full (``episodes`` None) or ``episodes`` of them; one summary row each."""
     rows = []
     while (episodes is None and not rec.full) or (episodes is not None and len(rows) < episodes):
         s = seed + len(rows)
         flat, _ = env.reset(seed=s)
-        pol.reset()
+        reset = getattr(pol, "reset", None)
+        if reset is not None:
+            reset()
         first = rec.count
         rec.begin_episode()
         done = terminated = False
         while not done and not rec.full:
-            flat, reward, terminated, truncated, _ = env.step(pol(env, flat))
+            flat, reward, terminated, truncated, _ = env.step(pol(flat))
             rec.add_reward(reward)
             done = terminated or truncated
         rows.append(dict(seed=s, frames=rec.count - first, sim_time_s=float(env.physics.data.time - rec.t0),
@@ -151,23 +145,28 @@ def _film(env, pol, rec: Recorder, seed: int, episodes: int | None) -> list[dict
     return rows
 
 
-def render_video(task: str, policy: str = "pid", out="video.mp4", seconds: float | None = None,
-                 episodes: int | None = None, seed: int = 0, camera: str = "chase", width: int = 1280,
-                 height: int = 720, fps: float = 30.0, overlay: bool = False, quality: float = 7.0,
-                 samples: int | None = 0, snow: bool = True, task_kwargs=None, progress: bool = False) -> dict:
-    """Film ``policy`` (a run directory or ``pid``, ``zero``, ``random``) on ``task`` into ``out`` (video file,
-    ``.gif`` or ``folder/`` of PNGs).
+def render_video(env, policy, out="video.mp4", *, seconds: float | None = None, episodes: int | None = None,
+                 seed: int = 0, camera: str = "chase", width: int = 1280, height: int = 720, fps: float = 30.0,
+                 overlay: bool = False, quality: float = 7.0, samples: int | None = 0, snow: bool = True,
+                 progress: bool = False, title: str | None = None) -> dict:
+    """Film ``policy`` on ``env`` into ``out`` (video file, ``.gif`` or ``folder/`` of PNGs).
+
+    ``env``: an :class:`~auv_mujoco.tasks.gym_env.AUVEnv` (or a Gymnasium wrapper of one: its ``unwrapped`` is
+    filmed); the caller owns it, and it is left open. ``policy``: a callable ``policy(flat_obs) -> action in
+    [-1, 1]``, with an optional ``reset()`` (called after each reset) and ``name`` (for the title and the summary),
+    as :func:`auv_mujoco.train.policy.load_policy` returns. The command line (:mod:`auv_mujoco.render.cli`)
+    resolves task and policy names.
 
     ``seconds``: exactly ``round(seconds * fps)`` frames, starting episodes with seeds ``seed, seed + 1, ...`` as
     earlier ones end; ``episodes``: that many whole episodes. Neither: 20 s. ``camera``: see
     :mod:`auv_mujoco.render.camera`. ``quality``: imageio-ffmpeg's 1-10. ``samples``: MSAA samples per pixel, 0 by
     default (the model's 4 cost about 2.5x on llvmpipe; None: the model's). ``snow``: marine snow specks
-    (:mod:`auv_mujoco.render.snow`). Returns a summary: frames, duration,
-    per-episode seed / simulated time / return / frames, GL backend, wall time and frames per second.
-    Raises :class:`~auv_mujoco.render.backend.GLBackendError` when no GL backend works, ValueError on bad names.
+    (:mod:`auv_mujoco.render.snow`). ``title``: the HUD's title (default: task and policy name). Returns a summary:
+    frames, duration, per-episode seed / simulated time / return / frames, GL backend, wall time and frames per
+    second. Raises :class:`~auv_mujoco.render.backend.GLBackendError` when no GL backend works (before ``out`` is
+    written), ValueError on bad settings.
     """
     from auv_mujoco.render.backend import check
-    from auv_mujoco.render.policy import Policy
 
     if seconds is not None and episodes is not None:
         raise ValueError("give seconds or episodes, not both")
@@ -178,11 +177,12 @@ def render_video(task: str, policy: str = "pid", out="video.mp4", seconds: float
     if (seconds is not None and not seconds > 0) or (episodes is not None and episodes < 1):
         raise ValueError(f"seconds must be > 0 and episodes >= 1, got {seconds}, {episodes}")
     max_frames = int(round(seconds * fps)) if seconds is not None else None
-    check()  # before the task: without EGL, importing dm_control with MUJOCO_GL=egl fails as well
-    env, domain, name = _make_env(task, task_kwargs)
+    env = getattr(env, "unwrapped", env)
+    task = f"{env.domain}/{env.task_name}"
+    name = str(getattr(policy, "name", getattr(policy, "__name__", type(policy).__name__)))
+    check()
     writer = renderer = rec = bar = None
     try:
-        pol = Policy(policy, env, domain, seed)
         ph = env.physics
         cam = camera_mod.make_camera(ph.model.ptr, camera, ph.hydro.body_id)
         writer = open_writer(out, fps, width, height, quality)
@@ -199,17 +199,16 @@ def render_video(task: str, policy: str = "pid", out="video.mp4", seconds: float
                 bar.update(1)
 
         field = MarineSnow.for_camera(camera_mod.ChaseCamera(ph.model.ptr, ph.hydro.body_id).cam.distance, seed)
-        rec = Recorder(env, renderer, cam, fps, sink, overlay, f"{domain}/{name}  {Path(pol.name).name}", max_frames,
-                       field if snow else None)
+        rec = Recorder(env, renderer, cam, fps, sink, overlay, f"{task}  {Path(name).name}" if title is None else title,
+                       max_frames, field if snow else None)
         rec.attach()
         wall = time.perf_counter()
-        rows = _film(env, pol, rec, seed, episodes)
+        rows = _film(env, policy, rec, seed, episodes)
         wall = time.perf_counter() - wall
     finally:
-        for closer in (rec and rec.detach, bar and bar.close, writer and writer.close, renderer and renderer.close,
-                       env.close):
+        for closer in (rec and rec.detach, bar and bar.close, writer and writer.close, renderer and renderer.close):
             if closer:
                 closer()
-    return dict(out=str(out), task=f"{domain}/{name}", policy=str(policy), frames=rec.count, fps=float(fps),
+    return dict(out=str(out), task=task, policy=name, frames=rec.count, fps=float(fps),
                 duration_s=rec.count / float(fps), width=width, height=height, camera=camera, backend=backend,
                 episodes=rows, wall_s=wall, render_fps=rec.count / wall if wall > 0 else float("nan"))

@@ -41,7 +41,7 @@ def scan(vehicle: str, seed: int, n_spheres: int = 10):
 
     from auv_mujoco import load_spec
     from auv_mujoco.sensors import MultibeamReader, compute_sensors
-    from auv_mujoco.sensors.scenes import sonar_scene
+    from auv_mujoco.sensors.sonar_scenes import sonar_scene
 
     spec, centres, radii = sonar_scene(load_spec(vehicle), np.random.default_rng(seed), n_spheres)
     spec.visual.map.fogend = 150.0  # the default underwater haze hides everything past 30 m: see the whole range

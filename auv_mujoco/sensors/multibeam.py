@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro.params import ParameterError, text
 from auv_mujoco.sensors import clearance
 from auv_mujoco.sensors.processing import add_range_noise
 
@@ -147,22 +148,14 @@ class Multibeam:
             fh, fv = model.numeric(f"{name}/fov").data
             (rng,) = model.numeric(f"{name}/range").data
             noise, dropout = model.numeric(f"{name}/noise").data
-            mount = _model_text(model, f"{name}/mount")
-        except KeyError:
+            mount = text(model, f"{name}/mount")
+        except (KeyError, ParameterError):
             raise ValueError(f"the model has no multibeam sonar named '{name}' (add one with add_multibeam)") from None
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, mount)
         if sid < 0:
             raise ValueError(f"sonar '{name}' is mounted on site '{mount}', which the model does not have")
         body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.site_bodyid[sid]))
         return cls(int(nh), int(nv), float(fh), float(fv), float(rng), mount, body, float(noise), float(dropout), name)
-
-
-def _model_text(model: mujoco.MjModel, name: str) -> str:
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, name)
-    if i < 0:
-        raise KeyError(name)
-    adr, size = model.text_adr[i], model.text_size[i]
-    return bytes(model.text_data[adr:adr + size]).split(b"\0", 1)[0].decode()
 
 
 def _site_names(spec: mujoco.MjSpec) -> list[str]:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.sensors import clearance
 from auv_mujoco.sensors.multibeam import _finite, _site_names
 
@@ -116,10 +117,6 @@ class NavReading:
     heading: float
 
 
-def _wrap(a: float) -> float:
-    return math.pi - (math.pi - a) % (2 * math.pi)
-
-
 class NavigationReader:
     """Reads the navigation sensors ``name`` of a compiled model (addresses resolved once, here).
 
@@ -165,6 +162,7 @@ class NavigationReader:
         gyro = sd[a["gyro"]:a["gyro"] + 3] + noise("gyro", 3)
         acc = sd[a["accelerometer"]:a["accelerometer"] + 3] + noise("accelerometer", 3)
         w, x, y, z = sd[a["orientation"]:a["orientation"] + 4]
-        heading = _wrap(math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) + noise("orientation"))
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) + noise("orientation")
+        heading = 0.0 - wrap_angle(-yaw)  # into (-pi, pi]: +pi, not -pi (0.0 - keeps a zero heading +0.0)
         return NavReading(float(depth), float(altitude), v, lock, np.asarray(gyro, float), np.asarray(acc, float),
                           heading)
