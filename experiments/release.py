@@ -25,16 +25,15 @@ FILES_NOTE = ("`policy.safetensors` and `policy.json` (the actor as trained: its
 
 
 def _config(folder: Path) -> dict:
-    import yaml
+    from auv_mujoco.train import yamlio
 
-    return yaml.safe_load((folder / "config.yaml").read_text()) or {}
+    return yamlio.load(folder / "config.yaml", "configuration") or {}
 
 
 def _export_best(run_dir: Path, dest: Path, trust: bool) -> None:
     """The run's best model as ``dest/policy.*``: the safe export training wrote beside it, else an export of the
     pickled model (loaded only when this machine wrote it, or ``trust``)."""
     from auv_mujoco.train import policy
-    from auv_mujoco.train import trust as trustmod
 
     best = run_dir / "best"
     if (best / policy.SPEC).is_file() and (best / policy.WEIGHTS).is_file():
@@ -42,19 +41,7 @@ def _export_best(run_dir: Path, dest: Path, trust: bool) -> None:
         for name in (policy.WEIGHTS, policy.SPEC):
             shutil.copy(best / name, dest / name)
         return
-    algo = json.loads((run_dir / "meta.json").read_text())["algo"]
-    normalize = _config(run_dir).get("normalize")
-    if (best / policy.MODEL_ZIP).is_file():
-        model_path, manifest = best / policy.MODEL_ZIP, trustmod.read_manifest(best)
-    elif (best / "best_model.zip").is_file():  # the layout before model folders
-        model_path, manifest = best / "best_model.zip", None
-    else:
-        raise ValueError(f"'{run_dir}' has no best model (best/) to release")
-    vn = best / policy.VECNORMALIZE
-    files = [model_path] + ([vn] if normalize and vn.is_file() else [])
-    for f in files:
-        trustmod.check_file(f, manifest, trust)
-    model, norm = policy.load_sb3(model_path, algo, files[1] if len(files) > 1 else None)
+    model, norm, _ = policy.load_run_model(run_dir, trust=trust)
     policy.export(model, dest, **norm)
 
 

@@ -90,7 +90,9 @@ def test_resume_appends_history_and_keeps_the_original_budget(tmp_path):
     times = [float(r.split(",")[2]) for r in after]
     assert times == sorted(times)  # the monitor's clock continues over the resumes
     progress = (out / "logs" / "progress.csv").read_text().splitlines()
-    assert progress[1:len(progress_before) + 1] == progress_before and len(progress) > len(progress_before) + 1
+    # a key first logged later widens the header and pads the earlier rows with empty cells (SB3's CSV format)
+    kept = [row.rstrip(",") for row in progress[1:len(progress_before) + 1]]
+    assert kept == [row.rstrip(",") for row in progress_before] and len(progress) > len(progress_before) + 1
     steps = [int(float(r.split(",")[progress[0].split(",").index("time/total_timesteps")])) for r in progress[1:]]
     assert steps == sorted(steps) and steps[-1] > first_steps
 

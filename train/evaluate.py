@@ -57,6 +57,8 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
     ``seed_start..``; ``task_kwargs``: the task's constructor arguments (e.g. a shorter ``time_limit``), default
     the task's own. ``trust``: load a run directory's pickled model even when this machine did not write it (see
     :func:`auv_mujoco.train.policy.load_policy`; a released folder never needs it)."""
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
     kind = policy_mod.source_kind(policy)
     run_dir = Path(policy) if kind == "run" else None
     if kind != "baseline":

@@ -69,6 +69,16 @@ def _pickled_files(run_dir: Path, cfg: dict, trust: bool) -> tuple[Path, Path | 
     return path, (vn if cfg.get("normalize") and vn.is_file() else None)
 
 
+def load_run_model(run_dir, *, trust: bool = False):
+    """``(model, normalisation, model path)`` of a run directory's pickled SB3 model, checked against its signed
+    manifest first (see :func:`load_policy`)."""
+    run_dir = Path(run_dir)
+    cfg = _config(run_dir)
+    model_path, vecnormalize = _pickled_files(run_dir, cfg, trust)
+    model, norm = load_sb3(model_path, cfg.get("algo"), vecnormalize)
+    return model, norm, model_path
+
+
 def load_sb3(path, algo: str, vecnormalize=None):
     """``(model, normalisation)`` of a pickled SB3 model file and optional ``vecnormalize.pkl``, where
     ``normalisation`` is :func:`export`'s ``obs_rms`` / ``clip_obs`` / ``epsilon`` keywords. Unpickles: call it only
@@ -172,9 +182,7 @@ def load_policy(source, env, *, trust: bool = False, seed: int = 0) -> Policy:
     folder = RunDir(path).model_folder()
     if folder is not None and (folder / SPEC).is_file():
         return Policy(source, env, actor=load_exported(folder))
-    cfg = _config(path)
-    model_path, vecnormalize = _pickled_files(path, cfg, trust)
-    model, norm = load_sb3(model_path, cfg.get("algo"), vecnormalize)
+    model, norm, model_path = load_run_model(path, trust=trust)
     if model.observation_space.shape != base.observation_space.shape or \
             model.action_space.shape != base.action_space.shape:
         raise ValueError(f"checkpoint {model_path} was trained on observations {model.observation_space.shape} "

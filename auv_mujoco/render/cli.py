@@ -15,6 +15,8 @@ import os
 import subprocess
 import sys
 
+from auv_mujoco import outputs
+
 #: Set in the re-run process, so that it never re-runs itself again.
 _NO_FALLBACK = "AUV_MUJOCO_RENDER_NO_FALLBACK"
 
@@ -124,6 +126,7 @@ def run(args) -> int:
     from auv_mujoco.train.policy import load_policy, source_kind
 
     source_kind(args.policy)  # a bad policy name fails before the task is built
+    outputs.check_file(args.json, "--json")
     env = AUVEnv(*_task_of(args))
     try:
         policy = load_policy(args.policy, env, trust=args.trust, seed=args.seed)
