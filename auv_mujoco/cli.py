@@ -176,7 +176,7 @@ def _cmd_compare(args) -> int:
             cells.append("" if v is None else f"{v['mean']:.4g} ± {v['std']:.2g}" if isinstance(v, dict)
                          else f"{v:.2f}")
         t.add_row(key, *cells)
-    Console().print(t)
+    Console(width=None if sys.stdout.isatty() else 160).print(t)
     if len(seeds) > 1:
         print("note: the evaluations were made on different tasks or seeds", file=sys.stderr)
     return 0
