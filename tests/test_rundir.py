@@ -247,3 +247,17 @@ def _kill_trials(n: int, interval: float):
             assert r["lost_s"] <= interval + (3.0 if r["checkpointed"] else 8.0), r
     if os.environ.get("AUV_MUJOCO_KILL_REPORT"):
         Path(os.environ["AUV_MUJOCO_KILL_REPORT"]).write_text(json.dumps(lost, indent=1))
+
+
+def test_ctrl_c_while_the_environments_are_built_still_stops_cleanly(tmp_path):
+    """The stop handler is installed before the run is locked: a SIGINT that lands while the environments are built
+    (inside MuJoCo's C callback a KeyboardInterrupt would be swallowed) stops at the first step, with a checkpoint."""
+    out = tmp_path / "run"
+    proc = _spawn(out, "--timesteps", "100000")
+    try:
+        assert _wait_for(lambda: RunDir(out).lock_holder() is not None)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 130
+    finally:
+        proc.kill()
+    check_consistent(RunDir(out))

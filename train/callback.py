@@ -4,8 +4,10 @@ stop requests, the wall-clock budget, and progress lines."""
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import time
+from contextlib import contextmanager
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -13,6 +15,29 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from auv_mujoco.train import checkpoint
 from auv_mujoco.train.rundir import RunDir, atomic_write
+
+
+class StopRequest:
+    """SIGINT / SIGTERM turned into a flag that the next training step honours. Installed for a whole session:
+    most of the time goes to MuJoCo's C-level hydrodynamics callback, where a KeyboardInterrupt is swallowed, so a
+    signal while the environments are built or stepped would otherwise be lost."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.requested = False
+
+    def __call__(self, signum, frame):
+        self.requested = True
+
+    @contextmanager
+    def installed(self):
+        previous = {s: signal.signal(s, self) for s in self.SIGNALS}
+        try:
+            yield self
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
 
 
 def score(entry: dict) -> tuple:
@@ -31,7 +56,7 @@ class RunCallback(BaseCallback):
 
     def __init__(self, run: RunDir, cfg: dict, eval_env, *, total: int, noise=None, wall_limit_s=None,
                  checkpoint_seconds: float = 60.0, clock_start: float | None = None, history=(), best=None,
-                 progress_s: float | None = None, stream=None):
+                 progress_s: float | None = None, stream=None, stop: StopRequest | None = None):
         super().__init__()
         self.run, self.cfg, self.eval_env, self.noise, self.total = run, cfg, eval_env, noise, int(total)
         self.history, self.best = list(history), best
@@ -40,7 +65,7 @@ class RunCallback(BaseCallback):
         self.eval_dt = None if eval_env is None else float(eval_env.get_attr("control_dt")[0])
         self.succeeded = False  # stop_on_success: every evaluation episode met the task's criterion
         self.deadline = None if wall_limit_s is None else time.time() + wall_limit_s
-        self.stop_requested = False
+        self.stop = stop if stop is not None else StopRequest()
         self.checkpoint_seconds = float(checkpoint_seconds)
         self.last_checkpoint = time.time()
         self.progress_s, self.stream = progress_s, stream or sys.stdout
@@ -53,10 +78,9 @@ class RunCallback(BaseCallback):
     def elapsed_s(self) -> float:
         return time.time() - self.t0
 
-    def request_stop(self, signum, frame):
-        # Most of the time is spent inside mj_step, in the hydrodynamics' C-level callback, where a
-        # KeyboardInterrupt would be swallowed: the signal only sets a flag that the next step honours.
-        self.stop_requested = True
+    @property
+    def stop_requested(self) -> bool:
+        return self.stop.requested
 
     def save_checkpoint(self, periodic: bool = False) -> None:
         checkpoint.save(self.run, self.model, noise=self.noise, elapsed_s=self.elapsed_s, periodic=periodic)

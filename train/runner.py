@@ -9,7 +9,6 @@ agree with its record), :func:`make_envs`, :func:`make_model` (new, or from the 
 from __future__ import annotations
 
 import shlex
-import signal
 import subprocess
 import sys
 import time
@@ -24,7 +23,7 @@ import auv_mujoco
 from auv_mujoco.train import checkpoint, metrics, schema, yamlio  # noqa: F401 - metrics: patched by tests
 from auv_mujoco.train import config as cfgmod
 from auv_mujoco.train.algos import ACTIVATIONS, ALGO_CLASSES, make_noise
-from auv_mujoco.train.callback import RunCallback, score
+from auv_mujoco.train.callback import RunCallback, StopRequest, score
 from auv_mujoco.train.csvlog import AppendingCSV
 from auv_mujoco.train.envs import gym_id, make_env, task_name
 from auv_mujoco.train.rundir import RunDir, atomic_write, check_new_run_dir
@@ -181,7 +180,8 @@ def make_model(session: Session, env):
     return model, noise
 
 
-def learn(session: Session, model, noise, eval_env, progress: str = "lines") -> RunCallback:
+def learn(session: Session, model, noise, eval_env, progress: str = "lines", stop: StopRequest | None = None
+          ) -> RunCallback:
     """Train to the session's budget; the latest state is on disk whatever ends it (budget, Ctrl-C, a crash)."""
     run, cfg = session.run, session.cfg
     run.logs.mkdir(parents=True, exist_ok=True)
@@ -194,17 +194,14 @@ def learn(session: Session, model, noise, eval_env, progress: str = "lines") -> 
                            wall_limit_s=None if session.max_minutes is None else 60.0 * session.max_minutes,
                            checkpoint_seconds=float(cfg.get("checkpoint_seconds", cfgmod.DEFAULT_CHECKPOINT_SECONDS)),
                            clock_start=session.clock_start, history=history, best=best,
-                           progress_s=PROGRESS_SECONDS if progress == "lines" else None)
+                           progress_s=PROGRESS_SECONDS if progress == "lines" else None, stop=stop)
     remaining = max(0, session.total - model.num_timesteps)
-    previous = {s: signal.signal(s, callback.request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         model.learn(remaining, callback=callback, reset_num_timesteps=False, progress_bar=progress == "bar",
                     tb_log_name="tb")
         if not callback.history and not callback.stop_requested:  # a short run still gets an evaluated best
             callback.evaluate()
     finally:  # Ctrl-C, a crash or the end: the latest state is always on disk
-        for s, handler in previous.items():
-            signal.signal(s, handler)
         callback.model = model
         callback.finish_interrupted_step()
         callback.save_checkpoint()
@@ -216,12 +213,12 @@ def train(task: str | None = None, *, progress: str = "lines", **kwargs) -> Path
     Keyword arguments: those of :func:`open_run`."""
     th.set_num_threads(1)  # small networks: threads cost more than they give, and workers share the cores
     session = open_run(task, **kwargs)
-    with session.run.locked():
+    with StopRequest().installed() as stop, session.run.locked():  # Ctrl-C from here on stops cleanly
         start(session)
         env, eval_env = make_envs(session)
         try:
             model, noise = make_model(session, env)
-            callback = learn(session, model, noise, eval_env, progress)
+            callback = learn(session, model, noise, eval_env, progress, stop)
         finally:
             env.close()
             eval_env.close()
