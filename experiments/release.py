@@ -10,10 +10,10 @@ and a README with that row and the command that reproduces it. No pickle (SB3 zi
 from __future__ import annotations
 
 import json
-import os
-import shlex
 import shutil
 from pathlib import Path
+
+from auv_mujoco.train.rundir import user_command
 
 MAX_MODEL_BYTES = 1_000_000
 # Where released folders are committed (a reproduction writes them under its results directory first).
@@ -43,28 +43,6 @@ def _export_best(run_dir: Path, dest: Path, trust: bool) -> None:
         return
     model, norm, _ = policy.load_run_model(run_dir, trust=trust)
     policy.export(model, dest, **norm)
-
-
-def user_command(line: str, root=None) -> str:
-    """A recorded command as a user types it: ``auv-mujoco ...`` whatever virtualenv's executable ran it, and
-    absolute paths under ``root`` (default: the working directory) relative to it."""
-    root = Path(root or os.getcwd()).resolve()
-    try:
-        argv = shlex.split(line)
-    except ValueError:
-        return line
-    if argv and Path(argv[0]).name == "auv-mujoco":
-        argv[0] = "auv-mujoco"
-    out = []
-    for a in argv:
-        p = Path(a)
-        if p.is_absolute():
-            try:
-                a = str(p.relative_to(root))
-            except ValueError:
-                pass
-        out.append(a)
-    return shlex.join(out)
 
 
 def upgrade(folder, *, trust: bool = False) -> Path:

@@ -8,7 +8,6 @@ agree with its record), :func:`make_envs`, :func:`make_model` (new, or from the 
 
 from __future__ import annotations
 
-import shlex
 import subprocess
 import sys
 import time
@@ -26,7 +25,7 @@ from auv_mujoco.train.algos import ACTIVATIONS, ALGO_CLASSES, make_noise
 from auv_mujoco.train.callback import RunCallback, StopRequest, score
 from auv_mujoco.train.csvlog import AppendingCSV
 from auv_mujoco.train.envs import gym_id, make_env, task_name
-from auv_mujoco.train.rundir import RunDir, atomic_write, check_new_run_dir
+from auv_mujoco.train.rundir import RunDir, atomic_write, check_new_run_dir, user_command
 
 __all__ = ["ALGO_CLASSES", "train", "open_run", "make_envs", "make_model", "learn"]
 
@@ -59,14 +58,6 @@ def _git_commit() -> str:
                               timeout=5).stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-
-
-def user_command(argv) -> str:
-    """The command as a user types it: ``auv-mujoco ...`` whatever executable or virtualenv ran it."""
-    argv = list(argv)
-    if argv and (Path(argv[0]).name in ("auv-mujoco", "cli.py", "__main__.py") or argv[0] == "-m"):
-        argv = ["auv-mujoco"] + argv[1:]
-    return shlex.join(argv)
 
 
 def _check_resume_flags(given: dict, cfg: dict, meta: dict, path: Path) -> None:

@@ -19,27 +19,19 @@ import time
 import traceback
 from pathlib import Path
 
-from auv_mujoco.train.rundir import RunDir, atomic_write
+from auv_mujoco.train.rundir import RunDir, atomic_write, shown_path
 from auv_mujoco.train.sweep.dirs import TRIAL_FILES, WORKER_MODULE, live_worker, read_attempts, steps_done
 from auv_mujoco.train.sweep.metrics import flatten_summary
-
-
-def _shown(path: Path) -> str:
-    """A path as a command shows it: relative to the working directory when it lies below it."""
-    try:
-        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
 
 
 def _train_argv(spec: dict, trial_dir: Path, resume: bool) -> list[str]:
     """The equivalent ``auv-mujoco train`` command (recorded in the run's command.txt)."""
     argv = ["auv-mujoco", "train"]
     if resume:
-        return argv + ["--resume", _shown(trial_dir), "--timesteps", str(spec["timesteps"]), "--no-progress"]
+        return argv + ["--resume", shown_path(trial_dir), "--timesteps", str(spec["timesteps"]), "--no-progress"]
     argv += [spec["task"], "--timesteps", str(spec["timesteps"]), "--no-progress"]
     argv += ["--algo", spec["algo"], "--seed", str(spec["seed"]), "--n-envs", str(spec["n_envs"]), "--out",
-             _shown(trial_dir)]
+             shown_path(trial_dir)]
     if spec.get("config"):
         argv += ["--config", spec["config"]]
     if spec.get("arch"):
