@@ -9,7 +9,6 @@ import time
 from pathlib import Path
 
 from auv_mujoco.train.rundir import RunDir
-from auv_mujoco.train.sweep.dirs import steps_done  # also the reproductions' step count (common.steps_done)
 
 
 def start(out, plan: dict, paper: str, quick: bool, max_minutes: float | None = None) -> tuple[Path, dict]:
@@ -42,7 +41,7 @@ def train_to_budget(task: str, algo: str, config: str, run_dir: Path, plan: dict
             return float(done["wall_s"])
     t0 = time.time()
     if RunDir(run_dir).is_run():
-        if steps_done(run_dir) < plan["timesteps"]:
+        if RunDir(run_dir).steps_done() < plan["timesteps"]:
             train(resume=str(run_dir), timesteps=plan["timesteps"], progress="none",
                   max_minutes=plan.get("max_minutes"), argv=plan["command"].split())
     else:
@@ -50,7 +49,7 @@ def train_to_budget(task: str, algo: str, config: str, run_dir: Path, plan: dict
               out=str(run_dir), overrides=plan.get("overrides", ()), progress="none",
               max_minutes=plan.get("max_minutes"), argv=plan["command"].split())
     wall = time.time() - t0
-    marker.write_text(json.dumps(dict(budget, steps=steps_done(run_dir), wall_s=wall), indent=1))
+    marker.write_text(json.dumps(dict(budget, steps=RunDir(run_dir).steps_done(), wall_s=wall), indent=1))
     return wall
 
 

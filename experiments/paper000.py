@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from auv_mujoco.experiments import common, release
+from auv_mujoco.train.rundir import RunDir
 
 TASKS = ("eca_a9/posture", "eca_a9/position", "eca_a9/trajectory")
 SEED_START = 400_000
@@ -112,7 +113,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
         name = task.split("/")[1]
         run_dir = out / name
         wall = common.train_to_budget(task, "ddpg", "paper000-ddpg", run_dir, plan)
-        runs[task] = dict(steps=common.steps_done(run_dir), wall_s=wall, episodes=common.training_episodes(run_dir))
+        runs[task] = dict(steps=RunDir(run_dir).steps_done(), wall_s=wall, episodes=common.training_episodes(run_dir))
         jobs = {label: dict(policy=policy, task=task, episodes=plan["episodes"], seed_start=SEED_START,
                             json_path=str(out / f"{name}_{label}.json"), task_kwargs=plan.get("eval_task_kwargs"))
                 for label, policy in (("DDPG", str(run_dir)), ("PID", "pid"))}

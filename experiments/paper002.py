@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from auv_mujoco.experiments import common, release
+from auv_mujoco.train.rundir import RunDir
 
 TASK = "obstacle_course/paper"
 SEEDS_20, SEEDS_100 = 200_000, 300_000
@@ -78,7 +79,7 @@ def _figure8(per_episode, path: Path) -> None:
 
 
 def markdown(rows, plan, wall, quick, run_dir, figures, rel) -> str:
-    steps, episodes = common.steps_done(run_dir), common.training_episodes(run_dir)
+    steps, episodes = RunDir(run_dir).steps_done(), common.training_episodes(run_dir)
     head = ["policy", "courses"] + [name for _, name in COLUMNS]
     md = ["# Paper 002 reproduced: PPO path planning with a multibeam sonar" + (" (--quick)" if quick else ""), "",
           f"Task `{TASK}` (ECA A9, 10 spheres, 400 m to the target, 0.1 s step), PPO with configuration "

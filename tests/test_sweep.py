@@ -82,6 +82,8 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     (dict(grid={"learning_rat": [1e-3]}), r"unknown configuration key\(s\) \['learning_rat'\]"),
     (dict(set={"batch_sise": 3}), r"unknown configuration key\(s\) \['batch_sise'\]"),
     (dict(budget={"timestep": 5}), r"unknown key\(s\) \['timestep'\] in budget"),
+    (dict(budget={"timesteps": 200, "max_minutes": -1}), r"budget.max_minutes must be a number > 0 \(or null\)"),
+    (dict(budget={"timesteps": True}), "budget.timesteps must be a positive integer, got True"),
     (dict(grid={"arch": []}), "grid key 'arch' is empty"),
     (dict(grid={}), "grid is empty"),
     (dict(task="seafloor_following/nope"), "unknown task 'seafloor_following/nope'; valid tasks: .*"

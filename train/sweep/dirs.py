@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from auv_mujoco.train.rundir import RunDir, atomic_write
+from auv_mujoco.train.rundir import atomic_write
 from auv_mujoco.train.sweep.expansion import Sweep, Trial, schedule_order
 
 #: The trial worker, run as ``python -m WORKER_MODULE TRIAL_DIR`` (also how a live worker is recognised).
@@ -40,11 +40,6 @@ def read_attempts(trial_dir: Path) -> int | None:
         return int(json.loads((Path(trial_dir) / "attempts.json").read_text())["attempts"])
     except (OSError, ValueError, KeyError):
         return None
-
-
-def steps_done(trial_dir: Path) -> int:
-    """Environment steps of the run's latest checkpoint (0 before the first)."""
-    return RunDir(trial_dir).steps_done()
 
 
 def failed_result(trial: Trial, error: str, timesteps: int | None, **extra) -> dict:

@@ -9,6 +9,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import yaml
 
 from auv_mujoco.train.rundir import EVAL_SEED_OFFSET
+from auv_mujoco.train.schema import POSITIVE
 from auv_mujoco.train.sweep.metrics import metric_names
 
 TOP_KEYS = ("name", "task", "algo", "config", "set", "grid", "settings", "seeds", "budget", "evaluation", "metric",
@@ -53,9 +54,11 @@ class Budget:
     n_envs: int = 1
 
     def __post_init__(self):
-        if self.timesteps is not None and (not isinstance(self.timesteps, int) or self.timesteps <= 0):
+        if self.timesteps is not None and (not _is_int(self.timesteps) or self.timesteps <= 0):
             raise ValueError(f"budget.timesteps must be a positive integer, got {self.timesteps!r}")
-        if not isinstance(self.n_envs, int) or self.n_envs < 1:
+        if self.max_minutes is not None and not POSITIVE.accepts(self.max_minutes):
+            raise ValueError(f"budget.max_minutes must be {POSITIVE.describe()} (or null), got {self.max_minutes!r}")
+        if not _is_int(self.n_envs) or self.n_envs < 1:
             raise ValueError(f"budget.n_envs must be a positive integer, got {self.n_envs!r}")
 
 
