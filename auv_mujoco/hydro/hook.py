@@ -23,9 +23,11 @@ import weakref
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro import compiled
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6, body_velocity
 from auv_mujoco.hydro.params import ParameterError, build_plant, text
+from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 
 # Weak: a handle nobody holds (an env dropped without close()) is detached by its finalizer, which frees its
 # MjModel / MjData; a strong registry kept every one alive (7 MB per env).
@@ -292,8 +294,12 @@ class Hydrodynamics:
         return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
 
-def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None) -> Hydrodynamics:
-    """Attach the hydrodynamics plugin to ``(model, data)``; returns the handle (also a context manager).
+def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
+    """Attach the hydrodynamics to ``(model, data)``; returns the handle (also a context manager).
 
-    The plugin holds the handle weakly: dropping its last reference detaches it, so keep it while stepping."""
+    On a plain model this is the Python path: a passive callback, which holds the handle weakly (dropping its
+    last reference detaches it, so keep it while stepping). On a model that declares the compiled plugin
+    (:func:`auv_mujoco.hydro.add_plugin`) the engine computes the forces and the handle binds the current."""
+    if compiled.instance(model) >= 0:
+        return PluginHydrodynamics(model, data, current).attach()
     return Hydrodynamics(model, data, current).attach()

@@ -1,0 +1,179 @@
+"""The handle of a model that carries the compiled plugin: the engine computes the forces, this binds the current.
+
+It offers what :class:`auv_mujoco.hydro.hook.Hydrodynamics` offers (``plant``, ``current``, ``step``,
+``check_ready``, ``detach``, body velocities, MuJoCo warnings as :class:`MujocoWarning`) with no Python on the
+physics path. The ocean current's Gauss-Markov draws come from its seeded generator, drawn here in blocks before
+each step call and consumed one per physics step by the plugin, in the order the Python path draws them; a reset
+(time going back) redraws its stationary state, as there.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import mujoco
+import numpy as np
+
+from auv_mujoco.hydro import compiled
+from auv_mujoco.hydro.current import OceanCurrent
+from auv_mujoco.hydro.fossen import body_velocity
+from auv_mujoco.hydro.params import ParameterError, build_plant, numeric, text
+
+
+class PluginHydrodynamics:
+    """Fossen hydrodynamics of a plugin model for one ``MjData``; see :func:`auv_mujoco.hydro.attach`."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
+        from auv_mujoco.hydro import engine, kernels
+        from auv_mujoco.hydro.hook import _check_pair
+        _check_pair(model, data)
+        self._E = engine
+        self.model, self.data = model, data
+        self.instance = compiled.instance(model)
+        body = text(model, "hydro/body")
+        self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if self.body_id < 0:
+            raise ParameterError(f"'hydro/body' names body '{body}', which the model does not have")
+        jnt = model.body_jntadr[self.body_id]
+        self.dof = int(model.jnt_dofadr[jnt])
+        self.plant, self.actuator_ids = build_plant(model, self.body_id)
+        self.act_adr = [int(model.actuator_actadr[a]) for a in self.actuator_ids]
+        packed = numeric(model, compiled.PARAMS_NUMERIC, int(model.numeric_size[
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, compiled.PARAMS_NUMERIC)]))
+        if not np.array_equal(packed, kernels.pack(self.plant)):
+            raise ParameterError(f"the model's '{compiled.PARAMS_NUMERIC}' no longer matches its <custom> "
+                                 "parameters; rebuild the spec with hydro.add_plugin after editing them")
+        adr = int(model.plugin_stateadr[self.instance])
+        self._state = data.plugin_state[adr:adr + engine.NSTATE]
+        self._R = data.xmat[self.body_id].reshape(3, 3)
+        self._qvel = data.qvel[self.dof:self.dof + 6]
+        self._warn_counts = self._counts()
+        self._t_seen = data.time
+        self._current = None
+        self.current = current if current is not None else OceanCurrent()
+        self.attached = True
+
+    # -- the current, mirrored into the plugin state ------------------------------------------------------
+    @property
+    def current(self) -> OceanCurrent:
+        return self._current
+
+    @current.setter
+    def current(self, current: OceanCurrent) -> None:
+        self._current = current
+        E, s = self._E, self._state
+        s[E.S_MEAN:E.S_MEAN + 3] = current.mean
+        s[E.S_SIGMA:E.S_SIGMA + 3] = current.sigma
+        s[E.S_MU] = current.mu
+        s[E.S_AVAIL] = s[E.S_READ] = 0.0  # draws of a replaced current's generator are not this one's
+        self._push_gm()
+
+    def _push_gm(self):
+        self._state[self._E.S_GM:self._E.S_GM + 3] = self._current.gm
+        self.model.opt.wind[:] = self._current.velocity
+
+    def _pull_gm(self):
+        c = self._current
+        c.gm = self._state[self._E.S_GM:self._E.S_GM + 3].copy()
+        c._update()
+        self.model.opt.wind[:] = c.velocity
+
+    def _refill(self, n: int) -> None:
+        """Exactly ``n`` Gauss-Markov draws ready: the unread ones first, then new ones from the generator."""
+        E, s = self._E, self._state
+        if not self._current.stochastic:
+            return
+        avail, read = int(s[E.S_AVAIL]), int(s[E.S_READ])
+        block = s[E.S_NOISE:E.S_NOISE + 3 * E.NOISE_BLOCK].reshape(E.NOISE_BLOCK, 3)
+        block[:avail] = block[read:read + avail].copy()
+        if n > avail:
+            block[avail:n] = self._current.rng.standard_normal((n - avail, 3))
+        s[E.S_AVAIL], s[E.S_READ] = max(n, avail), 0.0
+
+    def sync(self) -> None:
+        """After a reset (time went back): the current's stationary state redrawn, as the Python path does."""
+        if self.data.time < self._t_seen:
+            self._current.reset()
+            self._push_gm()
+            self._surface_warnings(self._t_seen)
+        self._t_seen = self.data.time
+
+    # -- stepping -----------------------------------------------------------------------------------------
+    def check_controls(self) -> None:
+        ctrl = self.data.ctrl
+        if not np.all(np.isfinite(ctrl)):
+            m = self.model
+            bad = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i): float(ctrl[i])
+                   for i in np.flatnonzero(~np.isfinite(ctrl))}
+            raise ValueError(f"non-finite control: {bad}")
+
+    def check_ready(self) -> None:
+        """RuntimeError when detached; ValueError on a non-finite control."""
+        if not self.attached:
+            raise RuntimeError("hydrodynamics are detached from this MjData; attach them again before stepping")
+        self.check_controls()
+
+    def step(self, nstep: int = 1) -> None:
+        """``mj_step`` ``nstep`` times after :meth:`check_ready`, the current's draws supplied in blocks."""
+        self.check_ready()
+        self.sync()
+        E = self._E
+        done = 0
+        while done < nstep:
+            n = min(nstep - done, E.NOISE_BLOCK)
+            self._refill(n)
+            mujoco.mj_step(self.model, self.data, n)
+            done += n
+        self.after_steps()
+
+    def after_steps(self) -> None:
+        """Bring the Python side up to date after steps taken elsewhere (a batch, a rollout)."""
+        E, s = self._E, self._state
+        if s[E.S_STARVED]:
+            warnings.warn(compiled.CompiledUnavailable(
+                f"the ocean current's noise ran out for {int(s[E.S_STARVED])} steps: step through the handle (or "
+                "refill it) so the Gauss-Markov current follows its generator"), stacklevel=3)
+            s[E.S_STARVED] = 0.0
+        self._pull_gm()
+        self._surface_warnings(self.data.time)
+        self._t_seen = self.data.time
+
+    def _counts(self):
+        return [self.data.warning[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
+
+    def _surface_warnings(self, t):
+        from auv_mujoco.hydro.hook import MujocoWarning
+        counts = self._counts()
+        for i, (new, old) in enumerate(zip(counts, self._warn_counts)):
+            if new > old:
+                warnings.warn(MujocoWarning(f"MuJoCo {mujoco.mjtWarning(i).name} x{new - old} by t={t:.4f} s "
+                                            f"(info {self.data.warning[i].lastinfo})"), stacklevel=3)
+        self._warn_counts = counts
+
+    # -- lifecycle ----------------------------------------------------------------------------------------
+    def attach(self) -> PluginHydrodynamics:
+        self._state[self._E.S_OFF] = 0.0
+        self.attached = True
+        return self
+
+    def detach(self) -> None:
+        """Switch the plugin off for this data (the model keeps it: other datas still get the forces)."""
+        if self.attached:
+            self._surface_warnings(self.data.time)
+            self._state[self._E.S_OFF] = 1.0
+            self.attached = False
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.detach()
+
+    def body_velocity(self):
+        """``nu`` (FLU; m/s, rad/s) of the hull now, over ground."""
+        return body_velocity(self._R, self._qvel)
+
+    def body_velocity_relative(self):
+        """``nu_r`` (FLU; m/s, rad/s) of the hull now, relative to the current."""
+        return body_velocity(self._R, self._qvel, np.asarray(self._current.velocity))
+
