@@ -48,7 +48,7 @@ class AUVPhysics(dm_mujoco.Physics):
         disable_sensors(m)
         try:
             with self.check_invalid_state():
-                mujoco.mj_step(m, d, nstep)
+                self.hydro.step(nstep)
         except control.PhysicsError:
             self.diverged = True
         finally:
@@ -59,6 +59,8 @@ class AUVPhysics(dm_mujoco.Physics):
 
     def after_reset(self):
         self.diverged = False
+        if getattr(self, "hydro", None) is not None:  # dm_control resets once before from_model attaches
+            self.hydro.sync()  # the plugin's current was reset with the data: redraw it from its generator
         super().after_reset()
 
     def render(self, *args, **kwargs):

@@ -9,6 +9,7 @@ import numpy as np
 from dm_control.mujoco import wrapper
 
 import auv_mujoco
+from auv_mujoco import hydro
 from auv_mujoco.tasks import base, scenes
 
 START = (0.0, 0.0, -50.0)  # m, paper 000
@@ -124,4 +125,4 @@ def make_physics(target=True, path_sites=0) -> Physics:
                       group=2, rgba=[1.0, 0.35, 0.1, 0.6])
     for k in range(path_sites):
         spec.worldbody.add_site(name=f"path{k}", size=[0.12, 0, 0], group=2, rgba=[1.0, 1.0, 1.0, 0.5])
-    return Physics.from_model(wrapper.MjModel(spec.compile()))
+    return Physics.from_model(wrapper.MjModel(hydro.compile_spec(spec)))

@@ -10,6 +10,7 @@ import numpy as np
 from dm_control.mujoco import wrapper
 
 import auv_mujoco
+from auv_mujoco import hydro
 from auv_mujoco.sensors import Multibeam, MultibeamReader, add_multibeam, beam_influence
 from auv_mujoco.sensors.sonar_scenes import OBSTACLE_RGBA
 from auv_mujoco.tasks import base
@@ -101,4 +102,4 @@ def make_physics(n_obstacles: int, sonar: Multibeam | None) -> Physics:
                                 pos=[0.0, 0.0, 1e4 + 3.0 * i], contype=0, conaffinity=0, rgba=OBSTACLE_RGBA)
     spec.worldbody.add_site(name="target", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.0, 0, 0],
                             rgba=[0.1, 0.8, 0.2, 0.4])
-    return Physics.from_model(wrapper.MjModel(spec.compile()))
+    return Physics.from_model(wrapper.MjModel(hydro.compile_spec(spec)))

@@ -71,6 +71,7 @@ import numpy as np
 from dm_control.mujoco import wrapper
 from dm_control.utils import containers
 
+from auv_mujoco import hydro
 from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.tasks import base, scenes
 
@@ -221,7 +222,7 @@ SUITE = containers.TaggedTasks()
 
 
 def _physics(terrain: bool) -> Physics:
-    model = scenes.seafloor_spec("nps_auv", z_range=(-50.0, -30.0)).compile()
+    model = hydro.compile_spec(scenes.seafloor_spec("nps_auv", z_range=(-50.0, -30.0)))
     physics = Physics.from_model(wrapper.MjModel(model))
     if not terrain:
         scenes.set_heightfield(physics, "seafloor", paper_seafloor)

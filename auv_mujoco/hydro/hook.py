@@ -244,6 +244,13 @@ class Hydrodynamics:
         self.check_ready()
         mujoco.mj_step(self.model, self.data, nstep)
 
+    def sync(self) -> None:
+        """Nothing to do on this path (the callback sees resets itself); the plugin path's handle redraws its
+        current here."""
+
+    def after_steps(self) -> None:
+        """Nothing to do on this path; the plugin path's handle reads the current back after foreign steps."""
+
     def _apply(self, m, d):
         if d.time != self._t_current:
             self._advance_time(m, d)
