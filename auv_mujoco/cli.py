@@ -204,7 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="named configuration (e.g. paper001-ddpg) or a YAML file")
     p.add_argument("--arch", help="hidden layers of actor and critic, e.g. 100-50-25")
     p.add_argument("--seed", type=int, help="default 0")
-    p.add_argument("--n-envs", type=int, help="parallel environments (SubprocVecEnv above 1; default 1)")
+    p.add_argument("--n-envs", type=int, help="environments stepped together (default 1): batched in this process, "
+                   "the physics on a thread pool; --set vec_env=subproc for one process each")
     p.add_argument("--timesteps", type=int, help="total environment steps (default: the configuration's; "
                                                  "with --resume: the run's budget)")
     p.add_argument("--out", help="run directory (default runs/<task>-<algo>-<arch>-s<seed>)")

@@ -33,6 +33,7 @@ class AUVPhysics(dm_mujoco.Physics):
     """
 
     legacy_step = False
+    STEPS_PER_BLOCK = 100  # physics steps per block of the current's draws (the plugin holds 128)
 
     @classmethod
     def from_model(cls, model, current: hydro.OceanCurrent | None = None):
@@ -44,16 +45,22 @@ class AUVPhysics(dm_mujoco.Physics):
     # -- stepping ---------------------------------------------------------------------------------------
     def step(self, nstep: int = 1) -> None:
         m, d = self.model.ptr, self.data.ptr
-        self.hydro.check_ready()
-        disable_sensors(m)
-        try:
-            with self.check_invalid_state():
-                self.hydro.step(nstep)
-        except control.PhysicsError:
-            self.diverged = True
-        finally:
-            enable_sensors(m)
-        mujoco.mj_forward(m, d)
+        left = nstep
+        while left > 0:
+            n = min(left, self.STEPS_PER_BLOCK)
+            left -= n
+            # The final mj_forward comes at a new time and may advance the current once more: one draw for it.
+            with self.hydro.stepping(n + (left == 0)):
+                disable_sensors(m)
+                try:
+                    with self.check_invalid_state():
+                        mujoco.mj_step(m, d, n)
+                except control.PhysicsError:
+                    self.diverged = True
+                finally:
+                    enable_sensors(m)
+                if left == 0:
+                    mujoco.mj_forward(m, d)
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             self.diverged = True
 

@@ -65,6 +65,11 @@ class AUVEnv(gymnasium.Env):
         return self._flat(ts.observation), dict(self.env.task.info(self.env.physics))
 
     def step(self, action):
+        return self.transition(self.env.step(self.physical_action(action)))
+
+    def physical_action(self, action) -> np.ndarray:
+        """The checked action of a :meth:`step` in physical units; ResetNeeded / ValueError as :meth:`step` raises
+        them. Changes nothing (:class:`~auv_mujoco.tasks.vector_env.AUVVectorEnv` checks a batch before stepping)."""
         if self._needs_reset:
             raise ResetNeeded(f"AUVEnv.step() called {self._needs_reset}; call reset() to start an episode")
         a = np.asarray(action, dtype=float)
@@ -72,8 +77,10 @@ class AUVEnv(gymnasium.Env):
             raise ValueError(f"action has shape {a.shape}, expected {self.action_space.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action has non-finite entries: {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
-        ts = self.env.step(self.to_physical(a))
+        return self.to_physical(np.clip(a, -1.0, 1.0))
+
+    def transition(self, ts):
+        """``(obs, reward, terminated, truncated, info)`` of the dm_control time step that ends a :meth:`step`."""
         self.last_observation = ts.observation
         info = dict(self.env.task.info(self.env.physics))
         terminated = bool(ts.last() and ts.discount == 0.0)

@@ -228,21 +228,28 @@ def test_a_replaced_passive_callback_makes_step_raise(other):
         h.step()
 
 
-def test_a_replaced_passive_callback_makes_the_task_physics_step_raise():
+def test_a_replaced_passive_callback_cannot_touch_the_task_physics():
+    """Task scenes carry the compiled plugin: a foreign ``mjcb_passive`` neither removes their forces nor stops them.
+    (On the Python path the replaced callback makes ``step`` raise, above.)"""
     from auv_mujoco import tasks
 
-    env = tasks.load("eca_a9", "posture", {"random": 0})
-    env.reset()
-    action = np.zeros(env.action_spec().shape)
-    env.step(action)
-    mujoco.set_mjcb_passive(_PASSIVE_NOOP)
-    try:
-        with pytest.raises(RuntimeError, match="replaced"):
-            env.step(action)
-    finally:
-        mujoco.set_mjcb_passive(hook._dispatch)
+    if not hydro.available():
+        pytest.skip("the compiled plugin is unavailable: task physics run the Python path")
+    runs = []
+    for foreign in (False, True):
+        env = tasks.load("eca_a9", "posture", {"random": 0})
+        env.reset()
+        action = np.zeros(env.action_spec().shape)
+        if foreign:
+            mujoco.set_mjcb_passive(_PASSIVE_NOOP)
+        try:
+            for _ in range(20):
+                env.step(action)
+        finally:
+            mujoco.set_mjcb_passive(None)
+        runs.append(env.physics.data.qpos.copy())
         env.physics.free()
-    assert mujoco.get_mjcb_passive() is None
+    assert np.array_equal(runs[0], runs[1])
 
 
 def test_mujoco_warnings_are_surfaced():

@@ -1,6 +1,11 @@
-"""Training environments: task names (any name :func:`auv_mujoco.tasks.resolve` takes) and monitored envs."""
+"""Training environments: task names (any name :func:`auv_mujoco.tasks.resolve` takes) and monitored envs, one per
+factory (:func:`make_env`, for SB3's ``DummyVecEnv`` / ``SubprocVecEnv``) or batched in one process
+(:func:`make_batched_env`)."""
 
 from __future__ import annotations
+
+import time
+from pathlib import Path
 
 import gymnasium
 from stable_baselines3.common.monitor import Monitor
@@ -39,18 +44,39 @@ def check_task_kwargs(task: str, task_kwargs, where: str = "task_kwargs") -> Non
         raise ValueError(f"{where}: {exc}") from None
 
 
+def _monitored(env, monitor_path, monitor_elapsed_s: float):
+    """``env`` in SB3's ``Monitor`` (episode rows in ``monitor_path.monitor.csv``; ``None``: no file), appending to
+    an existing file when ``monitor_elapsed_s`` > 0, its times continuing from there."""
+    env = Monitor(env, monitor_path, info_keywords=(), override_existing=monitor_elapsed_s == 0.0)
+    env.t_start = time.time() - monitor_elapsed_s
+    return env
+
+
 def make_env(task: str, seed: int, task_kwargs=None, monitor_path=None, monitor_elapsed_s: float = 0.0):
     """A picklable factory (for SubprocVecEnv) of the monitored Gymnasium environment. A monitor file that exists
     is appended to (a resumed run continues its history); its times continue from ``monitor_elapsed_s``."""
     env_id = gym_id(task)
 
     def _make():
-        import time
-
-        env = gymnasium.make(env_id, task_kwargs=task_kwargs)
-        env = Monitor(env, monitor_path, info_keywords=(), override_existing=monitor_elapsed_s == 0.0)
-        env.t_start = time.time() - monitor_elapsed_s
+        env = _monitored(gymnasium.make(env_id, task_kwargs=task_kwargs), monitor_path, monitor_elapsed_s)
         env.reset(seed=seed)
         return env
 
     return _make
+
+
+def make_batched_env(task: str, seed: int, n_envs: int, task_kwargs=None, monitor_dir=None,
+                     monitor_elapsed_s: float = 0.0, nthread: int | None = None):
+    """The SB3 vector env of ``n_envs`` monitored environments in one process, their physics on ``nthread``
+    threads (:class:`~auv_mujoco.train.vec_adapter.BatchedVecEnv`): the transitions, monitor files
+    (``monitor_dir/worker<i>.monitor.csv``) and episode infos of a ``DummyVecEnv`` of :func:`make_env` factories
+    with seeds ``seed + i`` (each environment is reset once with its seed, as those factories do)."""
+    from auv_mujoco.train.vec_adapter import BatchedVecEnv
+
+    venv = gymnasium.make_vec(gym_id(task), num_envs=n_envs, vectorization_mode="vector_entry_point",
+                              task_kwargs=task_kwargs, nthread=nthread)
+    paths = [None if monitor_dir is None else str(Path(monitor_dir) / f"worker{i}") for i in range(n_envs)]
+    env = BatchedVecEnv(venv, [lambda e, p=p: _monitored(e, p, monitor_elapsed_s) for p in paths])
+    env.seed(seed)
+    env.reset()
+    return env

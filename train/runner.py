@@ -24,7 +24,7 @@ from auv_mujoco.train import config as cfgmod
 from auv_mujoco.train.algos import ACTIVATIONS, ALGO_CLASSES, make_noise
 from auv_mujoco.train.callback import RunCallback, StopRequest, score
 from auv_mujoco.train.csvlog import AppendingCSV
-from auv_mujoco.train.envs import gym_id, make_env, task_name
+from auv_mujoco.train.envs import gym_id, make_batched_env, make_env, task_name
 from auv_mujoco.train.rundir import RunDir, atomic_write, check_new_run_dir, user_command
 
 __all__ = ["ALGO_CLASSES", "train", "open_run", "make_envs", "make_model", "learn"]
@@ -135,9 +135,13 @@ def make_envs(session: Session):
     elapsed = float((session.manifest or {}).get("elapsed_s", 0.0)) if session.resumed else 0.0
     session.clock_start = time.time() - elapsed  # before the monitors start theirs: their times never run ahead
     run.monitor.mkdir(parents=True, exist_ok=True)
-    envs = [make_env(task, seed + i, cfg.get("task_kwargs"), str(run.monitor / f"worker{i}"), elapsed)
-            for i in range(n_envs)]
-    env = SubprocVecEnv(envs, start_method="forkserver") if n_envs > 1 else DummyVecEnv(envs)
+    kind = cfg.get("vec_env", "batched")
+    if kind == "batched":  # one process, the physics on a thread pool
+        env = make_batched_env(task, seed, n_envs, cfg.get("task_kwargs"), run.monitor, elapsed)
+    else:
+        envs = [make_env(task, seed + i, cfg.get("task_kwargs"), str(run.monitor / f"worker{i}"), elapsed)
+                for i in range(n_envs)]
+        env = SubprocVecEnv(envs, start_method="forkserver") if kind == "subproc" and n_envs > 1 else DummyVecEnv(envs)
     env.seed(seed)
     eval_env = DummyVecEnv([make_env(task, run.eval_seed(seed), cfg.get("task_kwargs"))])
     eval_env.seed(run.eval_seed(seed))

@@ -12,6 +12,9 @@ from dataclasses import dataclass
 ACTIVATIONS = ("relu", "tanh", "elu")
 NOISE_TYPES = ("normal", "ou", "decaying_ou")
 NORMALIZE_KEYS = ("norm_obs", "norm_reward")
+#: ``vec_env``: the training environments batched in one process (physics on a thread pool), SB3's
+#: ``SubprocVecEnv`` (one process per environment; one environment: ``DummyVecEnv``) or ``DummyVecEnv``.
+VEC_ENVS = ("batched", "subproc", "dummy")
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,7 @@ RULES = {
     # our runner
     "n_timesteps": COUNT, "activation": Choice(ACTIVATIONS), "eval_freq": COUNT, "eval_episodes": COUNT,
     "checkpoint_freq": COUNT, "checkpoint_seconds": POSITIVE, "weight_decay": NON_NEGATIVE,
-    "stop_on_success": BOOL,
+    "stop_on_success": BOOL, "vec_env": Choice(VEC_ENVS),
 }
 NOISE_RULES = {"type": Choice(NOISE_TYPES), "sigma": NON_NEGATIVE, "theta": NON_NEGATIVE,
                "decay": Number(lo=0, hi=1, hi_open=True), "sigma_min": NON_NEGATIVE}

@@ -30,8 +30,6 @@ class CompiledUnavailable(RuntimeWarning):
 @functools.cache
 def _engine():
     """The engine module, compiled and registered; or the reason it cannot be (a string)."""
-    if os.environ.get("AUV_MUJOCO_PURE_PYTHON", "") not in ("", "0"):
-        return "AUV_MUJOCO_PURE_PYTHON is set"
     try:
         import numba
     except ImportError as e:
@@ -50,7 +48,11 @@ def _engine():
 
 
 def available() -> bool:
-    """True when the compiled plugin is registered; otherwise warns once (:class:`CompiledUnavailable`)."""
+    """True when the compiled plugin is registered and not switched off; otherwise warns once
+    (:class:`CompiledUnavailable`). ``AUV_MUJOCO_PURE_PYTHON=1`` is read at each call: new scenes then compile plain."""
+    if os.environ.get("AUV_MUJOCO_PURE_PYTHON", "") not in ("", "0"):
+        _warn_once("AUV_MUJOCO_PURE_PYTHON is set")
+        return False
     engine = _engine()
     if isinstance(engine, str):
         _warn_once(engine)

@@ -36,9 +36,13 @@ class OceanCurrent:
         self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         self.reset()
 
-    def reset(self) -> None:
-        """Draw the Gauss-Markov state from its stationary distribution."""
-        self.gm = self.sigma * self.rng.standard_normal(3) if self.stochastic else np.zeros(3)
+    def reset(self, xi=None) -> None:
+        """Draw the Gauss-Markov state from its stationary distribution (``xi``: the standard-normal triple to use,
+        drawn from the generator when not given)."""
+        if self.stochastic:
+            self.gm = self.sigma * (self.rng.standard_normal(3) if xi is None else np.asarray(xi, dtype=float))
+        else:
+            self.gm = np.zeros(3)
         self._update()
 
     def step(self, h: float) -> None:

@@ -216,13 +216,16 @@ def _apply(m, d, instance, state):
     if state[S_OK] == 0.0 or state[S_OFF] != 0.0:
         return
     _advance_current(m, d, state)
-    act_all = load_i64(d + D_ACT)
     n_act = int(state[S_NACT])
-    act = np.empty(n_act)
+    act_all = load_i64(d + D_ACT)
+    for i in range(n_act):
+        if not math.isfinite(load_f64(act_all + 8 * int(state[S_ACT + i]))):
+            return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
+    native.mj_markStack(d)  # scratch from MuJoCo's own stack: no allocation on the hot path
+    work = carray(f64_ptr(native.mj_stackAllocNum(d, 18 + MAX_ACT)), (18 + MAX_ACT,))
+    nu_r, down, dVc, tau, act = work[0:6], work[6:9], work[9:12], work[12:18], work[18:18 + n_act]
     for i in range(n_act):
         act[i] = load_f64(act_all + 8 * int(state[S_ACT + i]))
-        if not math.isfinite(act[i]):
-            return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
     body, dof = int(state[S_BODY]), int(state[S_DOF])
     R = carray(f64_ptr(load_i64(d + D_XMAT) + 72 * body), (9,))
     qvel = carray(f64_ptr(load_i64(d + D_QVEL) + 8 * dof), (6,))
@@ -232,19 +235,15 @@ def _apply(m, d, instance, state):
     mu = -state[S_MU]
     ax, ay, az = mu * state[S_GM], mu * state[S_GM + 1], mu * state[S_GM + 2]
     wx, wy, wz = qvel[0] - cx, qvel[1] - cy, qvel[2] - cz
-    nu_r = np.empty(6)
     nu_r[0] = r0 * wx + r3 * wy + r6 * wz
     nu_r[1] = -(r1 * wx + r4 * wy + r7 * wz)
     nu_r[2] = -(r2 * wx + r5 * wy + r8 * wz)
     nu_r[3], nu_r[4], nu_r[5] = qvel[3], -qvel[4], -qvel[5]
-    down = np.empty(3)
     down[0], down[1], down[2] = -r6, r7, r8
-    dVc = np.empty(3)
     dVc[0] = r0 * ax + r3 * ay + r6 * az
     dVc[1] = -(r1 * ax + r4 * ay + r7 * az)
     dVc[2] = -(r2 * ax + r5 * ay + r8 * az)
     params = carray(f64_ptr(load_i64(m + M_NUMDATA) + 8 * int(state[S_PARAMS])), (int(state[S_NPARAMS]),))
-    tau = np.empty(6)
     kernels.tau(params, nu_r, down, act, dVc, tau)
     fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
     f = carray(f64_ptr(load_i64(d + D_QFRC) + 8 * dof), (6,))
@@ -254,33 +253,40 @@ def _apply(m, d, instance, state):
     f[3] += tau[3]
     f[4] -= tau[4]
     f[5] -= tau[5]
+    native.mj_freeStack(d)
     _add_mass(params, R, d, state)
     native.mj_factorM(m, d)
     if load_i32(d + D_NEFC):
         native.mj_projectConstraint(m, d)
 
 
-_T6 = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
+@njit(**_JIT)
+def _ma(params, i, j):
+    """``M_A`` in FLU (``T6 M_A T6``): the sign flips of y, z, q, r."""
+    s = -1.0 if (i in (1, 2, 4, 5)) != (j in (1, 2, 4, 5)) else 1.0
+    return s * params[kernels.M_A + 6 * i + j]
 
 
 @njit(**_JIT)
 def _add_mass(params, R, d, state):
-    """``J^T M_A J`` (J = blockdiag(R^T, I), M_A in FLU) into the hull's block of ``d->M``."""
-    G = np.eye(6)
-    for i in range(3):
-        for j in range(3):
-            G[i, j] = R[3 * i + j]
-    MA = np.empty((6, 6))
-    for i in range(6):
-        for j in range(6):
-            MA[i, j] = _T6[i] * params[kernels.M_A + 6 * i + j] * _T6[j]
-    B = G @ MA @ G.T
+    """``J^T M_A J`` (J = blockdiag(R^T, I), M_A in FLU) into the hull's lower-triangular block of ``d->M``:
+    ``[R A11 R^T, R A12; A21 R^T, A22]``, entries summed in the order of ``G @ MA @ G.T``."""
     M = load_i64(d + D_M)
     k = 0
     for i in range(6):
         for j in range(i + 1):
-            p = f64_ptr(M + 8 * int(state[S_MADR + k]))
-            carray(p, (1,))[0] += B[i, j]
+            b = 0.0
+            for c in range(6):
+                gm = 0.0  # (G MA)[i, c]
+                for a in range(6):
+                    g = (R[3 * i + a] if a < 3 else 0.0) if i < 3 else (1.0 if a == i else 0.0)
+                    if g != 0.0:
+                        gm += g * _ma(params, a, c)
+                g = (R[3 * j + c] if c < 3 else 0.0) if j < 3 else (1.0 if c == j else 0.0)
+                if g != 0.0:
+                    b += gm * g
+            p = carray(f64_ptr(M + 8 * int(state[S_MADR + k])), (1,))
+            p[0] += b
             k += 1
 
 

@@ -15,6 +15,7 @@ restores all of it, and so does dropping the handle (the dispatcher holds handle
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import math
 import warnings
@@ -243,6 +244,13 @@ class Hydrodynamics:
         """``mj_step`` after :meth:`check_ready`: a replaced callback or bad input raises before anything moves."""
         self.check_ready()
         mujoco.mj_step(self.model, self.data, nstep)
+
+    @contextlib.contextmanager
+    def stepping(self, n: int):
+        """Around code that advances the physics by up to ``n`` steps: :meth:`check_ready` first (the plugin path's
+        handle also supplies the current's draws here)."""
+        self.check_ready()
+        yield
 
     def sync(self) -> None:
         """Nothing to do on this path (the callback sees resets itself); the plugin path's handle redraws its

@@ -23,6 +23,9 @@ _EXTERNAL = {
     "mj_factorM": types.void(types.intp, types.intp),
     "mj_projectConstraint": types.void(types.intp, types.intp),
     "mj_name2id": types.int32(types.intp, types.int32, types.intp),
+    "mj_markStack": types.void(types.intp),
+    "mj_freeStack": types.void(types.intp),
+    "mj_stackAllocNum": types.intp(types.intp, types.uintp),
 }
 
 
@@ -38,6 +41,9 @@ for _name in _EXTERNAL:
 mj_factorM = types.ExternalFunction("mj_factorM", _EXTERNAL["mj_factorM"])
 mj_projectConstraint = types.ExternalFunction("mj_projectConstraint", _EXTERNAL["mj_projectConstraint"])
 mj_name2id = types.ExternalFunction("mj_name2id", _EXTERNAL["mj_name2id"])
+mj_markStack = types.ExternalFunction("mj_markStack", _EXTERNAL["mj_markStack"])
+mj_freeStack = types.ExternalFunction("mj_freeStack", _EXTERNAL["mj_freeStack"])
+mj_stackAllocNum = types.ExternalFunction("mj_stackAllocNum", _EXTERNAL["mj_stackAllocNum"])
 
 
 def _load(typ):

@@ -9,6 +9,7 @@ each step call and consumed one per physics step by the plugin, in the order the
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 
 import mujoco
@@ -40,7 +41,10 @@ class PluginHydrodynamics:
         self.act_adr = [int(model.actuator_actadr[a]) for a in self.actuator_ids]
         packed = numeric(model, compiled.PARAMS_NUMERIC, int(model.numeric_size[
             mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, compiled.PARAMS_NUMERIC)]))
-        if not np.array_equal(packed, kernels.pack(self.plant)):
+        expected = kernels.pack(self.plant)
+        # MuJoCo writes MJCF numbers with 6 significant digits: a saved and reloaded model matches to that.
+        if packed.shape != expected.shape or not np.allclose(packed, expected, rtol=1e-5,
+                                                             atol=1e-9 * np.abs(expected).max()):
             raise ParameterError(f"the model's '{compiled.PARAMS_NUMERIC}' no longer matches its <custom> "
                                  "parameters; rebuild the spec with hydro.add_plugin after editing them")
         adr = int(model.plugin_stateadr[self.instance])
@@ -49,7 +53,7 @@ class PluginHydrodynamics:
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._warn_counts = self._counts()
         self._t_seen = data.time
-        self._current = None
+        self._current = self._pending = None
         self.current = current if current is not None else OceanCurrent()
         self.attached = True
 
@@ -61,40 +65,52 @@ class PluginHydrodynamics:
     @current.setter
     def current(self, current: OceanCurrent) -> None:
         self._current = current
-        E, s = self._E, self._state
-        s[E.S_MEAN:E.S_MEAN + 3] = current.mean
-        s[E.S_SIGMA:E.S_SIGMA + 3] = current.sigma
-        s[E.S_MU] = current.mu
-        s[E.S_AVAIL] = s[E.S_READ] = 0.0  # draws of a replaced current's generator are not this one's
-        self._push_gm()
+        self._pending = np.empty((0, 3))  # draws of a replaced current's generator are not this one's
+        self._push_current()
 
-    def _push_gm(self):
-        self._state[self._E.S_GM:self._E.S_GM + 3] = self._current.gm
-        self.model.opt.wind[:] = self._current.velocity
+    def _push_current(self):
+        """The whole current into the plugin state (a reset of the data zeroes it)."""
+        E, s, c = self._E, self._state, self._current
+        s[E.S_MEAN:E.S_MEAN + 3] = c.mean
+        s[E.S_SIGMA:E.S_SIGMA + 3] = c.sigma
+        s[E.S_MU] = c.mu
+        s[E.S_GM:E.S_GM + 3] = c.gm
+        s[E.S_AVAIL] = s[E.S_READ] = 0.0
+        self.model.opt.wind[:] = c.velocity
 
-    def _pull_gm(self):
-        c = self._current
-        c.gm = self._state[self._E.S_GM:self._E.S_GM + 3].copy()
+    def _pull_current(self):
+        """The Gauss-Markov state back from the plugin, and the draws it did not use (they are the generator's
+        next ones: a reset or the next step call takes them first)."""
+        E, s, c = self._E, self._state, self._current
+        c.gm = s[E.S_GM:E.S_GM + 3].copy()
         c._update()
+        avail, read = int(s[E.S_AVAIL]), int(s[E.S_READ])
+        self._pending = s[E.S_NOISE + 3 * read:E.S_NOISE + 3 * (read + avail)].reshape(avail, 3).copy()
+        s[E.S_AVAIL] = s[E.S_READ] = 0.0
         self.model.opt.wind[:] = c.velocity
 
     def _refill(self, n: int) -> None:
-        """Exactly ``n`` Gauss-Markov draws ready: the unread ones first, then new ones from the generator."""
+        """``n`` Gauss-Markov draws ready for the plugin: the pending ones first, then new ones from the generator."""
         E, s = self._E, self._state
         if not self._current.stochastic:
             return
-        avail, read = int(s[E.S_AVAIL]), int(s[E.S_READ])
+        k = len(self._pending)
         block = s[E.S_NOISE:E.S_NOISE + 3 * E.NOISE_BLOCK].reshape(E.NOISE_BLOCK, 3)
-        block[:avail] = block[read:read + avail].copy()
-        if n > avail:
-            block[avail:n] = self._current.rng.standard_normal((n - avail, 3))
-        s[E.S_AVAIL], s[E.S_READ] = max(n, avail), 0.0
+        block[:k] = self._pending
+        if n > k:
+            block[k:n] = self._current.rng.standard_normal((n - k, 3))
+        s[E.S_AVAIL], s[E.S_READ] = max(n, k), 0.0
+        self._pending = np.empty((0, 3))
 
     def sync(self) -> None:
-        """After a reset (time went back): the current's stationary state redrawn, as the Python path does."""
+        """After a reset (time went back): the current's stationary state redrawn, as the Python path does, and the
+        whole current written back into the (zeroed) plugin state."""
         if self.data.time < self._t_seen:
-            self._current.reset()
-            self._push_gm()
+            xi = None
+            if len(self._pending):
+                xi, self._pending = self._pending[0], self._pending[1:]
+            self._current.reset(xi)
+            self._push_current()
             self._surface_warnings(self._t_seen)
         self._t_seen = self.data.time
 
@@ -115,16 +131,26 @@ class PluginHydrodynamics:
 
     def step(self, nstep: int = 1) -> None:
         """``mj_step`` ``nstep`` times after :meth:`check_ready`, the current's draws supplied in blocks."""
-        self.check_ready()
-        self.sync()
-        E = self._E
         done = 0
         while done < nstep:
-            n = min(nstep - done, E.NOISE_BLOCK)
-            self._refill(n)
-            mujoco.mj_step(self.model, self.data, n)
+            n = min(nstep - done, self._E.NOISE_BLOCK)
+            with self.stepping(n):
+                mujoco.mj_step(self.model, self.data, n)
             done += n
-        self.after_steps()
+
+    @contextlib.contextmanager
+    def stepping(self, n: int):
+        """Around code that advances the physics by up to ``n`` steps (an ``mj_forward`` after them included):
+        inputs checked, ``n`` draws of the current supplied, and the Python side brought up to date after."""
+        if n > self._E.NOISE_BLOCK:
+            raise ValueError(f"at most {self._E.NOISE_BLOCK} steps per stepping() block, got {n}")
+        self.check_ready()
+        self.sync()
+        self._refill(n)
+        try:
+            yield
+        finally:
+            self.after_steps()
 
     def after_steps(self) -> None:
         """Bring the Python side up to date after steps taken elsewhere (a batch, a rollout)."""
@@ -134,7 +160,7 @@ class PluginHydrodynamics:
                 f"the ocean current's noise ran out for {int(s[E.S_STARVED])} steps: step through the handle (or "
                 "refill it) so the Gauss-Markov current follows its generator"), stacklevel=3)
             s[E.S_STARVED] = 0.0
-        self._pull_gm()
+        self._pull_current()
         self._surface_warnings(self.data.time)
         self._t_seen = self.data.time
 
