@@ -66,9 +66,15 @@ class AUVPhysics(dm_mujoco.Physics):
 
     def after_reset(self):
         self.diverged = False
-        if getattr(self, "hydro", None) is not None:  # dm_control resets once before from_model attaches
-            self.hydro.sync()  # the plugin's current was reset with the data: redraw it from its generator
         super().after_reset()
+
+    def forward(self):
+        # dm_control's reset is mj_resetData then forward(): the plugin's current, zeroed with the data, is redrawn
+        # from its generator here, where the Python path's callback redraws it (dm_control resets once before
+        # from_model attaches the handle).
+        if getattr(self, "hydro", None) is not None:
+            self.hydro.sync()
+        super().forward()
 
     def render(self, *args, **kwargs):
         """dm_control's render with the videos' look: depth fog on, MuJoCo's own rangefinder rays off."""

@@ -3,9 +3,10 @@
 ``add_plugin(spec)`` declares the compiled engine plugin ``auv_mujoco.fossen`` instead, so that every ``MjData`` of
 the model gets the forces in C (``mujoco.rollout``, ``mujoco.batch.Batch``, copies), with no Python callback."""
 
+from auv_mujoco.hydro.common import MujocoWarning
 from auv_mujoco.hydro.compiled import CompiledUnavailable, add_plugin, available, compile_spec
 from auv_mujoco.hydro.current import OceanCurrent
-from auv_mujoco.hydro.hook import Hydrodynamics, MujocoWarning, attach
+from auv_mujoco.hydro.hook import Hydrodynamics, attach
 from auv_mujoco.hydro.params import ParameterError, build_plant
 
 __all__ = ["attach", "add_plugin", "available", "compile_spec", "CompiledUnavailable", "Hydrodynamics",

@@ -16,9 +16,10 @@ import warnings
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.params import ParameterError, build_plant, text
 
-PLUGIN = "auv_mujoco.fossen"
+PLUGIN = abi.NAME
 PARAMS_NUMERIC = "hydro/kernel_params"
 INSTANCE = "hydrodynamics"
 
@@ -41,7 +42,8 @@ def _engine():
         engine.register()
         from auv_mujoco.vehicles import load_model
         model = load_model("nps_auv")
-        engine.check_layout(model, mujoco.MjData(model))
+        from auv_mujoco.hydro import plugin_abi
+        plugin_abi.check_layout(model, mujoco.MjData(model))
     except Exception as e:  # noqa: BLE001 - any failure means: run the Python path, and say why
         return f"{type(e).__name__}: {e}"
     return engine
@@ -64,12 +66,6 @@ def available() -> bool:
 def _warn_once(reason: str) -> None:
     warnings.warn(CompiledUnavailable(f"auv_mujoco: compiled hydrodynamics unavailable ({reason}); "
                                       "using the Python plant"), stacklevel=3)
-
-
-def register() -> None:
-    """Entry point of the ``mujoco.plugins`` group: register the plugin when ``mujoco`` is imported (quietly; a
-    failure is reported by :func:`available` when a model asks for the plugin)."""
-    _engine()
 
 
 def add_plugin(spec: mujoco.MjSpec) -> bool:

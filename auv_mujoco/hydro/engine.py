@@ -11,7 +11,7 @@ Where things live:
 * **config** (the MJCF ``<instance>``): ``body`` (the hull), ``controls`` (actuators read by the plant, in order),
   ``params`` (the name of the ``<numeric>`` holding :func:`kernels.pack` of the plant);
 * **parameters**: that ``<numeric>``, in the model, so every model (``Batch.set_models`` included) has its own;
-* **state** (``plugin_state``, :data:`NSTATE` numbers, part of ``mjSTATE_INTEGRATION``): the indices resolved from
+* **state** (``plugin_state``, :data:`abi.NSTATE` numbers, part of ``mjSTATE_INTEGRATION``): the indices resolved from
   the names (tagged with the model signature, so a hand-made or foreign state is re-resolved, never trusted), an
   on/off switch, and the ocean current: mean, Gauss-Markov sigma and mu, its state, and a block of standard-normal
   draws that Python refills from the current's seeded generator (:mod:`auv_mujoco.hydro.plugin_handle`). The
@@ -22,63 +22,19 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
-import re
 
 import mujoco
 import numpy as np
 from numba import carray, types
 
-from auv_mujoco.hydro import kernels, layout, native
+from auv_mujoco.hydro import kernels, native
+from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.jit import cfunc, njit
 from auv_mujoco.hydro.native import address, f64_ptr, load_f64, load_i32, load_i64, load_u8, load_u64
-
-NAME = "auv_mujoco.fossen"
-ATTRIBUTES = ("body", "controls", "params")
-MAX_ACT = 8
-NOISE_BLOCK = 128  # standard-normal triples held in the state (refilled before every step call)
-
-# -- plugin state layout (mjtNum) -------------------------------------------------------------------------
-S_SIG_HI, S_SIG_LO, S_OK, S_OFF = 0, 1, 2, 3  # signature the indices belong to; resolved; switched off (0: on)
-S_BODY, S_DOF, S_PARAMS, S_NPARAMS, S_NACT = 4, 5, 6, 7, 8
-S_ACT = 9  # MAX_ACT act addresses
-S_MADR = S_ACT + MAX_ACT  # 21 addresses of the hull's lower-triangular 6x6 block of M, in tril order
-S_T = S_MADR + 21  # time of the last current update (s)
-S_MEAN, S_SIGMA, S_MU, S_GM = S_T + 1, S_T + 4, S_T + 7, S_T + 8  # world frame, m/s, 1/s
-S_AVAIL, S_READ, S_STARVED = S_T + 11, S_T + 12, S_T + 13  # noise triples left, next one, steps without one
-S_NOISE = S_T + 14
-NSTATE = S_NOISE + 3 * NOISE_BLOCK
 
 _OBJ_BODY, _OBJ_ACTUATOR, _OBJ_NUMERIC = (int(mujoco.mjtObj.mjOBJ_BODY), int(mujoco.mjtObj.mjOBJ_ACTUATOR),
                                           int(mujoco.mjtObj.mjOBJ_NUMERIC))
 _JNT_FREE = int(mujoco.mjtJoint.mjJNT_FREE)
-
-#: Fields read through raw pointers; :func:`layout.check` holds each offset to the bindings before registering.
-MODEL_FIELDS = ("signature", "body_jntadr", "jnt_type", "jnt_dofadr", "M_rowadr", "M_rownnz", "M_colind",
-                "actuator_actadr", "numeric_adr", "numeric_size", "numeric_data", "plugin_stateadr",
-                "plugin_attr", "plugin_attradr", "nbody", "nu", "nnumeric")
-DATA_FIELDS = ("qvel", "xmat", "act", "qfrc_passive", "M", "plugin_state", "nefc")
-
-
-def _m(name):
-    return layout.offset("mjModel", name)
-
-
-def _d(name):
-    return layout.offset("mjData", name)
-
-
-# Offsets are compile-time constants of the kernels (read from the headers at import).
-M_SIGNATURE, M_BODY_JNTADR, M_JNT_TYPE, M_JNT_DOFADR = _m("signature"), _m("body_jntadr"), _m("jnt_type"), \
-    _m("jnt_dofadr")
-M_ROWADR, M_ROWNNZ, M_COLIND, M_ACTADR = _m("M_rowadr"), _m("M_rownnz"), _m("M_colind"), _m("actuator_actadr")
-M_NUMADR, M_NUMSIZE, M_NUMDATA = _m("numeric_adr"), _m("numeric_size"), _m("numeric_data")
-M_STATEADR, M_ATTR, M_ATTRADR, M_NBODY, M_NU, M_NNUMERIC = _m("plugin_stateadr"), _m("plugin_attr"), \
-    _m("plugin_attradr"), _m("nbody"), _m("nu"), _m("nnumeric")
-M_TIMESTEP = _m("opt") + layout.offset("mjOption", "timestep")
-D_QVEL, D_XMAT, D_ACT, D_QFRC, D_M, D_STATE, D_NEFC, D_TIME = _d("qvel"), _d("xmat"), _d("act"), \
-    _d("qfrc_passive"), _d("M"), _d("plugin_state"), _d("nefc"), _d("time")
-
 
 _JIT = dict(cache=True, nogil=True)
 
@@ -91,8 +47,8 @@ def _i32(base, field, index):
 
 @njit(**_JIT)
 def _state(m, d, instance):
-    adr = _i32(m, M_STATEADR, instance)
-    return carray(f64_ptr(load_i64(d + D_STATE) + 8 * adr), (NSTATE,))
+    adr = _i32(m, abi.M_STATEADR, instance)
+    return carray(f64_ptr(load_i64(d + abi.D_STATE) + 8 * adr), (abi.NSTATE,))
 
 
 @njit(**_JIT)
@@ -125,12 +81,12 @@ def _value_end(attr, i):
 
 @njit(**_JIT)
 def _resolve(m, instance, state):
-    """Indices from the config's names, tagged with the model signature; ``S_OK`` = 0 when any is missing."""
-    sig = load_u64(m + M_SIGNATURE)
-    state[S_SIG_HI] = float(sig >> np.uint64(32))
-    state[S_SIG_LO] = float(sig & np.uint64(0xFFFFFFFF))
-    state[S_OK] = 0.0
-    attr = load_i64(m + M_ATTR) + _i32(m, M_ATTRADR, instance)
+    """Indices from the config's names, tagged with the model signature; ``abi.S_OK`` = 0 when any is missing."""
+    sig = load_u64(m + abi.M_SIGNATURE)
+    state[abi.S_SIG_HI] = float(sig >> np.uint64(32))
+    state[abi.S_SIG_LO] = float(sig & np.uint64(0xFFFFFFFF))
+    state[abi.S_OK] = 0.0
+    attr = load_i64(m + abi.M_ATTR) + _i32(m, abi.M_ATTRADR, instance)
     body = native.mj_name2id(m, _OBJ_BODY, attr)  # value 0: "body"
     at = _value_end(attr, 0)
     controls_at = at
@@ -138,13 +94,13 @@ def _resolve(m, instance, state):
     numeric = native.mj_name2id(m, _OBJ_NUMERIC, attr + at)  # value 2: "params"
     if body < 0 or numeric < 0:
         return
-    jnt = _i32(m, M_BODY_JNTADR, body)
-    if jnt < 0 or _i32(m, M_JNT_TYPE, jnt) != _JNT_FREE:
+    jnt = _i32(m, abi.M_BODY_JNTADR, body)
+    if jnt < 0 or _i32(m, abi.M_JNT_TYPE, jnt) != _JNT_FREE:
         return
-    dof = _i32(m, M_JNT_DOFADR, jnt)
-    params_adr, n_params = _i32(m, M_NUMADR, numeric), _i32(m, M_NUMSIZE, numeric)
-    params = carray(f64_ptr(load_i64(m + M_NUMDATA) + 8 * params_adr), (n_params,))
-    if n_params < kernels.HEADER or params[kernels.LENGTH] != n_params or params[kernels.N_ACT] > MAX_ACT:
+    dof = _i32(m, abi.M_JNT_DOFADR, jnt)
+    params_adr, n_params = _i32(m, abi.M_NUMADR, numeric), _i32(m, abi.M_NUMSIZE, numeric)
+    params = carray(f64_ptr(load_i64(m + abi.M_NUMDATA) + 8 * params_adr), (n_params,))
+    if n_params < kernels.HEADER or params[kernels.LENGTH] != n_params or params[kernels.N_ACT] > abi.MAX_ACT:
         return
     word = np.zeros(64, np.uint8)
     i, n_act = controls_at, 0
@@ -153,59 +109,60 @@ def _resolve(m, instance, state):
         if i < 0:
             break
         a = native.mj_name2id(m, _OBJ_ACTUATOR, word.ctypes.data)
-        if a < 0 or n_act >= MAX_ACT or _i32(m, M_ACTADR, a) < 0:
+        if a < 0 or n_act >= abi.MAX_ACT or _i32(m, abi.M_ACTADR, a) < 0:
             return
-        state[S_ACT + n_act] = _i32(m, M_ACTADR, a)
+        state[abi.S_ACT + n_act] = _i32(m, abi.M_ACTADR, a)
         n_act += 1
     if n_act != params[kernels.N_ACT]:
         return
     k = 0
     for r in range(6):
         row = dof + r
-        adr, nnz = _i32(m, M_ROWADR, row), _i32(m, M_ROWNNZ, row)
+        adr, nnz = _i32(m, abi.M_ROWADR, row), _i32(m, abi.M_ROWNNZ, row)
         for c in range(r + 1):
             found = -1
             for e in range(nnz):
-                if _i32(m, M_COLIND, adr + e) == dof + c:
+                if _i32(m, abi.M_COLIND, adr + e) == dof + c:
                     found = adr + e
             if found < 0:
                 return
-            state[S_MADR + k] = found
+            state[abi.S_MADR + k] = found
             k += 1
-    state[S_BODY], state[S_DOF], state[S_NACT] = body, dof, n_act
-    state[S_PARAMS], state[S_NPARAMS] = params_adr, n_params
-    state[S_OK] = 1.0
+    state[abi.S_BODY], state[abi.S_DOF], state[abi.S_NACT] = body, dof, n_act
+    state[abi.S_PARAMS], state[abi.S_NPARAMS] = params_adr, n_params
+    state[abi.S_OK] = 1.0
 
 
 @njit(**_JIT)
 def _fresh(m, state):
-    sig = load_u64(m + M_SIGNATURE)
-    return state[S_SIG_HI] == float(sig >> np.uint64(32)) and state[S_SIG_LO] == float(sig & np.uint64(0xFFFFFFFF))
+    sig = load_u64(m + abi.M_SIGNATURE)
+    hi, lo = float(sig >> np.uint64(32)), float(sig & np.uint64(0xFFFFFFFF))
+    return state[abi.S_SIG_HI] == hi and state[abi.S_SIG_LO] == lo
 
 
 @njit(**_JIT)
 def _advance_current(m, d, state):
     """The Gauss-Markov step of :meth:`OceanCurrent.step` once a physics step has passed (same arithmetic)."""
-    t = load_f64(d + D_TIME)
-    t_last = state[S_T]
+    t = load_f64(d + abi.D_TIME)
+    t_last = state[abi.S_T]
     if t < t_last:  # a reset: Python redraws the current's state from its generator (plugin_handle.sync)
-        state[S_T] = t
-    elif t - t_last >= 0.999 * load_f64(m + M_TIMESTEP):
+        state[abi.S_T] = t
+    elif t - t_last >= 0.999 * load_f64(m + abi.M_TIMESTEP):
         h = t - t_last
-        if (state[S_SIGMA] > 0 or state[S_SIGMA + 1] > 0 or state[S_SIGMA + 2] > 0) and h > 0:
-            a = math.exp(-state[S_MU] * h)
+        if (state[abi.S_SIGMA] > 0 or state[abi.S_SIGMA + 1] > 0 or state[abi.S_SIGMA + 2] > 0) and h > 0:
+            a = math.exp(-state[abi.S_MU] * h)
             s = math.sqrt(1.0 - a * a)
-            have = state[S_AVAIL] > 0
-            j = S_NOISE + 3 * int(state[S_READ])
+            have = state[abi.S_AVAIL] > 0
+            j = abi.S_NOISE + 3 * int(state[abi.S_READ])
             for i in range(3):
                 xi = state[j + i] if have else 0.0
-                state[S_GM + i] = a * state[S_GM + i] + state[S_SIGMA + i] * s * xi
+                state[abi.S_GM + i] = a * state[abi.S_GM + i] + state[abi.S_SIGMA + i] * s * xi
             if have:
-                state[S_AVAIL] -= 1
-                state[S_READ] += 1
+                state[abi.S_AVAIL] -= 1
+                state[abi.S_READ] += 1
             else:
-                state[S_STARVED] += 1
-        state[S_T] = t
+                state[abi.S_STARVED] += 1
+        state[abi.S_T] = t
 
 
 @njit(**_JIT)
@@ -213,27 +170,27 @@ def _apply(m, d, instance, state):
     """The force and added mass of :meth:`Hydrodynamics._apply`, term for term."""
     if not _fresh(m, state):  # a zeroed or foreign state (rollout, Batch rows made by hand): resolve again
         _resolve(m, instance, state)
-    if state[S_OK] == 0.0 or state[S_OFF] != 0.0:
+    if state[abi.S_OK] == 0.0 or state[abi.S_OFF] != 0.0:
         return
     _advance_current(m, d, state)
-    n_act = int(state[S_NACT])
-    act_all = load_i64(d + D_ACT)
+    n_act = int(state[abi.S_NACT])
+    act_all = load_i64(d + abi.D_ACT)
     for i in range(n_act):
-        if not math.isfinite(load_f64(act_all + 8 * int(state[S_ACT + i]))):
+        if not math.isfinite(load_f64(act_all + 8 * int(state[abi.S_ACT + i]))):
             return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
     native.mj_markStack(d)  # scratch from MuJoCo's own stack: no allocation on the hot path
-    work = carray(f64_ptr(native.mj_stackAllocNum(d, 18 + MAX_ACT)), (18 + MAX_ACT,))
+    work = carray(f64_ptr(native.mj_stackAllocNum(d, 18 + abi.MAX_ACT)), (18 + abi.MAX_ACT,))
     nu_r, down, dVc, tau, act = work[0:6], work[6:9], work[9:12], work[12:18], work[18:18 + n_act]
     for i in range(n_act):
-        act[i] = load_f64(act_all + 8 * int(state[S_ACT + i]))
-    body, dof = int(state[S_BODY]), int(state[S_DOF])
-    R = carray(f64_ptr(load_i64(d + D_XMAT) + 72 * body), (9,))
-    qvel = carray(f64_ptr(load_i64(d + D_QVEL) + 8 * dof), (6,))
+        act[i] = load_f64(act_all + 8 * int(state[abi.S_ACT + i]))
+    body, dof = int(state[abi.S_BODY]), int(state[abi.S_DOF])
+    R = carray(f64_ptr(load_i64(d + abi.D_XMAT) + 72 * body), (9,))
+    qvel = carray(f64_ptr(load_i64(d + abi.D_QVEL) + 8 * dof), (6,))
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8]
-    cx, cy, cz = (state[S_MEAN] + state[S_GM], state[S_MEAN + 1] + state[S_GM + 1],
-                  state[S_MEAN + 2] + state[S_GM + 2])
-    mu = -state[S_MU]
-    ax, ay, az = mu * state[S_GM], mu * state[S_GM + 1], mu * state[S_GM + 2]
+    cx, cy, cz = (state[abi.S_MEAN] + state[abi.S_GM], state[abi.S_MEAN + 1] + state[abi.S_GM + 1],
+                  state[abi.S_MEAN + 2] + state[abi.S_GM + 2])
+    mu = -state[abi.S_MU]
+    ax, ay, az = mu * state[abi.S_GM], mu * state[abi.S_GM + 1], mu * state[abi.S_GM + 2]
     wx, wy, wz = qvel[0] - cx, qvel[1] - cy, qvel[2] - cz
     nu_r[0] = r0 * wx + r3 * wy + r6 * wz
     nu_r[1] = -(r1 * wx + r4 * wy + r7 * wz)
@@ -243,10 +200,10 @@ def _apply(m, d, instance, state):
     dVc[0] = r0 * ax + r3 * ay + r6 * az
     dVc[1] = -(r1 * ax + r4 * ay + r7 * az)
     dVc[2] = -(r2 * ax + r5 * ay + r8 * az)
-    params = carray(f64_ptr(load_i64(m + M_NUMDATA) + 8 * int(state[S_PARAMS])), (int(state[S_NPARAMS]),))
+    params = carray(f64_ptr(load_i64(m + abi.M_NUMDATA) + 8 * int(state[abi.S_PARAMS])), (int(state[abi.S_NPARAMS]),))
     kernels.tau(params, nu_r, down, act, dVc, tau)
     fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
-    f = carray(f64_ptr(load_i64(d + D_QFRC) + 8 * dof), (6,))
+    f = carray(f64_ptr(load_i64(d + abi.D_QFRC) + 8 * dof), (6,))
     f[0] += r0 * fx + r1 * fy + r2 * fz
     f[1] += r3 * fx + r4 * fy + r5 * fz
     f[2] += r6 * fx + r7 * fy + r8 * fz
@@ -256,7 +213,7 @@ def _apply(m, d, instance, state):
     native.mj_freeStack(d)
     _add_mass(params, R, d, state)
     native.mj_factorM(m, d)
-    if load_i32(d + D_NEFC):
+    if load_i32(d + abi.D_NEFC):
         native.mj_projectConstraint(m, d)
 
 
@@ -271,7 +228,7 @@ def _ma(params, i, j):
 def _add_mass(params, R, d, state):
     """``J^T M_A J`` (J = blockdiag(R^T, I), M_A in FLU) into the hull's lower-triangular block of ``d->M``:
     ``[R A11 R^T, R A12; A21 R^T, A22]``, entries summed in the order of ``G @ MA @ G.T``."""
-    M = load_i64(d + D_M)
+    M = load_i64(d + abi.D_M)
     k = 0
     for i in range(6):
         for j in range(i + 1):
@@ -285,14 +242,14 @@ def _add_mass(params, R, d, state):
                 g = (R[3 * j + c] if c < 3 else 0.0) if j < 3 else (1.0 if c == j else 0.0)
                 if g != 0.0:
                     b += gm * g
-            p = carray(f64_ptr(M + 8 * int(state[S_MADR + k])), (1,))
+            p = carray(f64_ptr(M + 8 * int(state[abi.S_MADR + k])), (1,))
             p[0] += b
             k += 1
 
 
 @cfunc(types.int32(types.voidptr, types.int32), **_JIT)
 def _nstate(m, instance):
-    return NSTATE
+    return abi.NSTATE
 
 
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int32), **_JIT)
@@ -302,7 +259,7 @@ def _init(m, d, instance):
 
 @cfunc(types.void(types.voidptr, types.CPointer(types.float64), types.voidptr, types.int32), **_JIT)
 def _reset(m, plugin_state, plugin_data, instance):
-    state = carray(plugin_state, (NSTATE,))
+    state = carray(plugin_state, (abi.NSTATE,))
     state[:] = 0.0
     _resolve(address(m), instance, state)
 
@@ -314,27 +271,6 @@ def _compute(m, d, instance, capability):
 
 
 # -- registration -------------------------------------------------------------------------------------------
-_CALLBACKS = ("nstate", "nsensordata", "init", "destroy", "copy", "reset", "compute", "advance", "visualize",
-              "actuator_act_dot", "sdf_distance", "sdf_gradient", "sdf_staticdistance", "sdf_attribute", "sdf_aabb")
-
-
-class _Plugin(ctypes.Structure):
-    _fields_ = [("name", ctypes.c_char_p), ("nattribute", ctypes.c_int),
-                ("attributes", ctypes.POINTER(ctypes.c_char_p)), ("capabilityflags", ctypes.c_int),
-                ("needstage", ctypes.c_int)] + [(name, ctypes.c_void_p) for name in _CALLBACKS]
-
-
-def _check_plugin_struct() -> None:
-    """LayoutError unless ``mjplugin.h`` declares the members :class:`_Plugin` lays out, in that order."""
-    with open(os.path.join(layout.HEADERS, "mjplugin.h")) as f:
-        body = re.search(r"typedef struct mjpPlugin_ \{(.*?)\} mjpPlugin;", f.read(), re.S).group(1)
-    body = re.sub(r"//[^\n]*", "", body)
-    names = [hit[0] or hit[1] for hit in re.findall(r"\(\*(\w+)\)|(\w+)\s*;", body)]
-    expected = [name for name, _ in _Plugin._fields_]
-    if names != expected:
-        raise layout.LayoutError(f"mjpPlugin in {layout.HEADERS} has members {names}, expected {expected}")
-
-
 _KEEP: list = []  # the struct and its strings must outlive every model that uses the plugin
 
 
@@ -342,9 +278,9 @@ def register() -> int:
     """Register ``auv_mujoco.fossen`` with MuJoCo (once per process); returns its slot."""
     if _KEEP:
         return _KEEP[0]
-    _check_plugin_struct()
-    attributes = (ctypes.c_char_p * len(ATTRIBUTES))(*(a.encode() for a in ATTRIBUTES))
-    plugin = _Plugin(name=NAME.encode(), nattribute=len(ATTRIBUTES), attributes=attributes,
+    abi.check_plugin_struct()
+    attributes = (ctypes.c_char_p * len(abi.ATTRIBUTES))(*(a.encode() for a in abi.ATTRIBUTES))
+    plugin = abi.Plugin(name=abi.NAME.encode(), nattribute=len(abi.ATTRIBUTES), attributes=attributes,
                      capabilityflags=int(mujoco.mjtPluginCapabilityBit.mjPLUGIN_PASSIVE),
                      needstage=int(mujoco.mjtStage.mjSTAGE_POS))
     for name, fn in (("nstate", _nstate), ("init", _init), ("reset", _reset), ("compute", _compute)):
@@ -352,11 +288,6 @@ def register() -> int:
     native.LIB.mjp_registerPlugin.restype = ctypes.c_int
     slot = native.LIB.mjp_registerPlugin(ctypes.byref(plugin))
     if slot < 0:
-        raise RuntimeError(f"MuJoCo refused to register the plugin '{NAME}'")
+        raise RuntimeError(f"MuJoCo refused to register the plugin '{abi.NAME}'")
     _KEEP.extend([slot, plugin, attributes])
     return slot
-
-
-def check_layout(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """The offsets the kernels use, held to the bindings on a live pair (LayoutError on a mismatch)."""
-    layout.check(model, data, {"mjModel": MODEL_FIELDS, "mjData": DATA_FIELDS})

@@ -18,13 +18,13 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import math
-import warnings
 import weakref
 
 import mujoco
 import numpy as np
 
 from auv_mujoco.hydro import compiled
+from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6, body_velocity
 from auv_mujoco.hydro.params import ParameterError, build_plant, text
@@ -35,10 +35,6 @@ from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 _HANDLES: dict[int, weakref.ref[Hydrodynamics]] = {}  # address of the mjData -> handle
 _MODELS: dict[int, list] = {}  # id(model) -> [handle count, saved model fields]
 _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
-
-
-class MujocoWarning(RuntimeWarning):
-    """A warning MuJoCo raised in an attached simulation (bad qacc, contact overflow, ...)."""
 
 
 @_PASSIVE
@@ -70,17 +66,6 @@ def _release(key: int, model: mujoco.MjModel, entry: list) -> None:
         mujoco.set_mjcb_passive(None)
 
 
-def _check_pair(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """ValueError unless ``data`` was made for ``model`` (a foreign pair makes the callback index out of range)."""
-    sizes = {"qpos": model.nq, "qvel": model.nv, "act": model.na, "ctrl": model.nu, "M": model.nM,
-             "xmat": model.nbody}
-    wrong = [f"{k} {len(getattr(data, k))} != {n}" for k, n in sizes.items() if len(getattr(data, k)) != n]
-    if data.signature != model.signature:
-        wrong.insert(0, f"signature {data.signature} != {model.signature}")
-    if wrong:
-        raise ValueError(f"this MjData was not made for this MjModel ({', '.join(wrong)}); use mujoco.MjData(model)")
-
-
 class Hydrodynamics:
     """Fossen hydrodynamics attached to one ``(MjModel, MjData)``. Use :func:`attach`; ``detach()`` undoes it."""
 
@@ -88,7 +73,7 @@ class Hydrodynamics:
     WARNING_CHECK_INTERVAL = 100
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
-        _check_pair(model, data)
+        check_pair(model, data)
         self.model, self.data = model, data
         body = text(model, "hydro/body")
         self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
@@ -118,8 +103,7 @@ class Hydrodynamics:
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._qfrc = data.qfrc_passive[self.dof:self.dof + 6]
         self._t_current = data.time
-        self._warnings = data.warning
-        self._warn_counts = [self._warnings[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
+        self._watch = WarningWatch(data)
         self._steps = 0
         self._subtree = [b for b in range(model.nbody) if self._in_subtree(b)]
         self._finalizer = None
@@ -210,24 +194,11 @@ class Hydrodynamics:
                 m.opt.wind[:] = self.current.velocity
 
     def _surface_warnings(self, t):
-        """Re-raise MuJoCo's warnings, raised by simulated time ``t``, as Python :class:`MujocoWarning` (reading them
-        costs ~1 us each)."""
-        counts = [self._warnings[i].number for i in range(len(self._warn_counts))]
-        for i, (new, old) in enumerate(zip(counts, self._warn_counts)):
-            if new > old:
-                name = mujoco.mjtWarning(i).name
-                warnings.warn(MujocoWarning(f"MuJoCo {name} x{new - old} by t={t:.4f} s "
-                                            f"(info {self._warnings[i].lastinfo})"), stacklevel=3)
-        self._warn_counts = counts
+        self._watch.surface(t)
 
     def check_controls(self) -> None:
         """ValueError naming every actuator whose ``ctrl`` is NaN or infinite."""
-        ctrl = self.data.ctrl
-        if not np.all(np.isfinite(ctrl)):
-            m = self.model
-            bad = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i): float(ctrl[i])
-                   for i in np.flatnonzero(~np.isfinite(ctrl))}
-            raise ValueError(f"non-finite control: {bad}")
+        check_controls(self.model, self.data)
 
     def check_ready(self) -> None:
         """Everything a step needs, checked before it: RuntimeError unless this handle is attached and its callback

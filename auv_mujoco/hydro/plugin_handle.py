@@ -16,6 +16,8 @@ import mujoco
 import numpy as np
 
 from auv_mujoco.hydro import compiled
+from auv_mujoco.hydro import plugin_abi as abi
+from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import body_velocity
 from auv_mujoco.hydro.params import ParameterError, build_plant, numeric, text
@@ -25,10 +27,9 @@ class PluginHydrodynamics:
     """Fossen hydrodynamics of a plugin model for one ``MjData``; see :func:`auv_mujoco.hydro.attach`."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
-        from auv_mujoco.hydro import engine, kernels
-        from auv_mujoco.hydro.hook import _check_pair
-        _check_pair(model, data)
-        self._E = engine
+        from auv_mujoco.hydro import kernels
+        check_pair(model, data)
+        self._E = abi
         self.model, self.data = model, data
         self.instance = compiled.instance(model)
         body = text(model, "hydro/body")
@@ -48,10 +49,10 @@ class PluginHydrodynamics:
             raise ParameterError(f"the model's '{compiled.PARAMS_NUMERIC}' no longer matches its <custom> "
                                  "parameters; rebuild the spec with hydro.add_plugin after editing them")
         adr = int(model.plugin_stateadr[self.instance])
-        self._state = data.plugin_state[adr:adr + engine.NSTATE]
+        self._state = data.plugin_state[adr:adr + abi.NSTATE]
         self._R = data.xmat[self.body_id].reshape(3, 3)
         self._qvel = data.qvel[self.dof:self.dof + 6]
-        self._warn_counts = self._counts()
+        self._watch = WarningWatch(data)
         self._t_seen = data.time
         self._current = self._pending = None
         self.current = current if current is not None else OceanCurrent()
@@ -116,12 +117,8 @@ class PluginHydrodynamics:
 
     # -- stepping -----------------------------------------------------------------------------------------
     def check_controls(self) -> None:
-        ctrl = self.data.ctrl
-        if not np.all(np.isfinite(ctrl)):
-            m = self.model
-            bad = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i): float(ctrl[i])
-                   for i in np.flatnonzero(~np.isfinite(ctrl))}
-            raise ValueError(f"non-finite control: {bad}")
+        """ValueError naming every actuator whose ``ctrl`` is NaN or infinite."""
+        check_controls(self.model, self.data)
 
     def check_ready(self) -> None:
         """RuntimeError when detached; ValueError on a non-finite control."""
@@ -164,17 +161,8 @@ class PluginHydrodynamics:
         self._surface_warnings(self.data.time)
         self._t_seen = self.data.time
 
-    def _counts(self):
-        return [self.data.warning[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
-
     def _surface_warnings(self, t):
-        from auv_mujoco.hydro.hook import MujocoWarning
-        counts = self._counts()
-        for i, (new, old) in enumerate(zip(counts, self._warn_counts)):
-            if new > old:
-                warnings.warn(MujocoWarning(f"MuJoCo {mujoco.mjtWarning(i).name} x{new - old} by t={t:.4f} s "
-                                            f"(info {self.data.warning[i].lastinfo})"), stacklevel=3)
-        self._warn_counts = counts
+        self._watch.surface(t)
 
     # -- lifecycle ----------------------------------------------------------------------------------------
     def attach(self) -> PluginHydrodynamics:

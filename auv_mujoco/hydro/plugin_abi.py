@@ -1,0 +1,81 @@
+"""The C interface of the plugin: byte offsets of the ``mjModel`` / ``mjData`` fields its kernels read (from the
+wheel's headers, :mod:`auv_mujoco.hydro.layout`), and the ``mjpPlugin`` struct it registers, checked against
+``mjplugin.h``."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+
+import mujoco
+
+from auv_mujoco.hydro import layout
+
+NAME = "auv_mujoco.fossen"
+ATTRIBUTES = ("body", "controls", "params")
+MAX_ACT = 8
+NOISE_BLOCK = 128  # standard-normal triples held in the state (refilled before every step call)
+
+# -- plugin state layout (mjtNum) -------------------------------------------------------------------------
+S_SIG_HI, S_SIG_LO, S_OK, S_OFF = 0, 1, 2, 3  # signature the indices belong to; resolved; switched off (0: on)
+S_BODY, S_DOF, S_PARAMS, S_NPARAMS, S_NACT = 4, 5, 6, 7, 8
+S_ACT = 9  # MAX_ACT act addresses
+S_MADR = S_ACT + MAX_ACT  # 21 addresses of the hull's lower-triangular 6x6 block of M, in tril order
+S_T = S_MADR + 21  # time of the last current update (s)
+S_MEAN, S_SIGMA, S_MU, S_GM = S_T + 1, S_T + 4, S_T + 7, S_T + 8  # world frame, m/s, 1/s
+S_AVAIL, S_READ, S_STARVED = S_T + 11, S_T + 12, S_T + 13  # noise triples left, next one, steps without one
+S_NOISE = S_T + 14
+NSTATE = S_NOISE + 3 * NOISE_BLOCK
+
+#: Fields read through raw pointers; :func:`layout.check` holds each offset to the bindings before registering.
+MODEL_FIELDS = ("signature", "body_jntadr", "jnt_type", "jnt_dofadr", "M_rowadr", "M_rownnz", "M_colind",
+                "actuator_actadr", "numeric_adr", "numeric_size", "numeric_data", "plugin_stateadr",
+                "plugin_attr", "plugin_attradr", "nbody", "nu", "nnumeric")
+DATA_FIELDS = ("qvel", "xmat", "act", "qfrc_passive", "M", "plugin_state", "nefc")
+
+
+def _m(name):
+    return layout.offset("mjModel", name)
+
+
+def _d(name):
+    return layout.offset("mjData", name)
+
+
+# Offsets are compile-time constants of the kernels (read from the headers at import).
+M_SIGNATURE, M_BODY_JNTADR, M_JNT_TYPE, M_JNT_DOFADR = _m("signature"), _m("body_jntadr"), _m("jnt_type"), \
+    _m("jnt_dofadr")
+M_ROWADR, M_ROWNNZ, M_COLIND, M_ACTADR = _m("M_rowadr"), _m("M_rownnz"), _m("M_colind"), _m("actuator_actadr")
+M_NUMADR, M_NUMSIZE, M_NUMDATA = _m("numeric_adr"), _m("numeric_size"), _m("numeric_data")
+M_STATEADR, M_ATTR, M_ATTRADR, M_NBODY, M_NU, M_NNUMERIC = _m("plugin_stateadr"), _m("plugin_attr"), \
+    _m("plugin_attradr"), _m("nbody"), _m("nu"), _m("nnumeric")
+M_TIMESTEP = _m("opt") + layout.offset("mjOption", "timestep")
+D_QVEL, D_XMAT, D_ACT, D_QFRC, D_M, D_STATE, D_NEFC, D_TIME = _d("qvel"), _d("xmat"), _d("act"), \
+    _d("qfrc_passive"), _d("M"), _d("plugin_state"), _d("nefc"), _d("time")
+
+
+_CALLBACKS = ("nstate", "nsensordata", "init", "destroy", "copy", "reset", "compute", "advance", "visualize",
+              "actuator_act_dot", "sdf_distance", "sdf_gradient", "sdf_staticdistance", "sdf_attribute", "sdf_aabb")
+
+
+class Plugin(ctypes.Structure):
+    _fields_ = [("name", ctypes.c_char_p), ("nattribute", ctypes.c_int),
+                ("attributes", ctypes.POINTER(ctypes.c_char_p)), ("capabilityflags", ctypes.c_int),
+                ("needstage", ctypes.c_int)] + [(name, ctypes.c_void_p) for name in _CALLBACKS]
+
+
+def check_plugin_struct() -> None:
+    """LayoutError unless ``mjplugin.h`` declares the members :class:`Plugin` lays out, in that order."""
+    with open(os.path.join(layout.HEADERS, "mjplugin.h")) as f:
+        body = re.search(r"typedef struct mjpPlugin_ \{(.*?)\} mjpPlugin;", f.read(), re.S).group(1)
+    body = re.sub(r"//[^\n]*", "", body)
+    names = [hit[0] or hit[1] for hit in re.findall(r"\(\*(\w+)\)|(\w+)\s*;", body)]
+    expected = [name for name, _ in Plugin._fields_]
+    if names != expected:
+        raise layout.LayoutError(f"mjpPlugin in {layout.HEADERS} has members {names}, expected {expected}")
+
+
+def check_layout(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """The offsets the kernels use, held to the bindings on a live pair (LayoutError on a mismatch)."""
+    layout.check(model, data, {"mjModel": MODEL_FIELDS, "mjData": DATA_FIELDS})
