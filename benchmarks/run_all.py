@@ -69,6 +69,27 @@ def training_throughput(algo: str, steps: int, repeats: int) -> dict:
     return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
 
 
+def cold_start() -> dict:
+    """Seconds, each in a fresh process: compiling the plugin into an empty cache, importing with it cached, and
+    from the interpreter's start to the first ``env.reset()`` of a task (cached)."""
+    import os
+    import subprocess
+    import tempfile
+
+    def timed(code, env):
+        out = subprocess.run([sys.executable, "-c", "import time; t0 = time.perf_counter()\n" + code
+                              + "\nprint(time.perf_counter() - t0)"], env=env, capture_output=True, text=True,
+                             check=True)
+        return float(out.stdout.split()[-1])
+
+    load = "from auv_mujoco import hydro\nassert hydro.available()"
+    reset = "import gymnasium, auv_mujoco\ngymnasium.make('auv_mujoco/ObstacleCourse-v0').reset(seed=0)"
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        first = timed(load, env)
+        return dict(first_compile_s=first, cached_import_s=timed(load, env), first_reset_s=timed(reset, env))
+
+
 def render_fps(width: int, height: int, frames: int, repeats: int) -> dict:
     """Frames per second of scene update + render (no encoding), default settings (no MSAA)."""
     import bench_render
@@ -87,6 +108,7 @@ def main(argv=None) -> int:
 
     torch.set_num_threads(1)
     res = {"hydro": [bench_hydro.bench(v, 1000 if q else 4000, 3 if q else 5) for v in ("eca_a9", "nps_auv")]}
+    res["cold_start"] = cold_start()
     res["envs"] = [bench_envs.bench(d, t, 200 if q else 600, 3) for d, t in tasks.ALL_TASKS]
     res["vec_scaling"] = {i: vec_scaling(i, 100 if q else 300, 3) for i in
                           ("auv_mujoco/SeafloorFollowingFast-v0", "auv_mujoco/ObstacleCourse-v0")}
@@ -105,12 +127,16 @@ def main(argv=None) -> int:
 def print_table(res: dict) -> None:
     print(f"{'benchmark':54s} {'median':>10s} {'[min, max]':>22s}")
     for r in res["hydro"]:
-        print(f"hydro {r['vehicle']:8s} plain step (us)                        {r['plain_us']:10.1f}")
-        print(f"hydro {r['vehicle']:8s} step with plugin (us)                  {r['attached_us']:10.1f}")
-        print(f"hydro {r['vehicle']:8s} ratio plugin / plain                   {r['ratio']:10.2f} "
-              f"[{r['ratio_min']:8.2f}, {r['ratio_max']:8.2f}]")
-        print(f"hydro {r['vehicle']:8s} real-time factor (dt {r['timestep_s']:.3f} s)          "
+        for v in bench_hydro.VARIANTS:
+            x = r[v]
+            print(f"hydro {r['vehicle']:8s} {v:8s} step (us)  x engine-alone {x['us']:8.2f} {x['ratio']:10.2f} "
+                  f"[{x['ratio_min']:8.2f}, {x['ratio_max']:8.2f}]")
+        print(f"hydro {r['vehicle']:8s} plugin real-time factor (dt {r['timestep_s']:.3f} s)  "
               f"{r['realtime_factor']:10.0f}")
+    c = res["cold_start"]
+    print(f"cold start: first compile (s)                              {c['first_compile_s']:10.2f}")
+    print(f"cold start: import + cached plugin (s)                     {c['cached_import_s']:10.2f}")
+    print(f"cold start: fresh process to first env.reset() (s)         {c['first_reset_s']:10.2f}")
     for r in res["envs"]:
         name = f"{r['domain']}/{r['task']}"
         print(f"env {name:34s} steps/s (1 proc) {r['steps_per_s']:10.0f} [{r['min']:8.0f}, {r['max']:8.0f}]")
