@@ -24,9 +24,9 @@ IDS = [f"{d}-{t}" for d, t in ALL]
 
 def attached_hydrodynamics_count() -> int:
     """Number of MjData with hydrodynamics attached in this process (for leak checks)."""
-    from auv_mujoco.hydro import hook
+    from auv_mujoco.hydro import hook, plugin_handle
 
-    return len(hook._HANDLES)
+    return len(hook._HANDLES) + len(plugin_handle.ATTACHED)
 
 
 def _rollout(env, n, seed):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import warnings
+import weakref
 
 import mujoco
 import numpy as np
@@ -21,6 +22,9 @@ from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import body_velocity
 from auv_mujoco.hydro.params import ParameterError, build_plant, numeric, text
+
+#: Handles attached now (weakly held: a dropped handle leaves it): what leak checks count.
+ATTACHED: weakref.WeakSet = weakref.WeakSet()
 
 
 class PluginHydrodynamics:
@@ -168,6 +172,7 @@ class PluginHydrodynamics:
     def attach(self) -> PluginHydrodynamics:
         self._state[self._E.S_OFF] = 0.0
         self.attached = True
+        ATTACHED.add(self)
         return self
 
     def detach(self) -> None:
@@ -176,6 +181,7 @@ class PluginHydrodynamics:
             self._surface_warnings(self.data.time)
             self._state[self._E.S_OFF] = 1.0
             self.attached = False
+            ATTACHED.discard(self)
 
     def __enter__(self):
         return self
