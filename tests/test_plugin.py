@@ -5,6 +5,7 @@ issue's bar; measured differences are ~1e-15 (sums in another order) and 0 where
 """
 
 import copy
+import os
 import pickle
 import subprocess
 import sys
@@ -209,15 +210,31 @@ def test_task_episodes_agree_on_both_paths(task, monkeypatch):
     assert _rel(o0, o1) <= 1e-9 and _rel(r0, r1) <= 1e-9
 
 
-def test_without_numba_jit_the_python_path_runs_and_says_so_once():
-    code = ("import warnings, auv_mujoco; from auv_mujoco import hydro, tasks\n"
+@pytest.mark.parametrize("how", ["NUMBA_DISABLE_JIT", "numba missing"])
+def test_without_numba_the_python_path_runs_and_says_so_once(how):
+    block = "import sys; sys.modules['numba'] = None\n" if how == "numba missing" else ""
+    code = (block + "import warnings, auv_mujoco; from auv_mujoco import hydro, tasks\n"
             "with warnings.catch_warnings(record=True) as w:\n"
             "    warnings.simplefilter('always')\n"
             "    env = tasks.load('eca_a9', 'posture', {'random': 0}); env.reset(); env.step([0.0] * 5)\n"
             "    tasks.load('eca_a9', 'posture', {'random': 1})\n"
             "print(type(env.physics.hydro).__name__, sum('compiled hydrodynamics unavailable' in str(x.message)"
             " for x in w))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
-                         env={**__import__("os").environ, "NUMBA_DISABLE_JIT": "1"})
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"} if how == "NUMBA_DISABLE_JIT" else dict(os.environ)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["Hydrodynamics", "1"]
+
+
+def test_the_jit_cache_is_the_users_and_an_unwritable_one_still_runs(tmp_path, monkeypatch):
+    from auv_mujoco.hydro import jit
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert jit.cache_dir() == str(tmp_path / "auv_mujoco" / "numba")
+    code = "from auv_mujoco import hydro; print(hydro.available())"
+    for cache in (str(tmp_path / "fresh"), "/dev/null/not-a-directory"):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                             env={**os.environ, "NUMBA_CACHE_DIR": cache})
+        assert out.returncode == 0 and out.stdout.split() == ["True"], out.stderr
+    assert any((tmp_path / "fresh").rglob("*.nbi"))  # compiled once, cached there
