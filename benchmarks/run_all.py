@@ -21,6 +21,7 @@ sys.path.insert(0, str(HERE))
 import bench_envs  # noqa: E402
 import bench_hydro  # noqa: E402
 import bench_sonar  # noqa: E402
+import bench_vector  # noqa: E402
 
 from auv_mujoco import tasks  # noqa: E402
 
@@ -112,6 +113,7 @@ def main(argv=None) -> int:
     res["envs"] = [bench_envs.bench(d, t, 200 if q else 600, 3) for d, t in tasks.ALL_TASKS]
     res["vec_scaling"] = {i: vec_scaling(i, 100 if q else 300, 3) for i in
                           ("auv_mujoco/SeafloorFollowingFast-v0", "auv_mujoco/ObstacleCourse-v0")}
+    res["vector"] = bench_vector.bench(50 if q else 200, 3 if q else 5)
     sonar = bench_sonar.bench("eca_a9", "plane", 50 if q else 200)
     oc = next(r for r in res["envs"] if (r["domain"], r["task"]) == ("obstacle_course", "paper"))
     sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
@@ -144,6 +146,14 @@ def print_table(res: dict) -> None:
         w2 = v["2_workers"]
         print(f"2 workers {env_id.split('/')[1]:28s} steps/s {w2['median']:10.0f} [{w2['min']:8.0f}, "
               f"{w2['max']:8.0f}]  x{v['speedup']:.2f}")
+    for r in res["vector"]["threads"]:
+        two = r["nthread_2"]["env"]
+        print(f"batched 16 {r['task']:23s} 2 threads steps/s {two['median']:10.0f} [{two['min']:8.0f}, "
+              f"{two['max']:8.0f}]  x{r['speedup_env']:.2f} of 1 (physics x{r['speedup_physics']:.2f})")
+    for name, v in res["vector"]["sb3"].items():
+        if name != "task":
+            print(f"SB3 obstacle_course/paper {name:22s} steps/s {v['median']:10.0f} [{v['min']:8.0f}, "
+                  f"{v['max']:8.0f}]  x{v['ratio_to_subproc_8']:.2f} of subproc")
     s = res["sonar"]
     print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
     share = 100 * s["share_of_obstacle_course_step"]

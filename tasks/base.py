@@ -44,6 +44,12 @@ class AUVPhysics(dm_mujoco.Physics):
 
     # -- stepping ---------------------------------------------------------------------------------------
     def step(self, nstep: int = 1) -> None:
+        run_step_calls(self.step_calls(nstep))
+
+    def step_calls(self, nstep: int = 1):
+        """:meth:`step` as a generator of its MuJoCo calls ``(function, *args)``: the caller runs each one (on any
+        thread: MuJoCo releases the GIL) before resuming it, and throws an exception of the call back in.
+        :class:`~auv_mujoco.tasks.env_batch.EnvBatch` runs the calls of many physics together on a thread pool."""
         m, d = self.model.ptr, self.data.ptr
         left = nstep
         while left > 0:
@@ -54,13 +60,13 @@ class AUVPhysics(dm_mujoco.Physics):
                 disable_sensors(m)
                 try:
                     with self.check_invalid_state():
-                        mujoco.mj_step(m, d, n)
+                        yield mujoco.mj_step, m, d, n
                 except control.PhysicsError:
                     self.diverged = True
                 finally:
                     enable_sensors(m)
                 if left == 0:
-                    mujoco.mj_forward(m, d)
+                    yield mujoco.mj_forward, m, d
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             self.diverged = True
 
@@ -270,6 +276,16 @@ class AUVTask(base.Task):
         out.update(self.signals(physics))
         out["diverged"] = bool(physics.diverged)
         return out
+
+
+def run_step_calls(calls) -> None:
+    """Run the MuJoCo calls of an :meth:`AUVPhysics.step_calls` generator on this thread, in order."""
+    for function, *args in calls:
+        try:
+            function(*args)
+        except BaseException as e:
+            calls.throw(e)  # the step's own clean-up (sensors back on, the handle updated), then re-raised
+            raise
 
 
 def make_environment(physics, task, time_limit, control_timestep, environment_kwargs=None):

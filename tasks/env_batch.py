@@ -5,9 +5,12 @@ the adapter's action check and its transition. :class:`EnvBatch` splits that ste
 
 1. per environment, in Python: the action check and mapping (:meth:`AUVEnv.physical_action`, every environment's
    before any changes) and the task's ``before_step``;
-2. the physics of all environments, :meth:`AUVPhysics.step <auv_mujoco.tasks.base.AUVPhysics.step>` (the substeps and
-   the final ``mj_forward`` with the sensors), on ``nthread`` threads: the compiled hydrodynamics run inside MuJoCo,
-   which releases the GIL in ``mj_step`` and ``mj_forward``, so the C work of different worlds runs in parallel;
+2. the physics of all environments (:meth:`AUVPhysics.step <auv_mujoco.tasks.base.AUVPhysics.step>`: the substeps
+   and the final ``mj_forward`` with the sensors) in lockstep through :meth:`AUVPhysics.step_calls`: the Python
+   between MuJoCo calls runs on the calling thread, environment by environment, and each round of MuJoCo calls (one
+   per environment) on ``nthread`` threads. The compiled hydrodynamics run inside MuJoCo, which releases the GIL in
+   ``mj_step`` and ``mj_forward``, so the C work of different worlds runs in parallel (a whole ``physics.step`` per
+   thread would not: the threads would queue for the GIL around every call);
 3. per environment, in Python: the task's ``after_step``, reward, observation and termination, the step count and
    the time limit (:func:`after_physics`, dm_control's code after ``physics.step``), then :meth:`AUVEnv.transition`.
 
@@ -24,6 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 import dm_env
 from dm_control.rl import control
 
+from auv_mujoco.tasks.base import AUVPhysics
 from auv_mujoco.tasks.gym_env import AUVEnv
 
 __all__ = ["EnvBatch", "thread_count", "before_physics", "after_physics"]
@@ -65,7 +69,8 @@ class EnvBatch:
     """``envs`` (:class:`AUVEnv` objects, each with its own physics and task) stepped together.
 
     nthread: threads for the physics (``None``: ``os.cpu_count()``; capped at the number of environments; 1: no
-    pool). The calling thread steps one share of the worlds itself, ``nthread - 1`` pool threads the others.
+    pool). The calling thread runs one share of each round of MuJoCo calls itself, ``nthread - 1`` pool threads the
+    others.
     """
 
     def __init__(self, envs: Sequence[AUVEnv], nthread: int | None = None):
@@ -97,16 +102,31 @@ class EnvBatch:
         return [env.transition(after_physics(env.env)) for env in envs]
 
     def _step_physics(self, envs: list[control.Environment]) -> None:
-        if self._pool is None or len(envs) < 2:
-            _step_all(envs)
-            return
-        k = min(self.nthread, len(envs))
-        shares = [envs[j * len(envs) // k:(j + 1) * len(envs) // k] for j in range(k)]
-        futures = [self._pool.submit(_step_all, share, True) for share in shares[1:]]
-        errors = [_step_all(shares[0], True)] + [f.result() for f in futures]  # every thread done
-        for error in errors:  # the first environment's error, as a loop over them would raise it
-            if error is not None:
-                raise error
+        """Every environment's ``physics.step`` in lockstep: the Python of each step (the handle's checks and
+        current, sensor switching, divergence) on this thread, one environment after another; each round of MuJoCo
+        calls (one per environment: the substeps, then the final ``mj_forward``) spread over the threads."""
+        steps = [_step_calls(env) for env in envs]
+        try:
+            calls = [next(s, None) for s in steps]
+            while live := [k for k, c in enumerate(calls) if c is not None]:
+                errors = self._call([calls[k] for k in live])
+                for k, error in zip(live, errors):  # an error goes back into its step, which re-raises it
+                    calls[k] = next(steps[k], None) if error is None else steps[k].throw(error)
+        except BaseException:
+            for s in steps:  # the other steps' clean-up (sensors back on, handles updated)
+                s.close()
+            raise
+
+    def _call(self, calls: list) -> list:
+        """Run ``(function, *args)`` calls on this thread and the pool; the exception (or None) of each."""
+        k = 1 if self._pool is None else min(self.nthread, len(calls))
+        shares = [calls[j * len(calls) // k:(j + 1) * len(calls) // k] for j in range(k)]
+        futures = [self._pool.submit(_call_all, share) for share in shares[1:]]
+        try:
+            errors = _call_all(shares[0])
+        finally:
+            rest = [f.result() for f in futures]  # every thread done, whatever happened here
+        return errors + [e for share in rest for e in share]
 
     def close(self) -> None:
         """Stop the pool and close every environment (their physics are freed); closing twice is fine."""
@@ -117,13 +137,24 @@ class EnvBatch:
             env.close()
 
 
-def _step_all(envs: list[control.Environment], catch: bool = False) -> BaseException | None:
-    """The physics step of each environment (stopping at an error: returned with ``catch``, raised otherwise)."""
-    try:
-        for env in envs:
-            env._physics.step(env._n_sub_steps)
-    except Exception as e:  # noqa: BLE001 - handed to the calling thread, which raises it
-        if not catch:
-            raise
-        return e
-    return None
+def _call_all(calls: list) -> list:
+    errors = []
+    for function, *args in calls:
+        try:
+            function(*args)
+            errors.append(None)
+        except Exception as e:  # noqa: BLE001 - handed back to its step, which raises it
+            errors.append(e)
+    return errors
+
+
+def _step_calls(env: control.Environment):
+    """The MuJoCo calls of the environment's physics step (:meth:`AUVPhysics.step_calls`; another physics: its whole
+    ``step`` as one call)."""
+    if isinstance(env._physics, AUVPhysics):
+        return env._physics.step_calls(env._n_sub_steps)
+    return _whole_step(env._physics, env._n_sub_steps)
+
+
+def _whole_step(physics, nstep: int):
+    yield physics.step, nstep

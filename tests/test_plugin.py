@@ -237,4 +237,5 @@ def test_the_jit_cache_is_the_users_and_an_unwritable_one_still_runs(tmp_path, m
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                              env={**os.environ, "NUMBA_CACHE_DIR": cache})
         assert out.returncode == 0 and out.stdout.split() == ["True"], out.stderr
-    assert any((tmp_path / "fresh").rglob("*.nbi"))  # compiled once, cached there
+    assert list((tmp_path / "fresh").iterdir()) == [tmp_path / "fresh" / jit.fingerprint()]  # keyed by what it froze
+    assert any((tmp_path / "fresh").rglob("*.nbi"))

@@ -186,3 +186,49 @@ def test_an_unclosed_vector_env_frees_its_envs():
         assert all(r() is None for r in refs)
     finally:
         gc.enable()
+
+
+def test_an_error_in_one_world_is_raised_and_every_step_cleans_up(monkeypatch):
+    """A MuJoCo call that fails in the pool is raised (the first environment's), after every world's step has run
+    its clean-up: sensors back on everywhere, as a single environment's step leaves them."""
+    import mujoco
+
+    from auv_mujoco.sensors.schedule import sensors_disabled
+
+    venv = gymnasium.make_vec("auv_mujoco/Position-v0", num_envs=3, nthread=2)
+    venv.reset(seed=0)
+    bad = venv.envs[1].physics.data.ptr
+    step = mujoco.mj_step
+
+    def failing(m, d, n=1):
+        if d is bad:
+            raise mujoco.FatalError("injected")
+        step(m, d, n)
+
+    monkeypatch.setattr(mujoco, "mj_step", failing)
+    with pytest.raises(mujoco.FatalError, match="injected"):
+        venv.step(np.zeros((3, 5)))
+    assert not any(sensors_disabled(e.physics.model.ptr) for e in venv.envs)
+    venv.close()
+
+
+def test_training_uses_the_batched_envs_and_learns_what_dummy_vec_env_would(tmp_path, monkeypatch):
+    """``auv-mujoco train --n-envs 2`` batches by default; PPO then writes the policy and the monitor files that it
+    writes over ``DummyVecEnv`` (``vec_env: dummy``), byte for byte apart from times."""
+    from auv_mujoco import cli
+    from auv_mujoco.train import config, runner
+
+    with pytest.raises(ValueError, match="'vec_env' = 'threads': must be one of batched, subproc, dummy"):
+        config.resolve("ppo", "seafloor_following/fast", overrides=["vec_env=threads"])
+    built = []
+    monkeypatch.setattr(runner, "make_batched_env", lambda *a, **k: built.append(a) or make_batched_env(*a, **k))
+    policies, monitors = [], []
+    for extra in ([], ["--set", "vec_env=dummy"]):
+        out = tmp_path / str(len(policies))
+        assert cli.main(["train", "seafloor_following/fast", "--algo", "ppo", "--n-envs", "2", "--timesteps", "128",
+                         "--out", str(out), "--set", "n_steps=64", "--set", "batch_size=32", "--set",
+                         "task_kwargs.time_limit=3", "--set", "eval_episodes=1", "--no-progress", *extra]) == 0
+        policies.append((sorted((out / "checkpoints").glob("step-*"))[-1] / "policy.safetensors").read_bytes())
+        monitors.append([_monitor_rows(out / "monitor" / f"worker{i}.monitor.csv")[1] for i in range(2)])
+    assert len(built) == 1  # the default run, not the dummy one
+    assert policies[0] == policies[1] and monitors[0] == monitors[1] and all(len(m) >= 2 for m in monitors[0])

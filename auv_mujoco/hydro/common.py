@@ -33,21 +33,19 @@ def check_controls(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 
 class WarningWatch:
-    """MuJoCo's warning counters of one ``MjData``; :meth:`surface` re-raises new ones as :class:`MujocoWarning`
-    (reading them costs ~1 us each)."""
+    """MuJoCo's warning counters of one ``MjData``; :meth:`surface` re-raises new ones as :class:`MujocoWarning`."""
 
     def __init__(self, data: mujoco.MjData):
         self._warnings = data.warning
-        self._counts = self._read()
-
-    def _read(self):
-        return [self._warnings[i].number for i in range(mujoco.mjtWarning.mjNWARNING)]
+        self._number = data.warning.number  # a view: one read of all counters (~0.5 us; per item ~0.7 us each)
+        self._counts = self._number.copy()
 
     def surface(self, t: float) -> None:
         """Warn for every MuJoCo warning raised since the last call, by simulated time ``t``."""
-        counts = self._read()
-        for i, (new, old) in enumerate(zip(counts, self._counts)):
-            if new > old:
-                warnings.warn(MujocoWarning(f"MuJoCo {mujoco.mjtWarning(i).name} x{new - old} by t={t:.4f} s "
-                                            f"(info {self._warnings[i].lastinfo})"), stacklevel=4)
-        self._counts = counts
+        counts = self._number
+        if np.array_equal(counts, self._counts):
+            return
+        for i in np.flatnonzero(counts > self._counts):
+            warnings.warn(MujocoWarning(f"MuJoCo {mujoco.mjtWarning(i).name} x{counts[i] - self._counts[i]} by "
+                                        f"t={t:.4f} s (info {self._warnings[i].lastinfo})"), stacklevel=4)
+        self._counts = counts.copy()

@@ -2,11 +2,18 @@
 
 The cache folder of a function is fixed when it is decorated, so these decorators set it for that moment only: the
 package directory may be read-only (site-packages), and the user's own numba configuration is left alone.
+
+numba keys its cache on the decorated function's own file. The kernels also freeze constants of other modules
+(struct offsets from MuJoCo's headers, the plugin state layout, the packed-parameter layout), so the folder is
+named by a fingerprint of all of them: another MuJoCo or another version of this package compiles afresh.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
+from pathlib import Path
 
 try:
     import numba
@@ -22,9 +29,23 @@ def cache_dir() -> str:
     return os.path.join(base, "auv_mujoco", "numba")
 
 
+@functools.cache
+def fingerprint() -> str:
+    """Hash of everything the compiled code freezes: this package's hydrodynamics sources and MuJoCo's headers and
+    version."""
+    import mujoco
+
+    h = hashlib.sha256(mujoco.__version__.encode())
+    headers = Path(mujoco.__file__).parent / "include" / "mujoco"
+    for path in sorted(Path(__file__).parent.glob("*.py")) + sorted(headers.glob("*.h")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def _decorate(make, fn):
     saved = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = cache_dir()
+    numba.config.CACHE_DIR = os.path.join(cache_dir(), fingerprint())
     try:
         return make(fn)
     finally:

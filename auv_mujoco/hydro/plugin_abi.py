@@ -25,7 +25,8 @@ S_MADR = S_ACT + MAX_ACT  # 21 addresses of the hull's lower-triangular 6x6 bloc
 S_T = S_MADR + 21  # time of the last current update (s)
 S_MEAN, S_SIGMA, S_MU, S_GM = S_T + 1, S_T + 4, S_T + 7, S_T + 8  # world frame, m/s, 1/s
 S_AVAIL, S_READ, S_STARVED = S_T + 11, S_T + 12, S_T + 13  # noise triples left, next one, steps without one
-S_NOISE = S_T + 14
+S_SYNCED = S_T + 14  # 1 once Python wrote the current; a reset of the data zeroes it
+S_NOISE = S_T + 15
 NSTATE = S_NOISE + 3 * NOISE_BLOCK
 
 #: Fields read through raw pointers; :func:`layout.check` holds each offset to the bindings before registering.

@@ -81,6 +81,7 @@ class PluginHydrodynamics:
         s[E.S_MU] = c.mu
         s[E.S_GM:E.S_GM + 3] = c.gm
         s[E.S_AVAIL] = s[E.S_READ] = 0.0
+        s[E.S_SYNCED] = 1.0
         self.model.opt.wind[:] = c.velocity
 
     def _pull_current(self):
@@ -117,6 +118,8 @@ class PluginHydrodynamics:
             self._current.reset(xi)
             self._push_current()
             self._surface_warnings(self._t_seen)
+        elif not self._state[self._E.S_SYNCED]:  # reset where it was (t = 0 again): the current, not redrawn
+            self._push_current()
         self._t_seen = self.data.time
 
     # -- stepping -----------------------------------------------------------------------------------------
@@ -156,6 +159,10 @@ class PluginHydrodynamics:
     def after_steps(self) -> None:
         """Bring the Python side up to date after steps taken elsewhere (a batch, a rollout)."""
         E, s = self._E, self._state
+        if not self._current.stochastic:  # nothing of the current's changes in the plugin
+            self._watch.surface(self.data.time)
+            self._t_seen = self.data.time
+            return
         if s[E.S_STARVED]:
             warnings.warn(compiled.CompiledUnavailable(
                 f"the ocean current's noise ran out for {int(s[E.S_STARVED])} steps: step through the handle (or "
