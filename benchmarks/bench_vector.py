@@ -24,6 +24,7 @@ import gymnasium
 import numpy as np
 
 import auv_mujoco  # noqa: F401 - registers the ids
+from auv_mujoco import tasks
 
 IDS = {"seafloor_following/fast": "auv_mujoco/SeafloorFollowingFast-v0",
        "obstacle_course/paper": "auv_mujoco/ObstacleCourse-v0"}
@@ -110,8 +111,41 @@ def against_subproc(task: str, steps: int, repeats: int) -> dict:
     return dict(task=task, **out)
 
 
+def rollout_scaling(task: str, num_envs: int, control_steps: int, repeats: int) -> dict:
+    """MuJoCo's own batched stepping of ``num_envs`` task worlds (``mujoco.rollout``, one control step of substeps
+    per call, the plugin's forces inside, no Python per world): seconds per call at 1 and 2 threads."""
+    import mujoco
+    from mujoco import rollout
+
+    envs = [tasks.load(*task.split("/"), {"random": i}) for i in range(num_envs)]
+    for env in envs:
+        env.reset()
+    models = [env.physics.model.ptr for env in envs]
+    kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty((num_envs, mujoco.mj_stateSize(models[0], kind)))
+    for row, env in zip(state, envs):
+        mujoco.mj_getState(env.physics.model.ptr, env.physics.data.ptr, row, kind)
+    nsub = envs[0]._n_sub_steps
+    ctrl = np.stack([np.tile(env.physics.data.ctrl, (nsub, 1)) for env in envs])
+    times = {1: [], 2: []}
+    for _ in range(repeats):
+        for nthread in (1, 2):
+            with rollout.Rollout(nthread=nthread) as r:
+                datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
+                t0 = time.perf_counter()
+                for _ in range(control_steps):
+                    r.rollout(models, datas, state, ctrl)
+                times[nthread].append(control_steps * num_envs / (time.perf_counter() - t0))
+    for env in envs:
+        env.physics.free()
+    out = {f"nthread_{n}": _summary(t) for n, t in times.items()}
+    out["speedup"] = out["nthread_2"]["median"] / out["nthread_1"]["median"]
+    return dict(task=task, num_envs=num_envs, substeps=nsub, **out)
+
+
 def bench(steps: int, repeats: int) -> dict:
     return {"threads": [threads(t, 16, steps, repeats) for t in IDS],
+            "rollout": [rollout_scaling(t, 16, steps, repeats) for t in IDS],
             "sb3": against_subproc("obstacle_course/paper", steps, repeats)}
 
 
@@ -121,6 +155,9 @@ def print_table(res: dict) -> None:
         for k, label in (("env", "whole steps"), ("physics", "physics stage only")):
             one, two = r["nthread_1"][k]["median"], r["nthread_2"][k]["median"]
             print(f"{r['task'] + ' ' + label:52s} {one:10.0f} {two:10.0f} {r['speedup_' + k]:7.2f}")
+    for r in res["rollout"]:
+        print(f"{r['task'] + ' mujoco.rollout of 16 worlds':52s} {r['nthread_1']['median']:10.0f} "
+              f"{r['nthread_2']['median']:10.0f} {r['speedup']:7.2f}")
     sb3 = res["sb3"]
     print(f"\n{sb3['task'] + ' through SB3 VecEnv, env steps/s':52s} {'median':>10s} {'[min, max]':>20s} "
           f"{'/ subproc 8':>11s}")

@@ -70,6 +70,30 @@ def training_throughput(algo: str, steps: int, repeats: int) -> dict:
     return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
 
 
+def ppo_obstacle_course(timesteps: int) -> dict:
+    """Env steps/s of ``auv-mujoco train obstacle_course/paper --algo ppo --config paper002-ppo --n-envs 8`` (SB3's
+    ``time/fps`` at the end), in one run: as before the compiled plugin (the Python plant, ``AUV_MUJOCO_PURE_PYTHON=1``,
+    8 SubprocVecEnv processes) and as now (the plugin, batched envs in one process)."""
+    import csv
+    import os
+    import subprocess
+    import tempfile
+
+    out = {}
+    for name, extra_env, extra_args in (("before", {"AUV_MUJOCO_PURE_PYTHON": "1"}, ["--set", "vec_env=subproc"]),
+                                        ("now", {}, [])):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = Path(tmp) / "run"
+            subprocess.run([sys.executable, "-W", "ignore", "-m", "auv_mujoco.cli", "train", "obstacle_course/paper",
+                            "--algo", "ppo", "--config", "paper002-ppo", "--n-envs", "8", "--timesteps",
+                            str(timesteps), "--seed", "0", "--out", str(run), *extra_args],
+                           env={**os.environ, **extra_env}, check=True, capture_output=True)
+            rows = list(csv.DictReader((run / "logs" / "progress.csv").open()))
+            out[name] = float(rows[-1]["time/fps"])
+    out["ratio"] = out["now"] / out["before"]
+    return out
+
+
 def cold_start() -> dict:
     """Seconds, each in a fresh process: compiling the plugin into an empty cache, importing with it cached, and
     from the interpreter's start to the first ``env.reset()`` of a task (cached)."""
@@ -119,6 +143,7 @@ def main(argv=None) -> int:
     sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
     res["sonar"] = sonar
     res["render"] = {f"{w}x{h}": render_fps(w, h, 20 if q else 60, 3) for w, h in ((640, 480), (1280, 720))}
+    res["ppo_obstacle_course_8_envs"] = ppo_obstacle_course(16384 if q else 32768)
     res["training"] = {a: training_throughput(a, 500 if q else 2000, 3) for a in ("ppo", "ddpg")}
     Path(args.json).write_text(json.dumps(res, indent=1, default=float))
     print_table(res)
@@ -161,6 +186,9 @@ def print_table(res: dict) -> None:
     for size, r in res["render"].items():
         print(f"render {size:9s} (frames/s, update + render)               {r['median']:10.1f} "
               f"[{r['min']:8.1f}, {r['max']:8.1f}]")
+    p = res["ppo_obstacle_course_8_envs"]
+    print(f"training ppo obstacle_course/paper --n-envs 8, env steps/s: before the plugin {p['before']:8.0f}, "
+          f"now {p['now']:8.0f}, x{p['ratio']:.2f}")
     for a, v in res["training"].items():
         print(f"training {a:5s} seafloor_following/fast env steps/s           {v['median']:10.0f} "
               f"[{v['min']:8.0f}, {v['max']:8.0f}]")
