@@ -96,21 +96,13 @@ def add_plugin(spec: mujoco.MjSpec) -> bool:
     spec.body(body).plugin = instance
     spec.option.density = 0.0
     spec.option.viscosity = 0.0
-    for b in range(1, model.nbody):
-        if _in_subtree(model, b, body_id):
-            spec.body(model.body(b).name).gravcomp = 0.0
+    hull = spec.body(body)
+    for b in [hull, *hull.find_all("body")]:  # the hull's subtree, named or not
+        b.gravcomp = 0.0
     for a in actuator_ids:
         if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_SITE:
             spec.actuator(model.actuator(a).name).gainprm = [0.0] * mujoco.mjNGAIN
     return True
-
-
-def _in_subtree(model, b, root):
-    while b > 0:
-        if b == root:
-            return True
-        b = model.body_parentid[b]
-    return False
 
 
 def has_plugin_spec(spec: mujoco.MjSpec) -> bool:

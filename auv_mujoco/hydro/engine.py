@@ -100,7 +100,9 @@ def _resolve(m, instance, state):
     dof = _i32(m, abi.M_JNT_DOFADR, jnt)
     params_adr, n_params = _i32(m, abi.M_NUMADR, numeric), _i32(m, abi.M_NUMSIZE, numeric)
     params = carray(f64_ptr(load_i64(m + abi.M_NUMDATA) + 8 * params_adr), (n_params,))
-    if n_params < kernels.HEADER or params[kernels.LENGTH] != n_params or params[kernels.N_ACT] > abi.MAX_ACT:
+    if (n_params < kernels.HEADER or params[kernels.LENGTH] != n_params or params[kernels.N_ACT] > abi.MAX_ACT
+            or params[kernels.VERSION] != kernels.LAYOUT_VERSION
+            or params[kernels.KIND] not in (kernels.KIND_HEALEY, kernels.KIND_UUVSIM)):
         return
     word = np.zeros(64, np.uint8)
     i, n_act = controls_at, 0

@@ -54,6 +54,11 @@ class PluginHydrodynamics:
                                  "parameters; rebuild the spec with hydro.add_plugin after editing them")
         adr = int(model.plugin_stateadr[self.instance])
         self._state = data.plugin_state[adr:adr + abi.NSTATE]
+        if not self._state[abi.S_OK]:
+            mujoco.mj_forward(model, data)  # a state from elsewhere: the plugin resolves its config on evaluation
+        if not self._state[abi.S_OK]:
+            raise ParameterError(f"the plugin '{abi.NAME}' cannot resolve its config {dict(self._config(model))} in "
+                                 "this model (a missing body, actuator or parameter vector): it would apply no force")
         self._R = data.xmat[self.body_id].reshape(3, 3)
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._watch = WarningWatch(data)
@@ -61,6 +66,11 @@ class PluginHydrodynamics:
         self._current = self._pending = None
         self.current = current if current is not None else OceanCurrent()
         self.attached = True
+
+    def _config(self, model):
+        """The instance's config (MuJoCo stores the values NUL-separated in the attributes' order)."""
+        raw = bytes(model.plugin_attr[model.plugin_attradr[self.instance]:]).split(b"\0")
+        return zip(abi.ATTRIBUTES, (v.decode() for v in raw))
 
     # -- the current, mirrored into the plugin state ------------------------------------------------------
     @property
