@@ -175,6 +175,10 @@ def print_table(res: dict) -> None:
         two = r["nthread_2"]["env"]
         print(f"batched 16 {r['task']:23s} 2 threads steps/s {two['median']:10.0f} [{two['min']:8.0f}, "
               f"{two['max']:8.0f}]  x{r['speedup_env']:.2f} of 1 (physics x{r['speedup_physics']:.2f})")
+    for r in res["vector"]["rollout"]:
+        two = r["nthread_2"]
+        print(f"rollout 16 {r['task']:23s} 2 threads steps/s {two['median']:10.0f} [{two['min']:8.0f}, "
+              f"{two['max']:8.0f}]  x{r['speedup']:.2f} of 1 (mujoco.rollout, plugin inside)")
     for name, v in res["vector"]["sb3"].items():
         if name != "task":
             print(f"SB3 obstacle_course/paper {name:22s} steps/s {v['median']:10.0f} [{v['min']:8.0f}, "
