@@ -248,3 +248,17 @@ def test_the_jit_cache_is_the_users_and_an_unwritable_one_still_runs(tmp_path, m
         assert out.returncode == 0 and out.stdout.split() == ["True"], out.stderr
     assert list((tmp_path / "fresh").iterdir()) == [tmp_path / "fresh" / jit.fingerprint()]  # keyed by what it froze
     assert any((tmp_path / "fresh").rglob("*.nbi"))
+
+
+def test_an_offset_that_disagrees_with_the_bindings_is_caught(monkeypatch):
+    """The plugin registers only after its header-derived offsets read what the bindings hold."""
+    from auv_mujoco.hydro import layout, plugin_abi
+
+    m = auv_mujoco.load_model("nps_auv")
+    d = mujoco.MjData(m)
+    plugin_abi.check_layout(m, d)
+    offset = layout.offset
+    for struct, field in (("mjData", "qvel"), ("mjModel", "nbody")):
+        monkeypatch.setattr(layout, "offset", lambda s, f, w=(struct, field): offset(s, f) + 8 * ((s, f) == w))
+        with pytest.raises(layout.LayoutError, match=f"{struct}.{field} at offset"):
+            plugin_abi.check_layout(m, d)

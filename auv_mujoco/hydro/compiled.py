@@ -38,12 +38,11 @@ def _engine():
     if numba.config.DISABLE_JIT:
         return "NUMBA_DISABLE_JIT is set"
     try:
-        from auv_mujoco.hydro import engine
-        engine.register()
         from auv_mujoco.vehicles import load_model
         model = load_model("nps_auv")
-        from auv_mujoco.hydro import plugin_abi
-        plugin_abi.check_layout(model, mujoco.MjData(model))
+        abi.check_layout(model, mujoco.MjData(model))  # before registering: wrong offsets would corrupt memory
+        from auv_mujoco.hydro import engine
+        engine.register()
     except Exception as e:  # noqa: BLE001 - any failure means: run the Python path, and say why
         return f"{type(e).__name__}: {e}"
     return engine
