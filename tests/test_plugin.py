@@ -136,18 +136,23 @@ def test_copies_pickles_dm_control_and_saved_xml_get_the_forces():
     assert _rel(_reference(reloaded, CTRL["nps_auv"], 400).qpos, ref.qpos) <= 1e-4
 
 
-def test_detach_switches_the_plugin_off_for_that_data_only():
+def test_detach_switches_the_plugin_off_for_that_data_only_and_mujocos_fluid_model_is_never_added_to_it():
     m = _plugin_model()
     d1, d2 = mujoco.MjData(m), mujoco.MjData(m)
     for d in (d1, d2):
         _start(m, d, CTRL["nps_auv"])
-    h = hydro.attach(m, d1)
-    h.detach()
+    h1, h2 = hydro.attach(m, d1), hydro.attach(m, d2)
+    h1.detach()
     mujoco.mj_step(m, d1, 200)
-    mujoco.mj_step(m, d2, 200)
-    assert d1.qpos[2] < d2.qpos[2] - 0.5  # no buoyancy: it sinks
+    h2.step(200)
+    assert d1.qpos[2] < d2.qpos[2] - 0.5  # d1: no hydrodynamics (it sinks), d2 unaffected
     with pytest.raises(RuntimeError, match="detached"):
-        h.step()
+        h1.step()
+    m.opt.density = 1025.0  # MuJoCo's fluid model switched on by hand: the plugin stands aside
+    d3 = mujoco.MjData(m)
+    _start(m, d3, CTRL["nps_auv"])
+    mujoco.mj_forward(m, d3)
+    assert np.array_equal(d3.qfrc_passive, d3.qfrc_fluid)
 
 
 def test_edited_parameters_after_packing_are_refused():

@@ -174,6 +174,8 @@ def _apply(m, d, instance, state):
         _resolve(m, instance, state)
     if state[abi.S_OK] == 0.0 or state[abi.S_OFF] != 0.0:
         return
+    if load_f64(m + abi.M_DENSITY) != 0.0 or load_f64(m + abi.M_VISCOSITY) != 0.0:
+        return  # MuJoCo's own fluid model was switched on in this model: never both
     _advance_current(m, d, state)
     n_act = int(state[abi.S_NACT])
     act_all = load_i64(d + abi.D_ACT)

@@ -52,6 +52,8 @@ M_NUMADR, M_NUMSIZE, M_NUMDATA = _m("numeric_adr"), _m("numeric_size"), _m("nume
 M_STATEADR, M_ATTR, M_ATTRADR, M_NBODY, M_NU, M_NNUMERIC = _m("plugin_stateadr"), _m("plugin_attr"), \
     _m("plugin_attradr"), _m("nbody"), _m("nu"), _m("nnumeric")
 M_TIMESTEP = _m("opt") + layout.offset("mjOption", "timestep")
+M_DENSITY = _m("opt") + layout.offset("mjOption", "density")
+M_VISCOSITY = _m("opt") + layout.offset("mjOption", "viscosity")
 D_QVEL, D_XMAT, D_ACT, D_QFRC, D_M, D_STATE, D_NEFC, D_TIME = _d("qvel"), _d("xmat"), _d("act"), \
     _d("qfrc_passive"), _d("M"), _d("plugin_state"), _d("nefc"), _d("time")
 
@@ -80,3 +82,8 @@ def check_plugin_struct() -> None:
 def check_layout(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     """The offsets the kernels use, held to the bindings on a live pair (LayoutError on a mismatch)."""
     layout.check(model, data, {"mjModel": MODEL_FIELDS, "mjData": DATA_FIELDS})
+    for name, at in (("timestep", M_TIMESTEP), ("density", M_DENSITY), ("viscosity", M_VISCOSITY)):
+        got = ctypes.c_double.from_address(model._address + at).value
+        if got != getattr(model.opt, name):
+            raise layout.LayoutError(f"mjModel.opt.{name} at offset {at} reads {got}, expected "
+                                     f"{getattr(model.opt, name)}: the headers do not match the loaded library")

@@ -193,7 +193,8 @@ class PluginHydrodynamics:
         return self
 
     def detach(self) -> None:
-        """Switch the plugin off for this data (the model keeps it: other datas still get the forces)."""
+        """Switch the plugin off for this data; the model keeps it, and its other datas the forces. The model was
+        compiled without MuJoCo's fluid model and buoyancy gravcomp: for plain MuJoCo, load the plain model."""
         if self.attached:
             self._surface_warnings(self.data.time)
             self._state[self._E.S_OFF] = 1.0
