@@ -286,9 +286,3 @@ def run_step_calls(calls) -> None:
         except BaseException as e:
             calls.throw(e)  # the step's own clean-up (sensors back on, the handle updated), then re-raised
             raise
-
-
-def make_environment(physics, task, time_limit, control_timestep, environment_kwargs=None):
-    """A dm_control ``control.Environment`` with the task's control step."""
-    kwargs = dict(environment_kwargs or {})
-    return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_timestep, **kwargs)

@@ -121,7 +121,8 @@ def make_physics(target=True, path_sites=0) -> Physics:
     spec = auv_mujoco.load_spec("eca_a9")
     if target:
         body = spec.worldbody.add_body(name="target", mocap=True, pos=list(START))
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0], contype=0, conaffinity=0, density=0,
+        body.add_geom(name="target", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0], contype=0, conaffinity=0,
+                      density=0,
                       group=2, rgba=[1.0, 0.35, 0.1, 0.6])
     for k in range(path_sites):
         spec.worldbody.add_site(name=f"path{k}", size=[0.12, 0, 0], group=2, rgba=[1.0, 1.0, 1.0, 0.5])

@@ -74,7 +74,7 @@ import numpy as np
 from dm_control.utils import containers
 
 from auv_mujoco.hydro.fossen import wrap_angle
-from auv_mujoco.tasks import base
+from auv_mujoco.tasks import environment
 from auv_mujoco.tasks.eca_a9_base import CONTROL_DT, START, STEADY_ROTOR, ECATask, Physics, make_physics
 from auv_mujoco.tasks.eca_a9_paths import Path
 
@@ -269,18 +269,18 @@ SUITE = containers.TaggedTasks()
 def posture(time_limit=60.0, random=None, environment_kwargs=None, **task_kwargs):
     """Random attitude target, 60 s episodes."""
     task = Posture(random=random, **task_kwargs)
-    return base.make_environment(make_physics(target=False), task, time_limit, CONTROL_DT, environment_kwargs)
+    return environment.make_environment(make_physics(target=False), task, time_limit, CONTROL_DT, environment_kwargs)
 
 
 @SUITE.add("position")
 def position(time_limit=90.0, random=None, environment_kwargs=None, **task_kwargs):
     """Random 3-D point, 90 s episodes (60 m plus a half turn at 2 m/s needs ~55 s)."""
     task = Position(random=random, **task_kwargs)
-    return base.make_environment(make_physics(), task, time_limit, CONTROL_DT, environment_kwargs)
+    return environment.make_environment(make_physics(), task, time_limit, CONTROL_DT, environment_kwargs)
 
 
 @SUITE.add("trajectory")
 def trajectory(time_limit=TRAJECTORY_S, random=None, environment_kwargs=None, **task_kwargs):
     """Random path, 120 s episodes (180 m of path)."""
     task = Trajectory(random=random, **task_kwargs)
-    return base.make_environment(make_physics(path_sites=60), task, time_limit, CONTROL_DT, environment_kwargs)
+    return environment.make_environment(make_physics(path_sites=60), task, time_limit, CONTROL_DT, environment_kwargs)

@@ -83,7 +83,7 @@ from dm_env import specs
 from auv_mujoco.hydro import OceanCurrent
 from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.sensors import max_pool, normalise, pooled_size
-from auv_mujoco.tasks import base, scenes
+from auv_mujoco.tasks import base, environment, scenes
 from auv_mujoco.tasks.obstacle_course_scene import START, Physics, beam_weights, layout_obstacles, make_physics
 from auv_mujoco.vehicles import eca_fins
 
@@ -223,7 +223,7 @@ SUITE = containers.TaggedTasks()
 
 def _environment(n_obstacles, time_limit, random, environment_kwargs, sonar, task_kwargs):
     task = ObstacleCourse(random=random, **task_kwargs)
-    return base.make_environment(make_physics(n_obstacles, sonar), task, time_limit, task.dt, environment_kwargs)
+    return environment.make_environment(make_physics(n_obstacles, sonar), task, time_limit, task.dt, environment_kwargs)
 
 
 @SUITE.add("paper")

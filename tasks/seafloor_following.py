@@ -73,7 +73,7 @@ from dm_control.utils import containers
 
 from auv_mujoco import hydro
 from auv_mujoco.hydro.fossen import wrap_angle
-from auv_mujoco.tasks import base, scenes
+from auv_mujoco.tasks import base, environment, scenes
 
 ALTITUDE = 10.0  # m
 HULL_RADIUS = 0.6444  # m: the hull touches the seafloor (or breaks the surface) at this distance of CO
@@ -233,18 +233,18 @@ def _physics(terrain: bool) -> Physics:
 def paper(time_limit=EPISODE_S, random=None, environment_kwargs=None, **task_kwargs):
     """Paper 001: 600 s episodes at a 1 s control step."""
     task = SeafloorFollowing(random=random, **task_kwargs)
-    return base.make_environment(_physics(False), task, time_limit, 1.0, environment_kwargs)
+    return environment.make_environment(_physics(False), task, time_limit, 1.0, environment_kwargs)
 
 
 @SUITE.add("fast")
 def fast(time_limit=EPISODE_S, random=None, environment_kwargs=None, **task_kwargs):
     """The paper's task at a 0.1 s control step."""
     task = SeafloorFollowing(random=random, **task_kwargs)
-    return base.make_environment(_physics(False), task, time_limit, 0.1, environment_kwargs)
+    return environment.make_environment(_physics(False), task, time_limit, 0.1, environment_kwargs)
 
 
 @SUITE.add("terrain")
 def terrain(time_limit=EPISODE_S, random=None, environment_kwargs=None, **task_kwargs):
     """A new random seafloor every episode (seeded), 1 s control step: generalisation."""
     task = SeafloorFollowing(random=random, terrain=True, **task_kwargs)
-    return base.make_environment(_physics(True), task, time_limit, 1.0, environment_kwargs)
+    return environment.make_environment(_physics(True), task, time_limit, 1.0, environment_kwargs)

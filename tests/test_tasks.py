@@ -9,6 +9,7 @@ import warnings
 import weakref
 
 import gymnasium
+import mujoco
 import numpy as np
 import pytest
 from dm_env import StepType
@@ -339,3 +340,16 @@ def test_each_task_declares_its_criterion_and_the_vec_env_reaches_it():
         env = gymnasium.make(env_id)
         assert env.unwrapped.criterion(t, ok) == {}
         env.close()
+
+
+@pytest.mark.parametrize("domain, task", tasks.ALL_TASKS)
+def test_every_geom_is_named_and_flat_observations_have_a_flat_spec(domain, task):
+    """Two of dm_control's suite checks: named geoms, and ``flat_observation=True`` flattening the spec too."""
+    env = tasks.load(domain, task, {"random": 0}, environment_kwargs=dict(flat_observation=True))
+    m = env.physics.model.ptr
+    assert all(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(m.ngeom))
+    spec = env.observation_spec()
+    ts = env.reset()
+    assert list(spec) == list(ts.observation) == ["observations"]
+    spec["observations"].validate(ts.observation["observations"])
+    env.physics.free()
