@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 import auv_mujoco
+from auv_mujoco.sensors.sonar_scenes import add_heightfield
 
 
 def seafloor_spec(vehicle: str, x_range=(-50.0, 850.0), y_half=30.0, z_range=(-50.0, -30.0), dx=1.0):
@@ -20,11 +21,8 @@ def seafloor_spec(vehicle: str, x_range=(-50.0, 850.0), y_half=30.0, z_range=(-5
     spec = auv_mujoco.load_spec(vehicle)
     spec.delete(spec.geom("seafloor"))
     nx = int(round((x_range[1] - x_range[0]) / dx)) + 1
-    hf = spec.add_hfield(name="seafloor", nrow=7, ncol=nx,
-                         size=[(x_range[1] - x_range[0]) / 2, y_half, z_range[1] - z_range[0], 1.0])
-    hf.userdata = [0.5] * (7 * nx)
-    spec.worldbody.add_geom(name="seafloor", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="seafloor",
-                            pos=[(x_range[0] + x_range[1]) / 2, 0.0, z_range[0]], material="seafloor")
+    add_heightfield(spec, np.full((7, nx), 0.5 * (z_range[0] + z_range[1])), ((x_range[1] - x_range[0]) / 2, y_half),
+                    centre=((x_range[0] + x_range[1]) / 2, 0.0), name="seafloor", z_range=z_range)
     return spec
 
 

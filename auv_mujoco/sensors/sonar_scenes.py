@@ -33,13 +33,16 @@ def heightfield_grid(half_size, shape, centre=(0.0, 0.0)):
 
 
 def add_heightfield(spec: mujoco.MjSpec, heights, half_size, centre=(0.0, 0.0), name: str = "seafloor",
-                    base: float = 1.0, material: str | None = "seafloor") -> str:
+                    base: float = 1.0, material: str | None = "seafloor", z_range=None) -> str:
     """A heightfield geom whose surface passes through ``heights[row, col]`` (m, world z) at the points of
-    :func:`heightfield_grid`, triangulated between them; ``base`` (m) is the thickness of the solid below."""
+    :func:`heightfield_grid`, triangulated between them; ``base`` (m) is the thickness of the solid below.
+    ``z_range`` (m, world): the elevations the field can hold, for one rewritten later (default: the heights')."""
     z = np.asarray(heights, float)
     if z.ndim != 2 or min(z.shape) < 2 or not np.isfinite(z).all():
         raise ValueError(f"heights must be a finite (nrow >= 2, ncol >= 2) array, got shape {z.shape}")
-    lo, span = float(z.min()), float(np.ptp(z))
+    lo, span = (float(z.min()), float(np.ptp(z))) if z_range is None else (z_range[0], z_range[1] - z_range[0])
+    if z_range is not None and (span <= 0 or z.min() < z_range[0] or z.max() > z_range[1]):
+        raise ValueError(f"heights span [{z.min()}, {z.max()}], outside z_range {tuple(z_range)}")
     data = (z - lo) / span if span > 0 else np.zeros_like(z)
     spec.add_hfield(name=name, size=[half_size[0], half_size[1], span if span > 0 else 1.0, base],
                     nrow=z.shape[0], ncol=z.shape[1], userdata=data.ravel().tolist())
