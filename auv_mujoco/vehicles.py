@@ -44,8 +44,12 @@ def load_model(name: str, scene: bool = True) -> mujoco.MjModel:
 
 
 def load_spec(name: str, scene: bool = True) -> mujoco.MjSpec:
-    """The vehicle's scene as an editable ``mujoco.MjSpec`` (to add sensors, obstacles, terrain)."""
-    return mujoco.MjSpec.from_file(str(model_path(name, scene)))
+    """The vehicle's scene as an editable ``mujoco.MjSpec`` (to add sensors, obstacles, terrain). Its mesh folder is
+    absolute, so that a saved ``spec.to_xml()`` reloads from any directory."""
+    path = model_path(name, scene)
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.meshdir = str(path.parent / spec.meshdir)
+    return spec
 
 
 #: X-tail fin mix of the ECA A9: each command's sign per fin ``fin0..fin3`` (UUV Simulator teleop / geometric-controller

@@ -137,3 +137,18 @@ def test_meshes_are_committed_and_reproducible():
             assert mesh["watertight"] and mesh["volume"] > 0
     assert report["eca_a9"]["volume_ratio"] == pytest.approx(1.0, abs=0.02)
     assert report["nps_auv"]["volume_ratio"] == pytest.approx(1.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("name", sorted(auv_mujoco.VEHICLES))
+def test_a_model_folder_copied_alone_loads_and_a_saved_spec_reloads_from_elsewhere(name, tmp_path):
+    """Menagerie folders are self-contained; ``load_spec(...).to_xml()`` reloads from any directory."""
+    import shutil
+
+    folder = shutil.copytree(auv_mujoco.model_path(name).parent, tmp_path / name)
+    for xml in ("scene.xml", f"{name}.xml"):
+        assert mujoco.MjModel.from_xml_path(str(folder / xml)).nbody > 1
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "saved.xml").write_text(auv_mujoco.load_spec(name).to_xml())
+    reloaded = mujoco.MjModel.from_xml_path(str(elsewhere / "saved.xml"))
+    assert reloaded.nmesh == auv_mujoco.load_model(name).nmesh > 0

@@ -129,7 +129,6 @@ def test_copies_pickles_dm_control_and_saved_xml_get_the_forces():
     physics.step(400)
     assert np.array_equal(physics.data.qpos, ref.qpos)
     spec = auv_mujoco.load_spec("nps_auv")
-    spec.meshdir = str(auv_mujoco.model_path("nps_auv").parent / spec.meshdir)
     hydro.add_plugin(spec)
     reloaded = mujoco.MjModel.from_xml_string(spec.to_xml())  # the config and parameters live in the MJCF
     # MuJoCo's writer keeps 6 significant digits of every number: close, not equal
