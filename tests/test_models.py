@@ -152,3 +152,20 @@ def test_a_model_folder_copied_alone_loads_and_a_saved_spec_reloads_from_elsewhe
     (elsewhere / "saved.xml").write_text(auv_mujoco.load_spec(name).to_xml())
     reloaded = mujoco.MjModel.from_xml_path(str(elsewhere / "saved.xml"))
     assert reloaded.nmesh == auv_mujoco.load_model(name).nmesh > 0
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_menagerie_conventions(vehicle):
+    """MuJoCo Menagerie's folder conventions, checked here (its own tests also check catalogue registration)."""
+    import re
+
+    folder = MODELS_DIR / vehicle
+    readme = (folder / "README.md").read_text()
+    assert re.match(r"# .+ Description \(MJCF\)\n", readme) and "](LICENSE)" in readme
+    assert f"]({vehicle}.png)" in readme and (folder / f"{vehicle}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    license_text = (folder / "LICENSE").read_text()
+    assert "Apache License" in license_text and "TERMS AND CONDITIONS" in license_text  # the full text
+    headings = re.findall(r"^## (.+)$", (folder / "CHANGELOG.md").read_text(), re.M)
+    assert headings and all(re.fullmatch(r"\d{4}-\d{2}-\d{2}", h) for h in headings), headings
+    for xml in folder.glob("*.xml"):  # nothing outside the folder
+        assert not re.search(r'file="\.\./', xml.read_text()), xml.name
