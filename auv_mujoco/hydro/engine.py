@@ -179,14 +179,14 @@ def _apply(m, d, instance, state):
     _advance_current(m, d, state)
     n_act = int(state[abi.S_NACT])
     act_all = load_i64(d + abi.D_ACT)
-    for i in range(n_act):
-        if not math.isfinite(load_f64(act_all + 8 * int(state[abi.S_ACT + i]))):
-            return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
     native.mj_markStack(d)  # scratch from MuJoCo's own stack: no allocation on the hot path
     work = carray(f64_ptr(native.mj_stackAllocNum(d, 18 + abi.MAX_ACT)), (18 + abi.MAX_ACT,))
     nu_r, down, dVc, tau, act = work[0:6], work[6:9], work[9:12], work[12:18], work[18:18 + n_act]
     for i in range(n_act):
         act[i] = load_f64(act_all + 8 * int(state[abi.S_ACT + i]))
+        if not math.isfinite(act[i]):
+            native.mj_freeStack(d)
+            return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
     body, dof = int(state[abi.S_BODY]), int(state[abi.S_DOF])
     R = carray(f64_ptr(load_i64(d + abi.D_XMAT) + 72 * body), (9,))
     qvel = carray(f64_ptr(load_i64(d + abi.D_QVEL) + 8 * dof), (6,))

@@ -72,22 +72,6 @@ def f64_ptr(typingctx, address):
 
 
 @intrinsic
-def i32_ptr(typingctx, address):
-    """``int*`` at an integer address."""
-    def codegen(context, builder, sig, args):
-        return builder.inttoptr(args[0], ir.IntType(32).as_pointer())
-    return types.CPointer(types.int32)(types.intp), codegen
-
-
-@intrinsic
-def u8_ptr(typingctx, address):
-    """``unsigned char*`` at an integer address."""
-    def codegen(context, builder, sig, args):
-        return builder.inttoptr(args[0], ir.IntType(8).as_pointer())
-    return types.CPointer(types.uint8)(types.intp), codegen
-
-
-@intrinsic
 def address(typingctx, pointer):
     """The integer address of a pointer argument (a cfunc's ``const mjModel*``)."""
     if not isinstance(pointer, types.CPointer) and pointer != types.voidptr:

@@ -33,7 +33,6 @@ class PluginHydrodynamics:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
         from auv_mujoco.hydro import kernels
         check_pair(model, data)
-        self._E = abi
         self.model, self.data = model, data
         self.instance = compiled.instance(model)
         body = text(model, "hydro/body")
@@ -85,37 +84,37 @@ class PluginHydrodynamics:
 
     def _push_current(self):
         """The whole current into the plugin state (a reset of the data zeroes it)."""
-        E, s, c = self._E, self._state, self._current
-        s[E.S_MEAN:E.S_MEAN + 3] = c.mean
-        s[E.S_SIGMA:E.S_SIGMA + 3] = c.sigma
-        s[E.S_MU] = c.mu
-        s[E.S_GM:E.S_GM + 3] = c.gm
-        s[E.S_AVAIL] = s[E.S_READ] = 0.0
-        s[E.S_SYNCED] = 1.0
+        s, c = self._state, self._current
+        s[abi.S_MEAN:abi.S_MEAN + 3] = c.mean
+        s[abi.S_SIGMA:abi.S_SIGMA + 3] = c.sigma
+        s[abi.S_MU] = c.mu
+        s[abi.S_GM:abi.S_GM + 3] = c.gm
+        s[abi.S_AVAIL] = s[abi.S_READ] = 0.0
+        s[abi.S_SYNCED] = 1.0
         self.model.opt.wind[:] = c.velocity
 
     def _pull_current(self):
         """The Gauss-Markov state back from the plugin, and the draws it did not use (they are the generator's
         next ones: a reset or the next step call takes them first)."""
-        E, s, c = self._E, self._state, self._current
-        c.gm = s[E.S_GM:E.S_GM + 3].copy()
+        s, c = self._state, self._current
+        c.gm = s[abi.S_GM:abi.S_GM + 3].copy()
         c._update()
-        avail, read = int(s[E.S_AVAIL]), int(s[E.S_READ])
-        self._pending = s[E.S_NOISE + 3 * read:E.S_NOISE + 3 * (read + avail)].reshape(avail, 3).copy()
-        s[E.S_AVAIL] = s[E.S_READ] = 0.0
+        avail, read = int(s[abi.S_AVAIL]), int(s[abi.S_READ])
+        self._pending = s[abi.S_NOISE + 3 * read:abi.S_NOISE + 3 * (read + avail)].reshape(avail, 3).copy()
+        s[abi.S_AVAIL] = s[abi.S_READ] = 0.0
         self.model.opt.wind[:] = c.velocity
 
     def _refill(self, n: int) -> None:
         """``n`` Gauss-Markov draws ready for the plugin: the pending ones first, then new ones from the generator."""
-        E, s = self._E, self._state
+        s = self._state
         if not self._current.stochastic:
             return
         k = len(self._pending)
-        block = s[E.S_NOISE:E.S_NOISE + 3 * E.NOISE_BLOCK].reshape(E.NOISE_BLOCK, 3)
+        block = s[abi.S_NOISE:abi.S_NOISE + 3 * abi.NOISE_BLOCK].reshape(abi.NOISE_BLOCK, 3)
         block[:k] = self._pending
         if n > k:
             block[k:n] = self._current.rng.standard_normal((n - k, 3))
-        s[E.S_AVAIL], s[E.S_READ] = max(n, k), 0.0
+        s[abi.S_AVAIL], s[abi.S_READ] = max(n, k), 0.0
         self._pending = np.empty((0, 3))
 
     def sync(self) -> None:
@@ -128,7 +127,7 @@ class PluginHydrodynamics:
             self._current.reset(xi)
             self._push_current()
             self._surface_warnings(self._t_seen)
-        elif not self._state[self._E.S_SYNCED]:  # reset where it was (t = 0 again): the current, not redrawn
+        elif not self._state[abi.S_SYNCED]:  # reset where it was (t = 0 again): the current, not redrawn
             self._push_current()
         self._t_seen = self.data.time
 
@@ -147,7 +146,7 @@ class PluginHydrodynamics:
         """``mj_step`` ``nstep`` times after :meth:`check_ready`, the current's draws supplied in blocks."""
         done = 0
         while done < nstep:
-            n = min(nstep - done, self._E.NOISE_BLOCK)
+            n = min(nstep - done, abi.NOISE_BLOCK)
             with self.stepping(n):
                 mujoco.mj_step(self.model, self.data, n)
             done += n
@@ -156,8 +155,8 @@ class PluginHydrodynamics:
     def stepping(self, n: int):
         """Around code that advances the physics by up to ``n`` steps (an ``mj_forward`` after them included):
         inputs checked, ``n`` draws of the current supplied, and the Python side brought up to date after."""
-        if n > self._E.NOISE_BLOCK:
-            raise ValueError(f"at most {self._E.NOISE_BLOCK} steps per stepping() block, got {n}")
+        if n > abi.NOISE_BLOCK:
+            raise ValueError(f"at most {abi.NOISE_BLOCK} steps per stepping() block, got {n}")
         self.check_ready()
         self.sync()
         self._refill(n)
@@ -168,16 +167,16 @@ class PluginHydrodynamics:
 
     def after_steps(self) -> None:
         """Bring the Python side up to date after steps taken elsewhere (a batch, a rollout)."""
-        E, s = self._E, self._state
+        s = self._state
         if not self._current.stochastic:  # nothing of the current's changes in the plugin
             self._watch.surface(self.data.time)
             self._t_seen = self.data.time
             return
-        if s[E.S_STARVED]:
+        if s[abi.S_STARVED]:
             warnings.warn(compiled.CompiledUnavailable(
-                f"the ocean current's noise ran out for {int(s[E.S_STARVED])} steps: step through the handle (or "
+                f"the ocean current's noise ran out for {int(s[abi.S_STARVED])} steps: step through the handle (or "
                 "refill it) so the Gauss-Markov current follows its generator"), stacklevel=3)
-            s[E.S_STARVED] = 0.0
+            s[abi.S_STARVED] = 0.0
         self._pull_current()
         self._surface_warnings(self.data.time)
         self._t_seen = self.data.time
@@ -187,7 +186,7 @@ class PluginHydrodynamics:
 
     # -- lifecycle ----------------------------------------------------------------------------------------
     def attach(self) -> PluginHydrodynamics:
-        self._state[self._E.S_OFF] = 0.0
+        self._state[abi.S_OFF] = 0.0
         self.attached = True
         ATTACHED.add(self)
         return self
@@ -197,7 +196,7 @@ class PluginHydrodynamics:
         compiled without MuJoCo's fluid model and buoyancy gravcomp: for plain MuJoCo, load the plain model."""
         if self.attached:
             self._surface_warnings(self.data.time)
-            self._state[self._E.S_OFF] = 1.0
+            self._state[abi.S_OFF] = 1.0
             self.attached = False
             ATTACHED.discard(self)
 
