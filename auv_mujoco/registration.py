@@ -14,6 +14,7 @@ GYM_IDS = {
     "auv_mujoco/SeafloorFollowing-v0": ("seafloor_following", "paper"),
     "auv_mujoco/SeafloorFollowingFast-v0": ("seafloor_following", "fast"),
     "auv_mujoco/SeafloorFollowingTerrain-v0": ("seafloor_following", "terrain"),
+    "auv_mujoco/SeafloorFollowingMSS-v0": ("seafloor_following", "paper_mss"),
     "auv_mujoco/ObstacleCourse-v0": ("obstacle_course", "paper"),
     "auv_mujoco/ObstacleCourseDense-v0": ("obstacle_course", "dense"),
     "auv_mujoco/ObstacleCourseCurrent-v0": ("obstacle_course", "current"),

@@ -1,5 +1,5 @@
-"""Vehicle registry: names, model files and loading; how the vehicle scenes are drawn; the ECA A9's X-tail fin
-mix."""
+"""Vehicle registry: names, model files and loading (MuJoCo, MjSpec, PyMJCF); how the vehicle scenes are drawn;
+the ECA A9's X-tail fin mix."""
 
 from __future__ import annotations
 
@@ -32,24 +32,79 @@ def _check(name: str) -> str:
     return name
 
 
-def model_path(name: str, scene: bool = True) -> Path:
-    """Path of the vehicle's ``scene.xml`` (or of the bare vehicle file with ``scene=False``)."""
+#: Rigid-body forms: MuJoCo's standard Newton-Euler terms (every shipped file), or MSS ``npsauv.m``'s, whose heave
+#: Coriolis term has the opposite sign (models/nps_auv/README.md, "Rigid-body form"). A non-standard form is a
+#: variant file pair beside the vehicle's (``<name>_<form>.xml``, ``scene_<form>.xml``) that adds the ``<custom>``
+#: text ``hydro_rigid_body_form`` the hydrodynamics read.
+RIGID_BODY_FORMS = ("standard", "mss")
+_FORM_VARIANTS = {"nps_auv": ("mss",)}
+
+
+def model_path(name: str, scene: bool = True, rigid_body_form: str | None = None) -> Path:
+    """Path of the vehicle's ``scene.xml`` (or of the bare vehicle file with ``scene=False``); with
+    ``rigid_body_form`` other than ``"standard"``, of that variant's file (ValueError where there is none)."""
     _check(name)
-    return MODELS_DIR / name / ("scene.xml" if scene else f"{name}.xml")
+    stem = "scene" if scene else name
+    if rigid_body_form is None or rigid_body_form == "standard":
+        return MODELS_DIR / name / f"{stem}.xml"
+    if rigid_body_form not in RIGID_BODY_FORMS:
+        raise ValueError(f"unknown rigid_body_form '{rigid_body_form}'; valid: {', '.join(RIGID_BODY_FORMS)}")
+    if rigid_body_form not in _FORM_VARIANTS.get(name, ()):
+        raise ValueError(f"vehicle '{name}' has no '{rigid_body_form}' rigid-body form: it applies to the "
+                         "Healey-Lienard plant (the NPS AUV)")
+    return MODELS_DIR / name / f"{stem}_{rigid_body_form}.xml"
 
 
-def load_model(name: str, scene: bool = True) -> mujoco.MjModel:
-    """The vehicle ``name`` in its default scene, as a compiled ``mujoco.MjModel``."""
-    return mujoco.MjModel.from_xml_path(str(model_path(name, scene)))
+def load_model(name: str, scene: bool = True, rigid_body_form: str | None = None) -> mujoco.MjModel:
+    """The vehicle ``name`` in its default scene, as a compiled ``mujoco.MjModel``; ``rigid_body_form`` as in
+    :func:`model_path`."""
+    return mujoco.MjModel.from_xml_path(str(model_path(name, scene, rigid_body_form)))
 
 
-def load_spec(name: str, scene: bool = True) -> mujoco.MjSpec:
+def load_spec(name: str, scene: bool = True, rigid_body_form: str | None = None) -> mujoco.MjSpec:
     """The vehicle's scene as an editable ``mujoco.MjSpec`` (to add sensors, obstacles, terrain). Its mesh folder is
-    absolute, so that a saved ``spec.to_xml()`` reloads from any directory."""
-    path = model_path(name, scene)
+    absolute, so that a saved ``spec.to_xml()`` reloads from any directory. ``rigid_body_form="mss"``: the NPS AUV
+    in MSS's rigid-body form (:func:`model_path`)."""
+    path = model_path(name, scene, rigid_body_form)
     spec = mujoco.MjSpec.from_file(str(path))
     spec.meshdir = str(path.parent / spec.meshdir)
     return spec
+
+
+_ORIENTATION = ("quat", "axisangle", "xyaxes", "zaxis", "euler")
+
+
+def mjcf_model(name: str, model_name: str | None = None, options: bool = True):
+    """The bare vehicle as a ``dm_control.mjcf.RootElement`` to attach into an arena (PyMJCF): its hull without a
+    free joint, at the origin of the attachment frame, which takes one, and no keyframe (the arena places the
+    vehicle through that joint: ``physics.bind(frame.freejoint).qpos``, or its own keyframe)::
+
+        frame = arena.attach(auv_mujoco.vehicles.mjcf_model("nps_auv", "auv1"))
+        frame.add("freejoint")
+
+    Every name is then prefixed ``f"{model_name}/"`` (``auv1/hull``, ``auv1/hydro_body``), which is how
+    :func:`auv_mujoco.hydro.attach` (``prefix="auv1/"``) and :func:`auv_mujoco.hydro.add_plugin` find each vehicle.
+    ``model_name`` defaults to ``name``. ``options=False`` drops the vehicle's ``<option>`` (timestep, integrator,
+    water density), which PyMJCF merges into the arena and refuses when two vehicles' differ (the ECA A9's 1027
+    kg/m^3 at 10 ms against the NPS AUV's 1025 at 20 ms): the arena then sets its own.
+    """
+    from dm_control import mjcf  # here: loading a vehicle with MuJoCo alone needs no dm_control
+
+    root = mjcf.from_path(str(model_path(name, scene=False)))
+    root.model = model_name or name
+    free = [b for b in root.worldbody.body if b.freejoint is not None]
+    if len(free) != 1:
+        raise ValueError(f"vehicle '{name}' must have one top-level body with a <freejoint>, found {len(free)}")
+    hull = free[0]
+    hull.freejoint.remove()
+    hull.pos = None  # the depth is the arena's (the shipped scenes keep it in their keyframe)
+    for attribute in _ORIENTATION:
+        setattr(hull, attribute, None)
+    for key in list(root.keyframe.key):  # its qpos had the removed joint's seven numbers
+        key.remove()
+    if not options:
+        root.option.remove()
+    return root
 
 
 #: X-tail fin mix of the ECA A9: each command's sign per fin ``fin0..fin3`` (UUV Simulator teleop / geometric-controller

@@ -12,13 +12,15 @@ import auv_mujoco
 from auv_mujoco.sensors.sonar_scenes import add_heightfield
 
 
-def seafloor_spec(vehicle: str, x_range=(-50.0, 850.0), y_half=30.0, z_range=(-50.0, -30.0), dx=1.0):
+def seafloor_spec(vehicle: str, x_range=(-50.0, 850.0), y_half=30.0, z_range=(-50.0, -30.0), dx=1.0,
+                  rigid_body_form: str | None = None):
     """The vehicle's scene with its flat seafloor replaced by a heightfield ``seafloor``.
 
     The heightfield spans ``x_range`` x ``[-y_half, y_half]`` with ``dx`` m spacing along x (the terrain
     varies along track) and elevations in ``z_range``; its samples are written by :func:`set_heightfield`.
+    ``rigid_body_form``: as in :func:`auv_mujoco.vehicles.load_spec`.
     """
-    spec = auv_mujoco.load_spec(vehicle)
+    spec = auv_mujoco.load_spec(vehicle, rigid_body_form=rigid_body_form)
     spec.delete(spec.geom("seafloor"))
     nx = int(round((x_range[1] - x_range[0]) / dx)) + 1
     add_heightfield(spec, np.full((7, nx), 0.5 * (z_range[0] + z_range[1])), ((x_range[1] - x_range[0]) / 2, y_half),

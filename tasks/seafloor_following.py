@@ -5,7 +5,12 @@ Seafloor ``S(x) = 2 sin(0.0209 x + pi/2) - 40`` m (sea surface z = 0, z up) as a
 10 m above it with the pitch of the surface. The agent drives the stern planes (the paper's ``N_t``); the
 propeller holds 1000 rpm (1.257 m/s, MSS's cruise; the paper only says "constant speed"), rudder and bow planes
 stay at 0. Variants: ``paper`` (1 s control step), ``fast`` (0.1 s), ``terrain`` (1 s, a new random seafloor every
-episode: the paper's mean depth plus three sines of 0.5-2.5 m amplitude and 80-400 m wavelength, seeded).
+episode: the paper's mean depth plus three sines of 0.5-2.5 m amplitude and 80-400 m wavelength, seeded), and
+``paper_mss`` (``paper`` on MSS's rigid-body form, the plant paper 001 was built on).
+
+Plant: the NPS AUV in the ``standard`` rigid-body form (MuJoCo's Newton-Euler terms) in ``paper``, ``fast`` and
+``terrain``; ``paper_mss`` uses MSS ``npsauv.m``'s form, whose heave Coriolis term has the other sign
+(``models/nps_auv/README.md``, "Rigid-body form": a plane step pitches 11 % less and dives 14 % less there).
 
 ## Action space
 | index | name | unit | range |
@@ -60,7 +65,7 @@ reference for at least 90 % of the last 300 s; a crashed episode scores 0.
 
 ## Version history
 - v0 (``auv_mujoco/SeafloorFollowing-v0``, ``SeafloorFollowingFast-v0``, ``SeafloorFollowingTerrain-v0``): initial
-  release.
+  release; ``SeafloorFollowingMSS-v0`` (``paper_mss``) added with the MSS rigid-body form.
 """
 
 from __future__ import annotations
@@ -221,8 +226,9 @@ class SeafloorFollowing(base.AUVTask):
 SUITE = containers.TaggedTasks()
 
 
-def _physics(terrain: bool) -> Physics:
-    model = hydro.compile_spec(scenes.seafloor_spec("nps_auv", z_range=(-50.0, -30.0)))
+def _physics(terrain: bool, rigid_body_form: str = "standard") -> Physics:
+    model = hydro.compile_spec(scenes.seafloor_spec("nps_auv", z_range=(-50.0, -30.0),
+                                                    rigid_body_form=rigid_body_form))
     physics = Physics.from_model(wrapper.MjModel(model))
     if not terrain:
         scenes.set_heightfield(physics, "seafloor", paper_seafloor)
@@ -241,6 +247,13 @@ def fast(time_limit=EPISODE_S, random=None, environment_kwargs=None, **task_kwar
     """The paper's task at a 0.1 s control step."""
     task = SeafloorFollowing(random=random, **task_kwargs)
     return environment.make_environment(_physics(False), task, time_limit, 0.1, environment_kwargs)
+
+
+@SUITE.add("paper_mss")
+def paper_mss(time_limit=EPISODE_S, random=None, environment_kwargs=None, **task_kwargs):
+    """Paper 001 on MSS's rigid-body form (the plant the paper used): 600 s episodes at a 1 s control step."""
+    task = SeafloorFollowing(random=random, **task_kwargs)
+    return environment.make_environment(_physics(False, "mss"), task, time_limit, 1.0, environment_kwargs)
 
 
 @SUITE.add("terrain")

@@ -301,14 +301,14 @@ def _spec_with(edit, vehicle="eca_a9"):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda s: (setattr(s.numeric("hydro/added_mass"), "data", [1.0] * 35),
-                setattr(s.numeric("hydro/added_mass"), "size", 35)), "'hydro/added_mass' has 35 values"),
-    (lambda s: setattr(s.numeric("hydro/added_mass"), "data", list(range(36))), "hydro/added_mass' must be a sym"),
-    (lambda s: setattr(s.numeric("hydro/rho"), "data", [math.nan]), "hydro/rho"),
-    (lambda s: setattr(s.numeric("hydro/volume"), "data", [-1.0]), "hydro/volume"),
-    (lambda s: s.delete(s.numeric("hydro/fin_area")), "hydro/fin_area"),
-    (lambda s: setattr(s.text("hydro/model"), "data", "nope"), "unknown hydro/model 'nope'"),
-    (lambda s: setattr(s.text("hydro/controls"), "data", "fin0 fin1 fin2 finX thruster"), "finX"),
+    (lambda s: (setattr(s.numeric("hydro_added_mass"), "data", [1.0] * 35),
+                setattr(s.numeric("hydro_added_mass"), "size", 35)), "'hydro_added_mass' has 35 values"),
+    (lambda s: setattr(s.numeric("hydro_added_mass"), "data", list(range(36))), "hydro_added_mass' must be a sym"),
+    (lambda s: setattr(s.numeric("hydro_rho"), "data", [math.nan]), "hydro_rho"),
+    (lambda s: setattr(s.numeric("hydro_volume"), "data", [-1.0]), "hydro_volume"),
+    (lambda s: s.delete(s.numeric("hydro_fin_area")), "hydro_fin_area"),
+    (lambda s: setattr(s.text("hydro_model"), "data", "nope"), "unknown hydro_model 'nope'"),
+    (lambda s: setattr(s.text("hydro_controls"), "data", "fin0 fin1 fin2 finX thruster"), "finX"),
 ])
 def test_malformed_parameters_name_the_problem(edit, message):
     m, d = _spec_with(edit)
@@ -326,20 +326,20 @@ def _set_numeric(name, value, index=None):
 
 
 @pytest.mark.parametrize("vehicle, name, value, allowed", [
-    ("eca_a9", "hydro/fin_lift_slope", -13.98, "a number > 0"),
-    ("eca_a9", "hydro/fin_lift_slope", 0.0, "a number > 0"),
-    ("eca_a9", "hydro/rotor_constant", -4.9e-5, "a number > 0"),
-    ("eca_a9", "hydro/fin_stall_angle", 2.0, "a number > 0 and <= 1.5708"),
-    ("nps_auv", "hydro/crossflow_strips", 1e8, "an integer >= 2 and <= 1000"),  # hung building 1e8 strips
-    ("nps_auv", "hydro/crossflow_strips", 1.0, "an integer >= 2 and <= 1000"),
-    ("nps_auv", "hydro/crossflow_strips", 10.5, "an integer >= 2 and <= 1000"),
-    ("nps_auv", "hydro/Cd0", -0.00385, "a number > 0"),
-    ("nps_auv", "hydro/prop_speed_ratio", -0.012, "a number > 0"),
-    ("nps_auv", "hydro/Ct_coeff", 0.0, "a number > 0"),  # divides by sqrt(1 + Ct) - 1
-    ("nps_auv", "hydro/Cdy", -0.5, "a number >= 0"),
-    ("nps_auv", "hydro/Cdz", -0.6, "a number >= 0"),
-    ("nps_auv", "hydro/crossflow_height", -0.53, "a number > 0"),
-    ("nps_auv", "hydro/crossflow_width", 0.0, "a number > 0"),
+    ("eca_a9", "hydro_fin_lift_slope", -13.98, "a number > 0"),
+    ("eca_a9", "hydro_fin_lift_slope", 0.0, "a number > 0"),
+    ("eca_a9", "hydro_rotor_constant", -4.9e-5, "a number > 0"),
+    ("eca_a9", "hydro_fin_stall_angle", 2.0, "a number > 0 and <= 1.5708"),
+    ("nps_auv", "hydro_crossflow_strips", 1e8, "an integer >= 2 and <= 1000"),  # hung building 1e8 strips
+    ("nps_auv", "hydro_crossflow_strips", 1.0, "an integer >= 2 and <= 1000"),
+    ("nps_auv", "hydro_crossflow_strips", 10.5, "an integer >= 2 and <= 1000"),
+    ("nps_auv", "hydro_Cd0", -0.00385, "a number > 0"),
+    ("nps_auv", "hydro_prop_speed_ratio", -0.012, "a number > 0"),
+    ("nps_auv", "hydro_Ct_coeff", 0.0, "a number > 0"),  # divides by sqrt(1 + Ct) - 1
+    ("nps_auv", "hydro_Cdy", -0.5, "a number >= 0"),
+    ("nps_auv", "hydro_Cdz", -0.6, "a number >= 0"),
+    ("nps_auv", "hydro_crossflow_height", -0.53, "a number > 0"),
+    ("nps_auv", "hydro_crossflow_width", 0.0, "a number > 0"),
 ])
 def test_out_of_range_parameters_name_the_value_and_the_range(vehicle, name, value, allowed):
     m, d = _spec_with(_set_numeric(name, value), vehicle)
@@ -348,12 +348,12 @@ def test_out_of_range_parameters_name_the_value_and_the_range(vehicle, name, val
 
 
 def test_anti_damping_diagonal_is_refused_and_boundary_values_are_accepted():
-    m, d = _spec_with(_set_numeric("hydro/damping_forward_speed", 8.0, index=0))
-    with pytest.raises(hydro.ParameterError, match=r"'hydro/damping_forward_speed' must have a diagonal <= 0"):
+    m, d = _spec_with(_set_numeric("hydro_damping_forward_speed", 8.0, index=0))
+    with pytest.raises(hydro.ParameterError, match=r"'hydro_damping_forward_speed' must have a diagonal <= 0"):
         hydro.attach(m, d)
-    for vehicle, name, value in [("eca_a9", "hydro/fin_stall_angle", math.pi / 2), ("nps_auv", "hydro/Cdy", 0.0),
-                                 ("nps_auv", "hydro/crossflow_strips", 2.0),
-                                 ("nps_auv", "hydro/crossflow_strips", 1000.0)]:
+    for vehicle, name, value in [("eca_a9", "hydro_fin_stall_angle", math.pi / 2), ("nps_auv", "hydro_Cdy", 0.0),
+                                 ("nps_auv", "hydro_crossflow_strips", 2.0),
+                                 ("nps_auv", "hydro_crossflow_strips", 1000.0)]:
         m, d = _spec_with(_set_numeric(name, value), vehicle)
         hydro.attach(m, d).detach()
 

@@ -16,7 +16,7 @@ from auv_mujoco.hydro.params import text
 
 def _plant(vehicle):
     model = auv_mujoco.load_model(vehicle)
-    return build_plant(model, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, text(model, "hydro/body")))[0]
+    return build_plant(model, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, text(model, "hydro_body")))[0]
 
 
 PLANTS = {v: _plant(v) for v in ("nps_auv", "eca_a9")}

@@ -16,8 +16,9 @@ FOLDERS = {"auv_mujoco.models": "models", "auv_mujoco.tasks": "tasks", "auv_mujo
 # Lowest first; a module may import only from its own layer or lower ones. Command-line modules (``*.cli``) form
 # the top layer wherever they live, and so do ``__main__`` modules.
 LAYERS = [
+    # auv_mujoco.references: the literal MSS / UUV Simulator transcriptions import nothing of the package
     ("models", ("auv_mujoco.models", "auv_mujoco.vehicles", "auv_mujoco.meshes", "auv_mujoco.mesh_geometry",
-                "auv_mujoco.outputs")),
+                "auv_mujoco.outputs", "auv_mujoco.references")),
     ("hydro/sensors", ("auv_mujoco.hydro", "auv_mujoco.sensors", "auv_mujoco.validation")),
     ("tasks", ("auv_mujoco.tasks", "auv_mujoco.registration")),
     ("train", ("auv_mujoco.train",)),

@@ -156,7 +156,7 @@ def test_detach_switches_the_plugin_off_for_that_data_only_and_mujocos_fluid_mod
 
 def test_edited_parameters_after_packing_are_refused():
     m = _plugin_model()
-    i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, "hydro/buoyancy")
+    i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, "hydro_buoyancy")
     m.numeric_data[m.numeric_adr[i]] *= 1.1
     with pytest.raises(hydro.ParameterError, match="no longer matches"):
         hydro.attach(m, mujoco.MjData(m))

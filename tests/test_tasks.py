@@ -172,7 +172,7 @@ def test_step_after_the_end_or_before_reset_raises_reset_needed(env_id):
 def test_unknown_domain_and_task():
     with pytest.raises(ValueError, match="valid domains"):
         tasks.load("nope", "paper")
-    with pytest.raises(ValueError, match="valid tasks: paper, fast, terrain"):
+    with pytest.raises(ValueError, match="valid tasks: paper, fast, paper_mss, terrain"):
         tasks.load("seafloor_following", "nope")
 
 

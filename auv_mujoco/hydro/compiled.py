@@ -17,11 +17,12 @@ import mujoco
 import numpy as np
 
 from auv_mujoco.hydro import plugin_abi as abi
-from auv_mujoco.hydro.params import ParameterError, build_plant, text
+from auv_mujoco.hydro.params import ParameterError, build_plant, custom_name, hull, vehicle_prefix, vehicle_prefixes
 
 PLUGIN = abi.NAME
-PARAMS_NUMERIC = "hydro/kernel_params"
-INSTANCE = "hydrodynamics"
+#: The packed plant of the vehicle under prefix ``p`` is the ``<numeric>`` ``custom_name(PARAMS_KEY, p)``.
+PARAMS_KEY = "kernel_params"
+INSTANCE = "hydrodynamics"  # the instance of the vehicle under prefix ``p`` is named ``p + INSTANCE``
 
 
 class CompiledUnavailable(RuntimeWarning):
@@ -67,40 +68,59 @@ def _warn_once(reason: str) -> None:
                                       "using the Python plant"), stacklevel=3)
 
 
-def add_plugin(spec: mujoco.MjSpec) -> bool:
-    """Declare ``auv_mujoco.fossen`` in ``spec`` (a vehicle scene), in place; False (spec untouched) when the
+def add_plugin(spec: mujoco.MjSpec, prefix: str | None = None) -> bool:
+    """Declare ``auv_mujoco.fossen`` in ``spec`` (a scene with one or more vehicles), in place, one instance per
+    vehicle: the one under ``prefix``, or (None) every vehicle in the spec. False (spec untouched) when the
     compiled plugin is unavailable here.
 
-    The plant is built from the spec's ``<custom>`` parameters and kinematics and stored, packed, as the
-    ``<numeric>`` :data:`PARAMS_NUMERIC`; the instance's config names the hull, the controls and that numeric.
-    MuJoCo's fluid model, the buoyancy ``gravcomp`` and the plain-MuJoCo thrust gain are switched off in the spec,
-    as :func:`auv_mujoco.hydro.attach` does at run time on a plain model.
+    Each plant is built from the spec's ``<custom>`` parameters and kinematics and stored, packed, as the
+    ``<numeric>`` ``custom_name(PARAMS_KEY, prefix)``; its instance's config names the free body moving the hull
+    (the hull, or the attachment frame it is welded to at zero offset: the same frame), the actuators and that
+    numeric, all by their full (prefixed) names. MuJoCo's fluid model, the vehicle's buoyancy ``gravcomp`` and
+    plain-MuJoCo thrust gain are switched off in the spec, as :func:`auv_mujoco.hydro.attach` does at run time on
+    a plain model.
     """
-    if has_plugin_spec(spec):
-        raise ValueError(f"this spec already declares the plugin '{PLUGIN}'")
+    declared = {p.config.get("body") for p in spec.plugins if p.plugin_name == PLUGIN}
     if not available():
+        if declared:
+            raise ValueError(f"this spec declares the plugin '{PLUGIN}', which cannot run here")
         return False
-    from auv_mujoco.hydro import kernels
     model = spec.compile()
-    body = text(model, "hydro/body")
-    body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
-    if body_id < 0:
-        raise ParameterError(f"'hydro/body' names body '{body}', which the model does not have")
-    plant, actuator_ids = build_plant(model, body_id)
-    controls = text(model, "hydro/controls").split()
-    spec.add_numeric(name=PARAMS_NUMERIC, data=kernels.pack(plant).tolist())
+    # None: every vehicle (none found: vehicle_prefix raises, naming why)
+    prefixes = [vehicle_prefix(model, prefix)] if prefix is not None else vehicle_prefixes(model) or [
+        vehicle_prefix(model)]
+    hulls = {p: hull(model, p) for p in prefixes}
+    frees = {p: model.body(h.free_id).name for p, h in hulls.items()}
+    again = [p for p in prefixes if frees[p] in declared]
+    if prefix is None and declared:  # the vehicles not served yet
+        prefixes = [p for p in prefixes if p not in again]
+        if not prefixes:
+            raise ValueError(f"this spec already declares the plugin '{PLUGIN}' for every vehicle ({sorted(again)})")
+    elif again:
+        raise ValueError(f"this spec already declares the plugin '{PLUGIN}' for vehicle '{again[0]}'")
+    for p in prefixes:
+        if not frees[p]:
+            raise ParameterError(f"the body with the free joint of hull '{model.body(hulls[p].body_id).name}' has "
+                                 "no name: the plugin's config names it")
+    plants = {p: build_plant(model, hulls[p].body_id, p) for p in prefixes}  # every check before any edit
+    from auv_mujoco.hydro import kernels
     spec.activate_plugin(PLUGIN)
-    instance = spec.add_plugin(name=INSTANCE, plugin_name=PLUGIN, active=True)
-    instance.config = {"body": body, "controls": " ".join(controls), "params": PARAMS_NUMERIC}
-    spec.body(body).plugin = instance
     spec.option.density = 0.0
     spec.option.viscosity = 0.0
-    hull = spec.body(body)
-    for b in [hull, *hull.find_all("body")]:  # the hull's subtree, named or not
-        b.gravcomp = 0.0
-    for a in actuator_ids:
-        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_SITE:
-            spec.actuator(model.actuator(a).name).gainprm = [0.0] * mujoco.mjNGAIN
+    for p in prefixes:
+        plant, actuator_ids = plants[p]
+        params = custom_name(PARAMS_KEY, p)
+        spec.add_numeric(name=params, data=kernels.pack(plant).tolist())
+        instance = spec.add_plugin(name=p + INSTANCE, plugin_name=PLUGIN, active=True)
+        instance.config = {"body": frees[p], "controls": " ".join(model.actuator(a).name for a in actuator_ids),
+                           "params": params}
+        body = spec.body(model.body(hulls[p].body_id).name)
+        body.plugin = instance
+        for b in [body, *body.find_all("body")]:  # the hull's subtree, named or not
+            b.gravcomp = 0.0
+        for a in actuator_ids:
+            if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_SITE:
+                spec.actuator(model.actuator(a).name).gainprm = [0.0] * mujoco.mjNGAIN
     return True
 
 
@@ -108,15 +128,31 @@ def has_plugin_spec(spec: mujoco.MjSpec) -> bool:
     return any(p.plugin_name == PLUGIN for p in spec.plugins)
 
 
-def instance(model: mujoco.MjModel) -> int:
-    """Index of the model's ``auv_mujoco.fossen`` instance, or -1 (a plain model)."""
+def config(model: mujoco.MjModel, instance: int) -> dict[str, str]:
+    """The config of plugin ``instance`` (MuJoCo stores the values NUL-separated in the attributes' order)."""
+    raw = bytes(model.plugin_attr[model.plugin_attradr[instance]:]).split(b"\0")
+    return dict(zip(abi.ATTRIBUTES, (v.decode() for v in raw)))
+
+
+def instance(model: mujoco.MjModel, prefix: str | None = None) -> int:
+    """Index of the ``auv_mujoco.fossen`` instance serving the vehicle under ``prefix`` (None: the model's only
+    vehicle), or -1 (none serves it: a plain model). An instance whose config names no body is a ParameterError."""
     if model.nplugin == 0 or isinstance(_engine(), str):
         return -1
     slot = _engine().register()
     hits = np.flatnonzero(model.plugin == slot)
-    if len(hits) > 1:
-        raise ParameterError(f"the model declares '{PLUGIN}' {len(hits)} times; one vehicle per model")
-    return int(hits[0]) if len(hits) else -1
+    if not len(hits):
+        return -1
+    free = hull(model, vehicle_prefix(model, prefix)).free_id
+    for i in hits:
+        body = config(model, i)["body"]
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if b < 0:
+            raise ParameterError(f"plugin instance {i} of '{PLUGIN}' names body '{body}', which the model does not "
+                                 "have: it would apply no force")
+        if b == free:
+            return int(i)
+    return -1
 
 
 def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:

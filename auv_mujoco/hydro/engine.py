@@ -27,14 +27,16 @@ import mujoco
 import numpy as np
 from numba import carray, types
 
-from auv_mujoco.hydro import kernels, native
+from auv_mujoco.hydro import damping_kernels, engine_mass, kernels, native
 from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.jit import cfunc, njit
 from auv_mujoco.hydro.native import address, f64_ptr, load_f64, load_i32, load_i64, load_u8, load_u64
+from auv_mujoco.hydro.plant import IMPLICIT_THETA
 
 _OBJ_BODY, _OBJ_ACTUATOR, _OBJ_NUMERIC = (int(mujoco.mjtObj.mjOBJ_BODY), int(mujoco.mjtObj.mjOBJ_ACTUATOR),
                                           int(mujoco.mjtObj.mjOBJ_NUMERIC))
 _JNT_FREE = int(mujoco.mjtJoint.mjJNT_FREE)
+INTEGRATOR_RK4 = int(mujoco.mjtIntegrator.mjINT_RK4)
 
 _JIT = dict(cache=True, nogil=True)
 
@@ -180,8 +182,9 @@ def _apply(m, d, instance, state):
     n_act = int(state[abi.S_NACT])
     act_all = load_i64(d + abi.D_ACT)
     native.mj_markStack(d)  # scratch from MuJoCo's own stack: no allocation on the hot path
-    work = carray(f64_ptr(native.mj_stackAllocNum(d, 18 + abi.MAX_ACT)), (18 + abi.MAX_ACT,))
-    nu_r, down, dVc, tau, act = work[0:6], work[6:9], work[9:12], work[12:18], work[18:18 + n_act]
+    work = carray(f64_ptr(native.mj_stackAllocNum(d, 24 + abi.MAX_ACT)), (24 + abi.MAX_ACT,))
+    nu_r, down, dVc, tau, damp = work[0:6], work[6:9], work[9:12], work[12:18], work[18:24]
+    act = work[24:24 + n_act]
     for i in range(n_act):
         act[i] = load_f64(act_all + 8 * int(state[abi.S_ACT + i]))
         if not math.isfinite(act[i]):
@@ -206,6 +209,14 @@ def _apply(m, d, instance, state):
     dVc[2] = -(r2 * ax + r5 * ay + r8 * az)
     params = carray(f64_ptr(load_i64(m + abi.M_NUMDATA) + 8 * int(state[abi.S_PARAMS])), (int(state[abi.S_NPARAMS]),))
     kernels.tau(params, nu_r, down, act, dVc, tau)
+    implicit = load_i32(m + abi.M_INTEGRATOR) != INTEGRATOR_RK4  # RK4's stages need the true acceleration
+    if implicit:
+        h = IMPLICIT_THETA * load_f64(m + abi.M_TIMESTEP)
+        damping_kernels.damping(params, nu_r, act, damp)
+        u, v, w, p, q, r = nu_r[0], nu_r[1], nu_r[2], nu_r[3], nu_r[4], nu_r[5]
+        tau[0] += h * damp[0] * (q * w - r * v + dVc[0])  # Plant.damping_bias
+        tau[1] += h * damp[1] * (r * u - p * w + dVc[1])
+        tau[2] += h * damp[2] * (p * v - q * u + dVc[2])
     fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
     f = carray(f64_ptr(load_i64(d + abi.D_QFRC) + 8 * dof), (6,))
     f[0] += r0 * fx + r1 * fy + r2 * fz
@@ -214,41 +225,13 @@ def _apply(m, d, instance, state):
     f[3] += tau[3]
     f[4] -= tau[4]
     f[5] -= tau[5]
+    engine_mass.add_mass(params, R, d, state)
+    if implicit:
+        engine_mass.add_damping(h, damp, R, d, state)
     native.mj_freeStack(d)
-    _add_mass(params, R, d, state)
     native.mj_factorM(m, d)
     if load_i32(d + abi.D_NEFC):
         native.mj_projectConstraint(m, d)
-
-
-@njit(**_JIT)
-def _ma(params, i, j):
-    """``M_A`` in FLU (``T6 M_A T6``): the sign flips of y, z, q, r."""
-    s = -1.0 if (i in (1, 2, 4, 5)) != (j in (1, 2, 4, 5)) else 1.0
-    return s * params[kernels.M_A + 6 * i + j]
-
-
-@njit(**_JIT)
-def _add_mass(params, R, d, state):
-    """``J^T M_A J`` (J = blockdiag(R^T, I), M_A in FLU) into the hull's lower-triangular block of ``d->M``:
-    ``[R A11 R^T, R A12; A21 R^T, A22]``, entries summed in the order of ``G @ MA @ G.T``."""
-    M = load_i64(d + abi.D_M)
-    k = 0
-    for i in range(6):
-        for j in range(i + 1):
-            b = 0.0
-            for c in range(6):
-                gm = 0.0  # (G MA)[i, c]
-                for a in range(6):
-                    g = (R[3 * i + a] if a < 3 else 0.0) if i < 3 else (1.0 if a == i else 0.0)
-                    if g != 0.0:
-                        gm += g * _ma(params, a, c)
-                g = (R[3 * j + c] if c < 3 else 0.0) if j < 3 else (1.0 if c == j else 0.0)
-                if g != 0.0:
-                    b += gm * g
-            p = carray(f64_ptr(M + 8 * int(state[abi.S_MADR + k])), (1,))
-            p[0] += b
-            k += 1
 
 
 @cfunc(types.int32(types.voidptr, types.int32), **_JIT)

@@ -6,7 +6,11 @@ actuator lags of 0.1 s. All coefficients are non-dimensional (prime system, ``r_
 
 Everything is in Fossen's FRD body frame, about CO (= centre of buoyancy). MSS's ``X_h .. N_h`` contain the
 rigid-body Coriolis terms; MuJoCo computes those itself, so they are left out here, and the rest is kept
-term by term. Three deliberate, documented choices (model README):
+term by term. MuJoCo's are the standard Newton-Euler terms; MSS (and paper 001's appendix) writes the heave one
+with the opposite sign, ``m (v p - u q + x_G p r + y_G q r - z_G (p^2 + q^2))`` on the right-hand side where the
+standard form has its negative. ``rigid_body_form="mss"`` adds twice that term, so that the equations of motion are
+MSS's (exactly so without current; model README, "Rigid-body form"). Three deliberate, documented choices (model
+README):
 
 * propulsion ``r2 u^2 X_prop`` written as ``r2 Cd0 (a|a| - u|u|)`` with ``a = 0.012 n``: equal for ``u > 0``,
   finite at ``u = 0`` and dissipative in reverse;
@@ -22,6 +26,7 @@ import math
 import numpy as np
 
 from auv_mujoco.hydro.plant import Plant
+from auv_mujoco.vehicles import RIGID_BODY_FORMS
 
 #: Every coefficient the model reads (non-dimensional), grouped as in the paper's appendix.
 COEFFICIENTS = (
@@ -65,7 +70,8 @@ class HealeyPlant(Plant):
     """NPS AUV plant. ``coeffs``: the :data:`COEFFICIENTS`; ``act`` = (dr, ds, dbp, dbs rad, n rpm)."""
 
     def __init__(self, *, coeffs: dict, L, rho, buoyancy, r_bb, Cd0, prop_speed_ratio, Ct_coeff, Cdy, Cdz,
-                 crossflow_height, crossflow_width, crossflow_strips, controls):
+                 crossflow_height, crossflow_width, crossflow_strips, controls, rigid_body_form="standard",
+                 mass=0.0, r_bg=(0.0, 0.0, 0.0)):
         missing = [k for k in COEFFICIENTS if k not in coeffs]
         if missing:
             raise ValueError(f"Healey model: missing coefficients {missing}")
@@ -96,6 +102,14 @@ class HealeyPlant(Plant):
         ) for k in keys.split()}
         self._r2Cd0 = r2 * Cd0
         self._kv = tuple(self._k[name] for name in _HOT_ORDER)
+        self._kd = tuple(self._k[name] for name in ("Yv", "Zw", "Kp", "Muq", "Nr"))
+        if rigid_body_form not in RIGID_BODY_FORMS:
+            raise ValueError(f"rigid_body_form must be one of {RIGID_BODY_FORMS}, got {rigid_body_form!r}")
+        if rigid_body_form == "mss" and not mass > 0:
+            raise ValueError("rigid_body_form='mss' needs the vehicle's mass (kg) and centre of gravity r_bg (m, FRD)")
+        self.rigid_body_form = rigid_body_form
+        # 2 m and r_bg (FRD, m): the heave correction 2 m (v p - u q + x_G p r + y_G q r - z_G (p^2 + q^2)), or 0
+        self._rb = (2.0 * mass if rigid_body_form == "mss" else 0.0, *map(float, r_bg))
 
     def propulsion(self, u, n_rpm):
         """``(X_prop, epsilon)``: propeller surge force (N) and the efficiency term ``epsilon(n)``."""
@@ -152,6 +166,9 @@ class HealeyPlant(Plant):
              + Zpp * p * p + Zpr * p * r + Zrr * r * r
              + uu * (Zds * ds + Zdb2 * (dbs + dbp))
              + (Zqn * u * q + Zwn * u * w + Zdsn * uu * ds) * eps)
+        m2, xg, yg, zg = self._rb
+        if m2:
+            Z += m2 * (v * p - u * q + xg * p * r + yg * q * r - zg * (p * p + q * q))
         K = (Kv * u * v + Kvw * v * w
              + Kp * u * p + Kr * u * r + Kvq * v * q + Kwp * w * p + Kwr * w * r
              + Kpq * p * q + Kqr * q * r
@@ -167,6 +184,16 @@ class HealeyPlant(Plant):
              + Nprop * uu + Ndr * uu * dr)
         cY, cZ, cM, cN = self.crossflow(v, w, q, r)
         return [X, Y + cY, Z + cZ, K, M + cM, N + cN]
+
+    def damping_diagonal(self, nu_r, act):
+        """Implicit damping (FRD; N s/m, N m s): minus the surge propulsion's ``d/du`` and the linear, speed-
+        proportional derivatives ``Yv u, Zw u, Kp u, Muq u, Nr u``, each clamped at 0
+        (:meth:`Plant.damping_diagonal`). The crossflow and ``epsilon`` terms stay explicit: measured within 1-5 %
+        of the finite-difference diagonal at 0.5-9 m/s, and the NPS AUV is stable to 3x its top speed with these."""
+        u = nu_r[0]
+        Yv, Zw, Kp, Muq, Nr = self._kd
+        return [max(0.0, 2.0 * self._r2Cd0 * abs(u)), max(0.0, -Yv * u), max(0.0, -Zw * u),
+                max(0.0, -Kp * u), max(0.0, -Muq * u), max(0.0, -Nr * u)]
 
     def steady_speed(self, n_rpm: float) -> float:
         """Straight-line steady surge speed (m/s) at shaft speed ``n_rpm``: ``u = 0.012 n`` (n in rad/s)."""

@@ -1,12 +1,15 @@
 """The MuJoCo side of the hydrodynamics: gather state, call the plant, write forces and added mass.
 
-MuJoCo's passive callback is process-global, so one dispatcher serves every attached ``MjData``. Per
+MuJoCo's passive callback is process-global, so one dispatcher serves every attached ``MjData``, and calls
+every handle of it (one per vehicle: a model may hold several, each under its own name prefix). Per
 evaluation (once per ``mj_step`` with Euler / implicitfast, four times with RK4, once per ``mj_forward``):
 
 1. ``nu_r`` from the hull's free joint and the current, in FRD; actuator states from ``data.act``;
 2. ``tau`` from the plant, mapped to the free joint (world force, body torque) into ``qfrc_passive``;
-3. ``J^T M_A J`` added to the hull's block of ``data.M`` and the factorisation redone, so that ``-M_A nu_r_dot``
-   is implicit and stays stable when added mass exceeds the body mass.
+3. ``J^T M_A J`` added to the hull's block of ``data.M`` (:mod:`mass_block`) and the factorisation redone, so that
+   ``-M_A nu_r_dot`` is implicit and stays stable when added mass exceeds the body mass; with Euler and
+   implicitfast also ``h_d J^T D J`` (``D`` = ``plant.damping_diagonal``, ``h_d`` = ``IMPLICIT_THETA`` x timestep)
+   with its frame term ``plant.damping_bias``, which makes the fast damping implicit.
 
 While attached, the MuJoCo fluid model, the buoyancy ``gravcomp`` and the plain-MuJoCo thrust gain of the
 model are switched off (the plant replaces them) and the current is written to ``opt.wind``; ``detach()``
@@ -27,13 +30,16 @@ from auv_mujoco.hydro import compiled
 from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6, body_velocity
-from auv_mujoco.hydro.params import ParameterError, build_plant, text
+from auv_mujoco.hydro.mass_block import HullBlock
+from auv_mujoco.hydro.params import ParameterError, build_plant, hull, vehicle_prefix
+from auv_mujoco.hydro.plant import IMPLICIT_THETA
 from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 
 # Weak: a handle nobody holds (an env dropped without close()) is detached by its finalizer, which frees its
 # MjModel / MjData; a strong registry kept every one alive (7 MB per env).
-_HANDLES: dict[int, weakref.ref[Hydrodynamics]] = {}  # address of the mjData -> handle
-_MODELS: dict[int, list] = {}  # id(model) -> [handle count, saved model fields]
+_HANDLES: dict[int, tuple[weakref.ref[Hydrodynamics], ...]] = {}  # address of the mjData -> its handles
+# id(model) -> {"model" or a hull body id: [handle count, restores what attaching switched off of it]}
+_MODELS: dict[int, dict] = {}
 _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
@@ -42,116 +48,99 @@ def _dispatch(m_ptr, d_ptr):
     # A C-level callback, called with raw pointers: MuJoCo also runs it on the temporary mjData of every model
     # compilation, which a Python-level callback cannot receive. Exceptions cannot cross it, so controls are
     # validated in Hydrodynamics.step() and bad states surface through MuJoCo's warnings.
-    ref = _HANDLES.get(d_ptr)
-    h = ref() if ref is not None else None
-    if h is not None:
-        h._apply(h.model, h.data)
+    for ref in _HANDLES.get(d_ptr, ()):  # a tuple: a finalizer running meanwhile replaces it, never mutates it
+        h = ref()
+        if h is not None:
+            h._apply(h.model, h.data)
 
 
-def _release(key: int, model: mujoco.MjModel, entry: list) -> None:
+def _switch_off(m, bodies, actuators, fluid):
+    """Zero what the plant replaces: MuJoCo's fluid model (with ``fluid``; the wind is the current's), the buoyancy
+    ``gravcomp`` of ``bodies``, the thrust gain of ``actuators``; returns what restores them."""
+    saved = m.opt.density, m.opt.viscosity, m.opt.wind.copy(), m.body_gravcomp[bodies], m.actuator_gainprm[actuators]
+    if fluid:
+        m.opt.density = m.opt.viscosity = 0.0
+    m.body_gravcomp[bodies], m.actuator_gainprm[actuators] = 0.0, 0.0
+
+    def restore():
+        if fluid:
+            m.opt.density, m.opt.viscosity, m.opt.wind[:] = saved[:3]
+        m.body_gravcomp[bodies], m.actuator_gainprm[actuators] = saved[3:]
+    return restore
+
+
+def _release(key: int, ref: weakref.ref, model: mujoco.MjModel, entry: dict, hull_id: int) -> None:
     """Forget one handle: what ``detach()`` does, also run when a handle is garbage-collected (so it must not
-    reference the handle). Restores the model's fields once no handle uses it."""
-    _HANDLES.pop(key, None)
-    entry[0] -= 1
-    if entry[0] == 0:
-        saved = entry[1]
-        model.opt.density, model.opt.viscosity = saved["density"], saved["viscosity"]
-        model.opt.wind[:] = saved["wind"]
-        for b, g in saved["gravcomp"].items():
-            model.body_gravcomp[b] = g
-        for a, gain in saved["gain"].items():
-            model.actuator_gainprm[a, :] = gain
+    reference the handle). Restores a vehicle's fields once no handle uses it, the model's once none does."""
+    rest = tuple(r for r in _HANDLES.pop(key, ()) if r is not ref)
+    if rest:
+        _HANDLES[key] = rest
+    for k in (hull_id, "model"):
+        entry[k][0] -= 1
+        if entry[k][0] == 0:
+            entry.pop(k)[1]()
+    if not entry:
         del _MODELS[id(model)]
     if not _HANDLES and mujoco.get_mjcb_passive() is _dispatch:  # a foreign callback is not ours to clear
         mujoco.set_mjcb_passive(None)
 
 
 class Hydrodynamics:
-    """Fossen hydrodynamics attached to one ``(MjModel, MjData)``. Use :func:`attach`; ``detach()`` undoes it."""
+    """Fossen hydrodynamics of one vehicle (``prefix``, :func:`~auv_mujoco.hydro.params.vehicle_prefix`) attached to
+    one ``(MjModel, MjData)``. Use :func:`attach`; ``detach()`` undoes it."""
 
     #: MuJoCo warnings are checked every this many steps, on every reset and on ``detach()``.
     WARNING_CHECK_INTERVAL = 100
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None,
+                 prefix: str | None = None):
         check_pair(model, data)
         self.model, self.data = model, data
-        body = text(model, "hydro/body")
-        self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
-        if self.body_id < 0:
-            raise ParameterError(f"'hydro/body' names body '{body}', which the model does not have")
-        jnt = model.body_jntadr[self.body_id]
-        if jnt < 0 or model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
-            raise ParameterError(f"hull body '{body}' must have a free joint as its first joint")
-        if model.body_simple[self.body_id]:
-            raise ParameterError(f"hull body '{body}' needs simple=\"false\" (added mass enters its mass matrix)")
-        self.dof = int(model.jnt_dofadr[jnt])
-        self.plant, self.actuator_ids = build_plant(model, self.body_id)
+        self.prefix = vehicle_prefix(model, prefix)
+        # The free body is the hull, or the attachment frame it is welded to (same frame): its dofs move the hull.
+        self.body_id, free, self.dof = hull(model, self.prefix)
+        if model.body_simple[free]:
+            raise ParameterError(f"body '{model.body(free).name}' of the hull needs simple=\"false\" (added mass "
+                                 "enters its mass matrix)")
+        self.plant, self.actuator_ids = build_plant(model, self.body_id, self.prefix)
         self.act_adr = [int(model.actuator_actadr[a]) for a in self.actuator_ids]
         self.current = current if current is not None else OceanCurrent()
-        self._MA = T6 @ self.plant.M_A @ T6  # FLU
-        self._G = np.eye(6)
-        self._G3 = self._G[:3, :3]
-        self._GMA = np.empty((6, 6))
-        self._B = np.empty((6, 6))
-        self._tril_flat = np.ravel_multi_index(np.tril_indices(6), (6, 6))
-        idx = self._mass_matrix_index()
-        # Views into MjData's fixed buffers, made once: the hot path then touches no MuJoCo attribute.
-        self._M_index = idx
-        self._M_block = data.M[idx[0]:idx[0] + 21] if np.array_equal(idx, idx[0] + np.arange(21)) else None
         self._xmat = data.xmat[self.body_id]
         self._R = self._xmat.reshape(3, 3)
+        self._block = HullBlock(model, data, self.dof, self._R, T6 @ self.plant.M_A @ T6)  # M_A in FLU
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._qfrc = data.qfrc_passive[self.dof:self.dof + 6]
         self._t_current = data.time
         self._watch = WarningWatch(data)
         self._steps = 0
-        self._subtree = [b for b in range(model.nbody) if self._in_subtree(b)]
+        # bodies are numbered depth first: the hull's subtree runs up to the next body whose parent precedes the hull
+        end = next((b for b in range(self.body_id + 1, model.nbody) if model.body_parentid[b] < self.body_id),
+                   model.nbody)
+        self._subtree = list(range(self.body_id, end))
         self._finalizer = None
         self.attached = False
-
-    def _in_subtree(self, b):
-        while b > 0:
-            if b == self.body_id:
-                return True
-            b = self.model.body_parentid[b]
-        return False
-
-    def _mass_matrix_index(self):
-        """Addresses in the sparse ``data.M`` of the hull's 6x6 lower-triangular block, in ``tril`` order."""
-        m = self.model
-        idx = []
-        for i, j in zip(*np.tril_indices(6)):
-            row = self.dof + i
-            adr = m.M_rowadr[row]
-            cols = list(m.M_colind[adr:adr + m.M_rownnz[row]])
-            idx.append(adr + cols.index(self.dof + j))
-        return np.array(idx)
 
     # -- lifecycle ------------------------------------------------------------------------------------------
     def attach(self) -> Hydrodynamics:
         key = self.data._address
-        if key in _HANDLES:
-            raise RuntimeError("hydrodynamics are already attached to this MjData")
+        if any(getattr(r(), "body_id", None) == self.body_id for r in _HANDLES.get(key, ())):
+            raise RuntimeError(f"hydrodynamics are already attached to vehicle '{self.prefix}' (hull "
+                               f"'{self.model.body(self.body_id).name}') of this MjData")
         installed = mujoco.get_mjcb_passive()
         if installed is not None and installed is not _dispatch:
             raise RuntimeError("another mjcb_passive callback is installed; remove it before attaching")
         m = self.model
-        entry = _MODELS.get(id(m))
-        if entry is None:
+        entry = _MODELS.setdefault(id(m), {})
+        if "model" not in entry:
+            entry["model"] = [0, _switch_off(m, [], [], fluid=True)]
+        if self.body_id not in entry:
             thrust = [a for a in self.actuator_ids if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_SITE]
-            saved = dict(density=m.opt.density, viscosity=m.opt.viscosity, wind=m.opt.wind.copy(),
-                         gravcomp={b: m.body_gravcomp[b] for b in self._subtree},
-                         gain={a: m.actuator_gainprm[a].copy() for a in thrust})
-            m.opt.density = 0.0
-            m.opt.viscosity = 0.0
-            for b in self._subtree:
-                m.body_gravcomp[b] = 0.0
-            for a in thrust:
-                m.actuator_gainprm[a, :] = 0.0
-            entry = _MODELS[id(m)] = [0, saved]
-        entry[0] += 1
-        _HANDLES[key] = weakref.ref(self)
-        self._finalizer = weakref.finalize(self, _release, key, m, entry)
+            entry[self.body_id] = [0, _switch_off(m, self._subtree, thrust, fluid=False)]
+        for k in (self.body_id, "model"):
+            entry[k][0] += 1
+        ref = weakref.ref(self)
+        _HANDLES[key] = (*_HANDLES.get(key, ()), ref)
+        self._finalizer = weakref.finalize(self, _release, key, ref, m, entry, self.body_id)
         self._finalizer.atexit = False  # at interpreter exit the models go too; nothing to restore
         # Installed after registering: a gc pass in between may finalize the last other handle, which clears the
         # callback when the registry is empty.
@@ -243,12 +232,18 @@ class Hydrodynamics:
             return  # a NaN control reached the lag state; MuJoCo warns (BADCTRL) and resets
         # nu_r in FRD: T6 fossen.body_velocity(R, qvel, v_c), unrolled into scalars on this hot path (tests/test_hook.py
         # holds it to the reference).
-        tau = self.plant.tau(
-            (r0 * wx + r3 * wy + r6 * wz, -(r1 * wx + r4 * wy + r7 * wz), -(r2 * wx + r5 * wy + r8 * wz),
-             p, -q, -r),
-            (-r6, r7, r8),  # world z-down axis in body FRD
-            [act[i] for i in self.act_adr],
-            (r0 * ax + r3 * ay + r6 * az, -(r1 * ax + r4 * ay + r7 * az), -(r2 * ax + r5 * ay + r8 * az)))
+        nu_r = (r0 * wx + r3 * wy + r6 * wz, -(r1 * wx + r4 * wy + r7 * wz), -(r2 * wx + r5 * wy + r8 * wz),
+                p, -q, -r)
+        act = [act[i] for i in self.act_adr]
+        dVc = (r0 * ax + r3 * ay + r6 * az, -(r1 * ax + r4 * ay + r7 * az), -(r2 * ax + r5 * ay + r8 * az))
+        tau = self.plant.tau(nu_r, (-r6, r7, r8), act, dVc)  # (-r6, r7, r8): world z-down axis in body FRD
+        implicit = m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4  # RK4's stages need the true acceleration
+        if implicit:
+            damping = self.plant.damping_diagonal(nu_r, act)
+            bx, by, bz = self.plant.damping_bias(IMPLICIT_THETA * m.opt.timestep, damping, nu_r, dVc)
+            tau[0] += bx
+            tau[1] += by
+            tau[2] += bz
         fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
         f = self._qfrc  # free joint: world force at the body origin, torque in the body frame
         f[0] += r0 * fx + r1 * fy + r2 * fz
@@ -257,15 +252,9 @@ class Hydrodynamics:
         f[3] += tau[3]
         f[4] -= tau[4]
         f[5] -= tau[5]
-        # J^T M_A J with J = blockdiag(R^T, I): the added mass as seen by the free joint's coordinates.
-        self._G3[:] = self._R
-        np.matmul(self._G, self._MA, out=self._GMA)
-        np.matmul(self._GMA, self._G.T, out=self._B)
-        block = self._B.take(self._tril_flat)
-        if self._M_block is not None:
-            self._M_block += block
-        else:
-            d.M[self._M_index] += block
+        self._block.add_added_mass()
+        if implicit:
+            self._block.add_damping(IMPLICIT_THETA * m.opt.timestep, damping)
         mujoco.mj_factorM(m, d)
         if d.nefc:
             mujoco.mj_projectConstraint(m, d)
@@ -280,12 +269,14 @@ class Hydrodynamics:
         return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
 
-def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
-    """Attach the hydrodynamics to ``(model, data)``; returns the handle (also a context manager).
-
-    On a plain model this is the Python path: a passive callback, which holds the handle weakly (dropping its
-    last reference detaches it, so keep it while stepping). On a model that declares the compiled plugin
+def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None,
+           prefix: str | None = None):
+    """Attach the hydrodynamics of the vehicle under ``prefix`` (None: the model's only one; ``"auv1/"`` for one
+    attached so with PyMJCF) to ``(model, data)``: a handle (also a context manager), one per vehicle of a data.
+    On a plain model this is the Python path: a passive callback, which holds the handle weakly (dropping its last
+    reference detaches it, so keep it while stepping). Where the compiled plugin serves the vehicle
     (:func:`auv_mujoco.hydro.add_plugin`) the engine computes the forces and the handle binds the current."""
-    if compiled.instance(model) >= 0:
-        return PluginHydrodynamics(model, data, current).attach()
-    return Hydrodynamics(model, data, current).attach()
+    prefix = vehicle_prefix(model, prefix)
+    if compiled.instance(model, prefix) >= 0:
+        return PluginHydrodynamics(model, data, current, prefix).attach()
+    return Hydrodynamics(model, data, current, prefix).attach()

@@ -1,11 +1,12 @@
 """Numba kernels of the plants' ``tau``, for a C-level engine plugin that calls them from a numba ``@cfunc``.
 
 ``pack(plant)`` flattens a plant into one float64 vector; ``tau(params, nu_r, down, act, dVc, out)`` writes
-``plant.tau(nu_r, down, act, dVc)`` (FRD, about CO; N and N m) into ``out``. The Python plants stay the reference:
+``plant.tau(nu_r, down, act, dVc)`` (FRD, about CO; N and N m) into ``out`` (``damping_kernels.damping``, its
+``plant.damping_diagonal``). The Python plants stay the reference:
 the kernels repeat their arithmetic operation for operation, so the two agree to rounding
 (``tests/test_kernels.py``). Without numba (or with ``NUMBA_DISABLE_JIT=1``) ``tau`` runs as plain Python.
 
-Layout of ``params`` (version 1), offsets as module constants:
+Layout of ``params`` (version 2), offsets as module constants:
 
 ============================  ======================================================================
 ``[KIND]``                    :data:`KIND_HEALEY` (1.0) or :data:`KIND_UUVSIM` (2.0)
@@ -17,9 +18,10 @@ Layout of ``params`` (version 1), offsets as module constants:
 ============================  ======================================================================
 
 Healey (``HEALEY_*``): ``K`` the 79 pre-scaled coefficients in ``healey._HOT_ORDER``; ``R2CD0``; ``PROP_RATIO``
-(m/s per rad/s); ``CT_GAIN``; ``EPS_DEN``; ``CF`` = (rho/2 dx, Cdy h, Cdz b); ``N_STRIPS``; ``STRIPS`` the
-strip stations x (m). UUV Simulator (``UUV_*``): ``D`` = D_fwd 6x6 row-major; ``Q_GAIN`` = rho/2 A_fin;
-``LIFT_SLOPE``; ``STALL``; ``ROTOR``; ``THRUST_AXIS`` (3); ``THRUST_ARM`` = r_t x axis (3); ``FINS`` = per fin
+(m/s per rad/s); ``CT_GAIN``; ``EPS_DEN``; ``CF`` = (rho/2 dx, Cdy h, Cdz b); ``RB`` = (2 m or 0 for the standard
+rigid-body form, r_bg (3)); ``N_STRIPS``; ``STRIPS`` the strip stations x (m). UUV Simulator (``UUV_*``): ``D`` =
+D_fwd 6x6 row-major; ``Q_GAIN`` = rho/2 A_fin; ``LIFT_SLOPE``; ``STALL``; ``TAN_STALL``; ``ROTOR``; ``THRUST_AXIS``
+(3); ``THRUST_ARM`` = r_t x axis (3); ``FINS`` = per fin
 (``N_ACT - 1`` of them) position, chord, normal (9, FRD).
 """
 
@@ -35,7 +37,7 @@ from auv_mujoco.hydro.uuvsim import UUVSimPlant
 
 KIND_HEALEY = 1.0
 KIND_UUVSIM = 2.0
-LAYOUT_VERSION = 1.0
+LAYOUT_VERSION = 2.0
 
 KIND, VERSION, N_ACT, LENGTH, M_A = 0, 1, 2, 3, 4
 HEADER = 40
@@ -44,10 +46,11 @@ BODY = 44  # start of the vehicle-specific part
 
 HEALEY_K = BODY  # the 79 of _HOT_ORDER, unpacked by name in _healey (a reorder fails tests/test_kernels.py)
 HEALEY_R2CD0, HEALEY_PROP_RATIO, HEALEY_CT_GAIN, HEALEY_EPS_DEN, HEALEY_CF = range(HEALEY_K + 79, HEALEY_K + 84)
-HEALEY_N_STRIPS, HEALEY_STRIPS = HEALEY_CF + 3, HEALEY_CF + 4
+HEALEY_RB = HEALEY_CF + 3
+HEALEY_N_STRIPS, HEALEY_STRIPS = HEALEY_CF + 7, HEALEY_CF + 8
 
 UUV_D = BODY
-UUV_Q_GAIN, UUV_LIFT_SLOPE, UUV_STALL, UUV_ROTOR, UUV_THRUST_AXIS = range(UUV_D + 36, UUV_D + 41)
+UUV_Q_GAIN, UUV_LIFT_SLOPE, UUV_STALL, UUV_TAN_STALL, UUV_ROTOR, UUV_THRUST_AXIS = range(UUV_D + 36, UUV_D + 42)
 UUV_THRUST_ARM, UUV_FINS, FIN_SIZE = UUV_THRUST_AXIS + 3, UUV_THRUST_AXIS + 6, 9
 
 _JIT = dict(cache=True, nogil=True, fastmath=False)  # fastmath would reorder sums and break the match
@@ -59,11 +62,12 @@ def pack(plant) -> np.ndarray:
     if type(plant) is HealeyPlant:
         kind = KIND_HEALEY
         body = [[plant._k[name] for name in _HOT_ORDER],
-                [plant._r2Cd0, plant.prop_speed_ratio, plant._Ct_gain, plant._eps_den], plant._cf,
+                [plant._r2Cd0, plant.prop_speed_ratio, plant._Ct_gain, plant._eps_den], plant._cf, plant._rb,
                 [len(plant._strips)], plant._strips]
     elif type(plant) is UUVSimPlant:
         kind = KIND_UUVSIM
-        body = [plant.D_fwd.ravel(), [plant._q_gain, plant.lift_slope, plant.stall_angle, plant.rotor_constant],
+        body = [plant.D_fwd.ravel(),
+                [plant._q_gain, plant.lift_slope, plant.stall_angle, plant._tan_stall, plant.rotor_constant],
                 plant.thrust_axis, plant.thrust_moment_arm] + [np.concatenate(fin) for fin in plant.fins]
     else:
         raise TypeError(f"no kernel for plant type {type(plant).__module__}.{type(plant).__qualname__}; "
@@ -138,6 +142,10 @@ def _healey(params, nu_r, act, out):
          + Zpp * p * p + Zpr * p * r + Zrr * r * r
          + uu * (Zds * ds + Zdb2 * (dbs + dbp))
          + (Zqn * u * q + Zwn * u * w + Zdsn * uu * ds) * eps)
+    m2 = params[HEALEY_RB]
+    if m2:
+        xg, yg, zg = params[HEALEY_RB + 1], params[HEALEY_RB + 2], params[HEALEY_RB + 3]
+        Z += m2 * (v * p - u * q + xg * p * r + yg * q * r - zg * (p * p + q * q))
     out[3] = (Kv * u * v + Kvw * v * w
               + Kp * u * p + Kr * u * r + Kvq * v * q + Kwp * w * p + Kwr * w * r
               + Kpq * p * q + Kqr * q * r

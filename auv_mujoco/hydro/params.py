@@ -1,13 +1,17 @@
 """Build a plant from the model's ``<custom>`` block, the single source of truth for hydrodynamic parameters.
 
-Conventions (also in each model README): names start with ``hydro/``; positions are in the hull body's MuJoCo
-frame (FLU, metres, from the body origin CO); coefficient matrices are in Fossen's FRD frame as published.
-Fin and thruster geometry is read from the MJCF kinematics (fin body frames, thruster site), not duplicated.
+Conventions (also in each model README): a vehicle's names are :func:`name` ``(key, prefix)`` =
+``<prefix>hydro_<key>`` (PyMJCF identifiers: no ``/`` of their own; ``prefix`` is what an attachment put before
+them, e.g. ``auv1/``), and the names in its texts' data (hull, actuators) are relative to that prefix too;
+positions are in the hull body's MuJoCo frame (FLU, metres, from the body origin CO); coefficient matrices are in
+Fossen's FRD frame as published. Fin and thruster geometry is read from the MJCF kinematics (fin body frames,
+thruster site), not duplicated.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -15,8 +19,13 @@ import numpy as np
 from auv_mujoco.hydro.fossen import T3
 from auv_mujoco.hydro.healey import COEFFICIENTS, CONSTANTS, HealeyPlant
 from auv_mujoco.hydro.uuvsim import UUVSimPlant
+from auv_mujoco.vehicles import RIGID_BODY_FORMS
 
 _REQUIRED = object()
+#: Every custom name is ``<vehicle prefix>hydro_<key>``. Models written before the rename used ``hydro/<key>``
+#: (``hydro/coef/X``), which PyMJCF refuses: it reserves ``/`` for attachment prefixes.
+PREFIX = "hydro_"
+OLD_PREFIX = "hydro/"
 
 
 class ParameterError(ValueError):
@@ -47,6 +56,73 @@ def numeric(model: mujoco.MjModel, name: str, size: int = 1):
     if not np.all(np.isfinite(data)):
         raise ParameterError(f"<custom> parameter '{name}' has non-finite values: {data.tolist()}")
     return float(data[0]) if size == 1 else data
+
+
+def custom_name(key: str, prefix: str = "") -> str:
+    """The ``<custom>`` name of parameter ``key`` (``"body"``, ``"coef_Xuu"``) of the vehicle under ``prefix``."""
+    return f"{prefix}{PREFIX}{key}"
+
+
+def _text_names(model):
+    return [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_TEXT, i) or "" for i in range(model.ntext)]
+
+
+def vehicle_prefixes(model: mujoco.MjModel) -> list[str]:
+    """The prefix of every vehicle in ``model`` (one per ``<text>`` named ``<prefix>hydro_model``), in model order:
+    ``[""]`` for a shipped vehicle, ``["auv1/", "auv2/"]`` for two attached with PyMJCF."""
+    tail = custom_name("model")
+    return [t[:-len(tail)] for t in _text_names(model) if t.endswith(tail)]
+
+
+def vehicle_prefix(model: mujoco.MjModel, prefix: str | None = None) -> str:
+    """``prefix`` checked against :func:`vehicle_prefixes` (None: the model's only vehicle); a ParameterError
+    names what was found, and the rename when the model still has the old ``hydro/`` names."""
+    found = vehicle_prefixes(model)
+    old = [t for t in _text_names(model) if t.endswith(OLD_PREFIX + "model")]
+    if prefix is None and len(found) == 1:
+        return found[0]
+    if prefix is not None and prefix in found:
+        return prefix
+    if old:
+        raise ParameterError(f"the model's <custom> names have the old form ('{old[0]}'): they were renamed "
+                             f"'{OLD_PREFIX}KEY' -> '{PREFIX}KEY' and '{OLD_PREFIX}coef/X' -> '{PREFIX}coef_X', "
+                             "because PyMJCF identifiers cannot contain '/'; rename them in the MJCF")
+    wanted = f"no vehicle with prefix '{prefix}'" if prefix is not None else "no single vehicle"
+    raise ParameterError(f"the model has {wanted}: its vehicles (texts named '<prefix>{custom_name('model')}') "
+                         f"have prefixes {found}; pass one as prefix=")
+
+
+class Hull(NamedTuple):
+    """Where a vehicle's forces go: its hull body, the body with the free joint moving it, and that joint's dofs."""
+
+    body_id: int
+    free_id: int
+    dof: int
+
+
+def hull(model: mujoco.MjModel, prefix: str = "") -> Hull:
+    """The hull named by ``hydro_body`` (under ``prefix``) and its free body: the hull itself, or the body it is
+    welded to (PyMJCF puts the free joint on the attachment frame) when their frames coincide."""
+    key = custom_name("body", prefix)
+    body = prefix + text(model, key)
+    body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    if body_id < 0:
+        raise ParameterError(f"'{key}' names body '{body}', which the model does not have")
+    free = body_id
+    while model.body_jntnum[free] == 0 and model.body_parentid[free] > 0:
+        pos, quat = model.body_pos[free], model.body_quat[free]
+        # the forces are applied at the free body's origin in its axes: the hull's frame must be that frame
+        if np.abs(pos).max() > 1e-9 or np.abs(quat[1:]).max() > 1e-9:
+            parent = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.body_parentid[free])
+            raise ParameterError(f"hull body '{body}' has no joint and body '{model.body(free).name}' is offset "
+                                 f"from its parent '{parent}' by pos {pos.tolist()} m, quat {quat.tolist()}: the "
+                                 "hull frame must coincide with its free body's (attach it at the frame's origin)")
+        free = int(model.body_parentid[free])
+    jnt = model.body_jntadr[free]
+    if jnt < 0 or model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
+        raise ParameterError(f"hull body '{body}' must have a free joint as its first joint, or be welded at zero "
+                             "offset to a body that has one")
+    return Hull(body_id, free, int(model.jnt_dofadr[jnt]))
 
 
 def _ranged(model, name, low=0.0, high=math.inf, low_open=True, integer=False):
@@ -80,10 +156,10 @@ def _matrix6(model, name, symmetric=False, damping=False):
     return A
 
 
-def _id(model, obj, name, what):
+def _id(model, obj, name, what, key):
     i = mujoco.mj_name2id(model, obj, name)
     if i < 0:
-        raise ParameterError(f"'hydro/controls' names {what} '{name}', which the model does not have")
+        raise ParameterError(f"'{key}' names {what} '{name}', which the model does not have")
     return i
 
 
@@ -122,38 +198,56 @@ _HEALEY_RANGES = {
 }
 
 
-def build_plant(model: mujoco.MjModel, body_id: int):
-    """Plant named by ``hydro/model`` (``uuvsim`` or ``healey1993``) with its parameters from ``model``."""
-    kind = text(model, "hydro/model")
-    controls = text(model, "hydro/controls").split()
+def _mass_properties(model: mujoco.MjModel, body_id: int):
+    """Mass (kg) of the hull's subtree and its centre of gravity ``r_bg`` (m, FRD, from CO) at ``qpos0``."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    R = data.xmat[body_id].reshape(3, 3)
+    r_bg = T3 @ (R.T @ (data.subtree_com[body_id] - data.xpos[body_id]))
+    return float(model.body_subtreemass[body_id]), tuple(float(x) for x in r_bg)
+
+
+def build_plant(model: mujoco.MjModel, body_id: int, prefix: str = ""):
+    """Plant named by ``hydro_model`` (``uuvsim`` or ``healey1993``) with its parameters from ``model``, for the
+    vehicle under ``prefix`` (:func:`vehicle_prefix`) whose hull is ``body_id``; and its actuators' ids."""
+    def key(k):
+        return custom_name(k, prefix)
+
+    kind = text(model, key("model"))
+    controls = text(model, key("controls")).split()
     g = float(np.linalg.norm(model.opt.gravity))
-    rho = _positive(model, "hydro/rho")
-    r_bb = T3 @ numeric(model, "hydro/cob", 3)
-    act_ids = [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, c, "actuator") for c in controls]
+    rho = _positive(model, key("rho"))
+    r_bb = T3 @ numeric(model, key("cob"), 3)
+    act_ids = [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, prefix + c, "actuator", key("controls")) for c in controls]
     if kind == "uuvsim":
         fins = [_fin_geometry(model, body_id, a) for a in act_ids[:-1]]
         axis, pos = _thruster_geometry(model, act_ids[-1])
         plant = UUVSimPlant(
-            M_A=_matrix6(model, "hydro/added_mass", symmetric=True),
-            D_fwd=_matrix6(model, "hydro/damping_forward_speed", damping=True),
-            buoyancy=rho * g * _positive(model, "hydro/volume"), r_bb=r_bb, rho=rho, fins=fins,
-            fin_area=_positive(model, "hydro/fin_area"), lift_slope=_positive(model, "hydro/fin_lift_slope"),
+            M_A=_matrix6(model, key("added_mass"), symmetric=True),
+            D_fwd=_matrix6(model, key("damping_forward_speed"), damping=True),
+            buoyancy=rho * g * _positive(model, key("volume")), r_bb=r_bb, rho=rho, fins=fins,
+            fin_area=_positive(model, key("fin_area")), lift_slope=_positive(model, key("fin_lift_slope")),
             # the angle of attack is folded into [-pi/2, pi/2] (a plate has no leading edge)
-            stall_angle=_ranged(model, "hydro/fin_stall_angle", high=0.5 * math.pi),
+            stall_angle=_ranged(model, key("fin_stall_angle"), high=0.5 * math.pi),
             # positive: a positive rotor command thrusts along the site's x (README "Frames and signs")
-            rotor_constant=_positive(model, "hydro/rotor_constant"), thrust_axis=axis, thrust_pos=pos,
+            rotor_constant=_positive(model, key("rotor_constant")), thrust_axis=axis, thrust_pos=pos,
             controls=controls)
     elif kind == "healey1993":
         # The coefficients' signs carry the physics (and differ between vehicles): finite is all we can ask.
-        coeffs = {k: numeric(model, f"hydro/coef/{k}") for k in COEFFICIENTS}
-        consts = {k: _ranged(model, f"hydro/{k}", **_HEALEY_RANGES.get(k, {})) for k in CONSTANTS if k != "rho"}
-        plant = HealeyPlant(coeffs=coeffs, rho=rho, buoyancy=_positive(model, "hydro/buoyancy"), r_bb=r_bb,
-                            controls=controls, **consts)
+        coeffs = {k: numeric(model, key(f"coef_{k}")) for k in COEFFICIENTS}
+        consts = {k: _ranged(model, key(k), **_HEALEY_RANGES.get(k, {})) for k in CONSTANTS if k != "rho"}
+        form = text(model, key("rigid_body_form"), default="standard")
+        if form not in RIGID_BODY_FORMS:
+            raise ParameterError(f"'{key('rigid_body_form')}' is '{form}'; valid: {', '.join(RIGID_BODY_FORMS)}")
+        mass, r_bg = _mass_properties(model, body_id) if form == "mss" else (0.0, (0.0, 0.0, 0.0))
+        plant = HealeyPlant(coeffs=coeffs, rho=rho, buoyancy=_positive(model, key("buoyancy")), r_bb=r_bb,
+                            controls=controls, rigid_body_form=form, mass=mass, r_bg=r_bg, **consts)
     else:
-        raise ParameterError(f"unknown hydro/model '{kind}'; valid: uuvsim, healey1993")
+        raise ParameterError(f"unknown {key('model')} '{kind}'; valid: uuvsim, healey1993")
     if len(act_ids) != len(plant.controls):
-        raise ParameterError(f"'hydro/controls' must name {len(plant.controls)} actuators")
+        raise ParameterError(f"'{key('controls')}' must name {len(plant.controls)} actuators")
     for a, name in zip(act_ids, controls):
         if model.actuator_actadr[a] < 0:
-            raise ParameterError(f"actuator '{name}' needs first-order dynamics (dyntype='filterexact')")
+            raise ParameterError(f"actuator '{prefix}{name}' needs first-order dynamics (dyntype='filterexact')")
     return plant, act_ids

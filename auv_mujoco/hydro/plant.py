@@ -15,6 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Weight of the next step's velocity in the implicit damping (``h_d = IMPLICIT_THETA h``): 1/2 is the trapezoidal
+#: rule, second order in the damping terms and A-stable. Measured (README "Validation"): 1/2 halves the worst
+#: error against the reference where 1 (backward Euler) raised it from 0.07 % to 0.11 % of the distance run.
+IMPLICIT_THETA = 0.5
+
 
 def sparse_entries(A, tol: float = 0.0) -> tuple[tuple[int, int, float], ...]:
     """Non-zero ``(row, col, value)`` entries of a matrix, for cheap scalar mat-vecs."""
@@ -62,6 +67,28 @@ class Plant:
     def tau_hydro(self, nu_r, act):  # pragma: no cover - abstract
         """Hydrodynamic, control and propulsion forces (FRD) from ``nu_r`` and actuator states ``act``."""
         raise NotImplementedError
+
+    def damping_diagonal(self, nu_r, act):  # pragma: no cover - abstract
+        """The fast damping terms' rates ``d_i >= 0`` (FRD; N s/m, N m s): an estimate of ``-d tau_i / d nu_r,i``.
+
+        The MuJoCo side adds ``h_d J^T diag(d) J`` to the mass matrix with implicit integrators (Euler, implicit,
+        implicitfast; ``h_d`` = :data:`IMPLICIT_THETA` times the timestep), which makes these terms implicit as MuJoCo
+        makes joint damping: the step solves ``(M + M_A + h_d D) a = f + damping_bias``. Steady states are unchanged;
+        the speed-proportional roll and fin damping, stiff at high speed, then cannot diverge. Clamped at 0 so that
+        the mass matrix stays positive definite."""
+        raise NotImplementedError
+
+    @staticmethod
+    def damping_bias(h, damping, nu_r, dVc_body):
+        """Force (FRD) that keeps ``h J^T diag(damping) J`` in the mass matrix from damping the frame's motion.
+
+        The implicit term damps the change of ``nu_r`` over a step, ``h (J a - [omega x v_r + R^T dV_c/dt; 0])``;
+        the mass-matrix term alone would also damp the rotation of the world-frame velocity in a turn (the
+        centripetal acceleration), so its second part is added back here: ``h d_i [omega x v_r + dVc]_i``, the
+        same frame term as :meth:`added_mass_bias`."""
+        u, v, w, p, q, r = nu_r
+        return (h * damping[0] * (q * w - r * v + dVc_body[0]), h * damping[1] * (r * u - p * w + dVc_body[1]),
+                h * damping[2] * (p * v - q * u + dVc_body[2]))
 
     def tau(self, nu_r, down, act, dVc_body=(0.0, 0.0, 0.0)):
         """Everything the plant adds to MuJoCo's equations, FRD, about CO."""

@@ -54,6 +54,7 @@ M_STATEADR, M_ATTR, M_ATTRADR, M_NBODY, M_NU, M_NNUMERIC = _m("plugin_stateadr")
 M_TIMESTEP = _m("opt") + layout.offset("mjOption", "timestep")
 M_DENSITY = _m("opt") + layout.offset("mjOption", "density")
 M_VISCOSITY = _m("opt") + layout.offset("mjOption", "viscosity")
+M_INTEGRATOR = _m("opt") + layout.offset("mjOption", "integrator")  # int (mjtIntegrator)
 D_QVEL, D_XMAT, D_ACT, D_QFRC, D_M, D_STATE, D_NEFC, D_TIME = _d("qvel"), _d("xmat"), _d("act"), \
     _d("qfrc_passive"), _d("M"), _d("plugin_state"), _d("nefc"), _d("time")
 
@@ -87,3 +88,7 @@ def check_layout(model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if got != getattr(model.opt, name):
             raise layout.LayoutError(f"mjModel.opt.{name} at offset {at} reads {got}, expected "
                                      f"{getattr(model.opt, name)}: the headers do not match the loaded library")
+    got = ctypes.c_int.from_address(model._address + M_INTEGRATOR).value
+    if got != int(model.opt.integrator):
+        raise layout.LayoutError(f"mjModel.opt.integrator at offset {M_INTEGRATOR} reads {got}, expected "
+                                 f"{int(model.opt.integrator)}: the headers do not match the loaded library")

@@ -21,43 +21,45 @@ from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import body_velocity
-from auv_mujoco.hydro.params import ParameterError, build_plant, numeric, text
+from auv_mujoco.hydro.params import ParameterError, build_plant, hull, numeric, vehicle_prefix
 
 #: Handles attached now (weakly held: a dropped handle leaves it): what leak checks count.
 ATTACHED: weakref.WeakSet = weakref.WeakSet()
 
 
 class PluginHydrodynamics:
-    """Fossen hydrodynamics of a plugin model for one ``MjData``; see :func:`auv_mujoco.hydro.attach`."""
+    """Fossen hydrodynamics of one vehicle (``prefix``) of a plugin model for one ``MjData``, bound to that
+    vehicle's plugin instance and its slice of ``plugin_state``; see :func:`auv_mujoco.hydro.attach`."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None,
+                 prefix: str | None = None):
         from auv_mujoco.hydro import kernels
         check_pair(model, data)
         self.model, self.data = model, data
-        self.instance = compiled.instance(model)
-        body = text(model, "hydro/body")
-        self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
-        if self.body_id < 0:
-            raise ParameterError(f"'hydro/body' names body '{body}', which the model does not have")
-        jnt = model.body_jntadr[self.body_id]
-        self.dof = int(model.jnt_dofadr[jnt])
-        self.plant, self.actuator_ids = build_plant(model, self.body_id)
+        self.prefix = vehicle_prefix(model, prefix)
+        self.instance = compiled.instance(model, self.prefix)
+        if self.instance < 0:
+            raise ParameterError(f"no '{abi.NAME}' instance of this model serves vehicle '{self.prefix}'")
+        self.body_id, _, self.dof = hull(model, self.prefix)
+        self.plant, self.actuator_ids = build_plant(model, self.body_id, self.prefix)
         self.act_adr = [int(model.actuator_actadr[a]) for a in self.actuator_ids]
-        packed = numeric(model, compiled.PARAMS_NUMERIC, int(model.numeric_size[
-            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, compiled.PARAMS_NUMERIC)]))
+        params = compiled.config(model, self.instance)["params"]
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, params)
+        packed = numeric(model, params, int(model.numeric_size[i]) if i >= 0 else 0)
         expected = kernels.pack(self.plant)
         # MuJoCo writes MJCF numbers with 6 significant digits: a saved and reloaded model matches to that.
         if packed.shape != expected.shape or not np.allclose(packed, expected, rtol=1e-5,
                                                              atol=1e-9 * np.abs(expected).max()):
-            raise ParameterError(f"the model's '{compiled.PARAMS_NUMERIC}' no longer matches its <custom> "
+            raise ParameterError(f"the model's '{params}' no longer matches its <custom> "
                                  "parameters; rebuild the spec with hydro.add_plugin after editing them")
         adr = int(model.plugin_stateadr[self.instance])
         self._state = data.plugin_state[adr:adr + abi.NSTATE]
         if not self._state[abi.S_OK]:
             mujoco.mj_forward(model, data)  # a state from elsewhere: the plugin resolves its config on evaluation
         if not self._state[abi.S_OK]:
-            raise ParameterError(f"the plugin '{abi.NAME}' cannot resolve its config {dict(self._config(model))} in "
-                                 "this model (a missing body, actuator or parameter vector): it would apply no force")
+            raise ParameterError(f"the plugin '{abi.NAME}' cannot resolve its config "
+                                 f"{compiled.config(model, self.instance)} in this model (a missing body, actuator "
+                                 "or parameter vector): it would apply no force")
         self._R = data.xmat[self.body_id].reshape(3, 3)
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._watch = WarningWatch(data)
@@ -65,11 +67,6 @@ class PluginHydrodynamics:
         self._current = self._pending = None
         self.current = current if current is not None else OceanCurrent()
         self.attached = True
-
-    def _config(self, model):
-        """The instance's config (MuJoCo stores the values NUL-separated in the attributes' order)."""
-        raw = bytes(model.plugin_attr[model.plugin_attradr[self.instance]:]).split(b"\0")
-        return zip(abi.ATTRIBUTES, (v.decode() for v in raw))
 
     # -- the current, mirrored into the plugin state ------------------------------------------------------
     @property
@@ -186,6 +183,10 @@ class PluginHydrodynamics:
 
     # -- lifecycle ----------------------------------------------------------------------------------------
     def attach(self) -> PluginHydrodynamics:
+        key = self.data._address
+        if any(h.data._address == key and h.instance == self.instance for h in ATTACHED):
+            raise RuntimeError(f"hydrodynamics are already attached to vehicle '{self.prefix}' (plugin instance "
+                               f"{self.instance}) of this MjData")
         self._state[abi.S_OFF] = 0.0
         self.attached = True
         ATTACHED.add(self)

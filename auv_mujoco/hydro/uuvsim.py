@@ -42,6 +42,7 @@ class UUVSimPlant(Plant):
         self._q_gain = 0.5 * rho * fin_area  # lift = CL * (rho/2 |v|^2) * A
         self.lift_slope = float(lift_slope)
         self.stall_angle = float(stall_angle)
+        self._tan_stall = math.tan(self.stall_angle)
         self.rotor_constant = float(rotor_constant)
         t = np.asarray(thrust_axis, dtype=float)
         t = t / np.linalg.norm(t)
@@ -116,6 +117,33 @@ class UUVSimPlant(Plant):
         tau[4] += thrust * my
         tau[5] += thrust * mz
         return tau
+
+    def damping_diagonal(self, nu_r, act):
+        """Implicit damping (FRD): the diagonal of ``-d tau / d nu_r`` of the forward-speed damping
+        (``-2 |u| D_11`` in surge, ``-|u| D_ii`` else) plus, per unstalled fin, its small-angle lift derivative
+        ``lift_slope rho/2 A |v_chord| w_i^2`` with ``w = [n; p x n]`` (deflected normal ``n`` at fin position ``p``:
+        the fin's normal velocity is ``w . nu_r``). Clamped at 0 (:meth:`Plant.damping_diagonal`)."""
+        u, v, w, p, q, r = nu_r
+        s = abs(u)
+        D = self.D_fwd
+        out = [-2.0 * s * D[0, 0], -s * D[1, 1], -s * D[2, 2], -s * D[3, 3], -s * D[4, 4], -s * D[5, 5]]
+        g = self.lift_slope * self._q_gain
+        for k, ((px, py, pz), (cx, cy, cz), (nx, ny, nz)) in enumerate(self.fins):
+            vx = u + q * pz - r * py
+            vy = v + r * px - p * pz
+            vz = w + p * py - q * px
+            cd, sd = math.cos(act[k]), math.sin(act[k])
+            c = (cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz)
+            n = (cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz)
+            lx = vx * c[0] + vy * c[1] + vz * c[2]
+            ly = vx * n[0] + vy * n[1] + vz * n[2]
+            if abs(ly) > self._tan_stall * abs(lx):
+                continue  # stalled (or broadside): the lift no longer grows with the normal velocity
+            gk = g * abs(lx)
+            wv = (n[0], n[1], n[2], py * n[2] - pz * n[1], pz * n[0] - px * n[2], px * n[1] - py * n[0])
+            for i in range(6):
+                out[i] += gk * wv[i] * wv[i]
+        return [x if x > 0.0 else 0.0 for x in out]
 
     def thrust(self, rotor_speed: float) -> float:
         """Thrust (N) at rotor speed ``rotor_speed`` (rad/s)."""

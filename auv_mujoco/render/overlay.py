@@ -17,7 +17,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from auv_mujoco.hydro import params
 
-#: Rotor-speed unit of each hydrodynamic model (``hydro/model`` in the MJCF).
+#: Rotor-speed unit of each hydrodynamic model (``hydro_model`` in the MJCF).
 ROTOR_UNITS = {"healey1993": "rpm", "uuvsim": "rad/s"}
 
 
@@ -55,7 +55,7 @@ class Sonar:
 
 def actuator_labels(model: mujoco.MjModel, actuator_ids) -> list[tuple[str, float, str]]:
     """(name, scale, unit) per hydrodynamic actuator: hinge joints in deg, rotors in the model's unit."""
-    rotor = ROTOR_UNITS.get(params.text(model, "hydro/model", default=""), "")
+    rotor = ROTOR_UNITS.get(params.text(model, params.custom_name("model"), default=""), "")
     out = []
     for a in actuator_ids:
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, int(a)) or f"actuator {a}"

@@ -1,4 +1,5 @@
-<!-- ECA A9 at 50 m depth (paper 000 starts at (0, 0, -50), East-North-Up) over a flat seafloor at 100 m. -->
+<!-- ECA A9 over a flat seafloor at 100 m depth. The vehicle file has the hull at the origin; the keyframe "home"
+     puts it at 50 m depth (paper 000 starts at (0, 0, -50), East-North-Up). -->
 <mujoco model="eca_a9 scene">
   <!-- The underwater look: blue-green ambient light, depth fog, seafloor texture (the same in every vehicle's
        scene.xml: each model folder is self-contained).
@@ -24,10 +25,14 @@
               specular="0.05"/>
   </asset>
   <include file="eca_a9.xml"/>
-  <statistic center="0 0 -50" extent="4"/>
+  <statistic extent="4"/>
   <worldbody>
     <light name="sun" pos="0 0 0" dir="0 0.2 -1" directional="true" diffuse="0.5 0.6 0.6" castshadow="false"/>
     <geom name="seafloor" type="plane" pos="0 0 -100" size="500 500 1" material="seafloor"/>
     <camera name="top" pos="0 0 -40" xyaxes="1 0 0 0 1 0" fovy="60"/>
   </worldbody>
+  <keyframe>
+    <!-- qpos: hull position (m, world), quaternion (w x y z), fin0..fin3 angles (rad). -->
+    <key name="home" qpos="0 0 -50 1 0 0 0 0 0 0 0"/>
+  </keyframe>
 </mujoco>

@@ -13,10 +13,11 @@
       <default class="visual">
         <geom group="2" contype="0" conaffinity="0" density="0" material="hull_paint"/>
       </default>
-      <default class="fluid">
-        <!-- fluidcoef = blunt drag, slender drag, angular drag, Kutta lift, Magnus lift. Streamlined surfaces:
-             small blunt drag. The hull's drag coefficients are calibrated so that plain MuJoCo cruises at the
-             plugin's steady speed at the cruise command (README, "Plain MuJoCo"). -->
+      <default class="collision">
+        <!-- Invisible primitives (Menagerie's "collision" class) carry collisions and MuJoCo's ellipsoid fluid
+             forces. fluidcoef = blunt drag, slender drag, angular drag, Kutta lift, Magnus lift. Streamlined
+             surfaces: small blunt drag. The hull's coefficients give 55.9 u|u| N of surge drag, the plugin's
+             r2 Cd0 u|u| = 55.4 u|u| N within 1 % (README, "Plain MuJoCo"). -->
         <geom group="3" density="0" fluidshape="ellipsoid" fluidcoef="0.01 0.02 1.5 1.0 1.0" rgba="0.8 0.2 0.2 0.3"/>
       </default>
       <default class="surface">
@@ -40,14 +41,14 @@
   </asset>
 
   <worldbody>
-    <body name="hull" pos="0 0 -30" childclass="nps_auv" simple="false">
+    <body name="hull" childclass="nps_auv" simple="false">
       <freejoint name="root"/>
       <!-- Composite (hull + cob + 4 surfaces): m = W/g = 5443.43 kg, CoG 6.1 cm below CO, inertia of MSS
            about CO moved to the CoG (README, "Mass properties"). -->
       <inertial pos="0.0004415 0 -0.1221796" mass="2717.712538"
                 fullinertia="1996.0223 13531.42 13570.791 -13.58 -13.726615 13.58"/>
       <geom name="hull_visual" class="visual" type="mesh" mesh="hull"/>
-      <geom name="hull_fluid" class="fluid" fluidcoef="0.01137 0.00568 1.5 1.0 1.0" type="ellipsoid" size="2.65 0.6444 0.6444"/>
+      <geom name="hull_fluid" class="collision" fluidcoef="0.01137 0.00568 1.5 1.0 1.0" type="ellipsoid" size="2.65 0.6444 0.6444"/>
       <site name="imu" pos="0 0 0" size="0.05"/>
       <site name="pressure_port" pos="1.5 0 0.6" size="0.05"/>
       <site name="propeller" pos="-2.65 0 0" size="0.05"/>
@@ -67,8 +68,8 @@
         <geom name="rudder_upper" class="visual" type="mesh" mesh="rudder" pos="0 0 0.21" material="fin_paint"/>
         <geom name="rudder_lower" class="visual" type="mesh" mesh="rudder" pos="0 0 -0.21" quat="0 1 0 0"
               material="fin_paint"/>
-        <geom name="rudder_upper_fluid" class="fluid" type="box" size="0.225 0.033 0.15" pos="-0.1375 0 0.36"/>
-        <geom name="rudder_lower_fluid" class="fluid" type="box" size="0.225 0.033 0.15" pos="-0.1375 0 -0.36"/>
+        <geom name="rudder_upper_fluid" class="collision" type="box" size="0.225 0.033 0.15" pos="-0.1375 0 0.36"/>
+        <geom name="rudder_lower_fluid" class="collision" type="box" size="0.225 0.033 0.15" pos="-0.1375 0 -0.36"/>
       </body>
       <body name="stern_planes" pos="-2.2 0 0">
         <joint name="stern_planes" class="surface" axis="0 -1 0"/>
@@ -77,9 +78,9 @@
               quat="0.707107 -0.707107 0 0" material="fin_paint"/>
         <geom name="stern_plane_starboard" class="visual" type="mesh" mesh="stern_plane" pos="0 -0.21 0"
               quat="0.707107 0.707107 0 0" material="fin_paint"/>
-        <geom name="stern_plane_port_fluid" class="fluid" type="box" size="0.29 0.275 0.042"
+        <geom name="stern_plane_port_fluid" class="collision" type="box" size="0.29 0.275 0.042"
               pos="-0.175 0.485 0"/>
-        <geom name="stern_plane_starboard_fluid" class="fluid" type="box" size="0.29 0.275 0.042"
+        <geom name="stern_plane_starboard_fluid" class="collision" type="box" size="0.29 0.275 0.042"
               pos="-0.175 -0.485 0"/>
       </body>
       <body name="bow_plane_port" pos="1.6 0.6444 0">
@@ -87,14 +88,14 @@
         <inertial pos="0 0.13 0" mass="1" diaginertia="0.05 0.05 0.05"/>
         <geom name="bow_plane_port" class="visual" type="mesh" mesh="bow_plane" quat="0.707107 -0.707107 0 0"
               material="fin_paint"/>
-        <geom name="bow_plane_port_fluid" class="fluid" type="box" size="0.19 0.15 0.027" pos="-0.1125 0.15 0"/>
+        <geom name="bow_plane_port_fluid" class="collision" type="box" size="0.19 0.15 0.027" pos="-0.1125 0.15 0"/>
       </body>
       <body name="bow_plane_starboard" pos="1.6 -0.6444 0">
         <joint name="bow_plane_starboard" class="surface" axis="0 -1 0"/>
         <inertial pos="0 -0.13 0" mass="1" diaginertia="0.05 0.05 0.05"/>
         <geom name="bow_plane_starboard" class="visual" type="mesh" mesh="bow_plane"
               quat="0.707107 0.707107 0 0" material="fin_paint"/>
-        <geom name="bow_plane_starboard_fluid" class="fluid" type="box" size="0.19 0.15 0.027"
+        <geom name="bow_plane_starboard_fluid" class="collision" type="box" size="0.19 0.15 0.027"
               pos="-0.1125 -0.15 0"/>
       </body>
     </body>
@@ -105,10 +106,12 @@
     <general name="stern_planes" joint="stern_planes" class="surface"/>
     <general name="bow_plane_port" joint="bow_plane_port" class="surface"/>
     <general name="bow_plane_starboard" joint="bow_plane_starboard" class="surface"/>
-    <!-- ctrl = shaft speed (rpm), first-order lag 0.1 s. The plugin applies Healey's r2 Cd0 (0.012 n)^2 (n rad/s);
-         plain MuJoCo applies its secant through the 1000 rpm operating point: 87.52 N / 1000 rpm. -->
+    <!-- ctrl = shaft speed N (rpm), first-order lag 0.1 s. The plugin applies Healey's r2 Cd0 (0.012 n)^2 (n rad/s;
+         its steady speed is 0.012 n = 0.0012566 N m/s). Plain MuJoCo: T = (g0 + g2 u) N, u = the surge speed at
+         the site (m/s), g0 = 0.00434 N/rpm, g2 = 0.0646 N s/(m rpm); against the hull's 55.9 u|u| N this cruises
+         within 5 % of the plugin from 25 % to 100 % command (README, "Plain MuJoCo"). The plugin zeroes gainprm. -->
     <general name="propeller" site="propeller" gear="1 0 0 0 0 0" dyntype="filterexact" dynprm="0.1"
-             gainprm="0.08752" ctrlrange="-1500 1500"/>
+             gaintype="affine" gainprm="0.00434 0 0.0646" ctrlrange="-1500 1500"/>
   </actuator>
 
   <sensor>
@@ -124,50 +127,46 @@
   <custom>
     <!-- Read by auv_mujoco.hydro (README "Hydrodynamic parameters"). Coefficients: MSS npsauv.m (current),
          non-dimensional, Fossen FRD. Positions: body FLU, m. -->
-    <text name="hydro/model" data="healey1993"/>
-    <text name="hydro/body" data="hull"/>
-    <text name="hydro/controls" data="rudder stern_planes bow_plane_port bow_plane_starboard propeller"/>
-    <numeric name="hydro/L" data="5.3"/>                    <!-- m -->
-    <numeric name="hydro/rho" data="1025"/>                 <!-- kg/m^3 -->
-    <numeric name="hydro/buoyancy" data="53400"/>           <!-- N, B = W -->
-    <numeric name="hydro/cob" data="0 0 0"/>                <!-- m, FLU: CO = CB -->
-    <numeric name="hydro/Cd0" data="0.00385"/>              <!-- propulsion drag coefficient -->
-    <numeric name="hydro/prop_speed_ratio" data="0.012"/>   <!-- m/s per rad/s: eta = 0.012 n / u -->
-    <numeric name="hydro/Ct_coeff" data="0.008"/>           <!-- Ct = 0.008 L^2 eta|eta| / 2 -->
-    <numeric name="hydro/Cdy" data="0.5"/>                  <!-- crossflow drag coefficients -->
-    <numeric name="hydro/Cdz" data="0.6"/>
-    <numeric name="hydro/crossflow_height" data="0.53"/>    <!-- m, MSS Hx -->
-    <numeric name="hydro/crossflow_width" data="0.53"/>     <!-- m, MSS Bx -->
-    <numeric name="hydro/crossflow_strips" data="11"/>      <!-- stations -L/2 : L/10 : L/2 -->
-    <numeric name="hydro/coef/Xpp" data="7.0e-3"/> <numeric name="hydro/coef/Xqq" data="-1.5e-2"/> <numeric name="hydro/coef/Xrr" data="4.0e-3"/> <numeric name="hydro/coef/Xpr" data="7.5e-4"/>
-    <numeric name="hydro/coef/Xudot" data="-7.6e-3"/> <numeric name="hydro/coef/Xwq" data="-2.0e-1"/> <numeric name="hydro/coef/Xvp" data="-3.0e-3"/> <numeric name="hydro/coef/Xvr" data="2.0e-2"/>
-    <numeric name="hydro/coef/Xqds" data="2.5e-2"/> <numeric name="hydro/coef/Xqdb2" data="-1.3e-3"/> <numeric name="hydro/coef/Xrdr" data="-1.0e-3"/> <numeric name="hydro/coef/Xvv" data="5.3e-2"/>
-    <numeric name="hydro/coef/Xww" data="1.7e-1"/> <numeric name="hydro/coef/Xvdr" data="1.7e-3"/> <numeric name="hydro/coef/Xwds" data="4.6e-2"/> <numeric name="hydro/coef/Xwdb2" data="0.5e-2"/>
-    <numeric name="hydro/coef/Xdsds" data="-1.0e-2"/> <numeric name="hydro/coef/Xdrdr" data="-1.0e-2"/> <numeric name="hydro/coef/Xqdsn" data="2.0e-3"/> <numeric name="hydro/coef/Xwdsn" data="3.5e-3"/>
-    <numeric name="hydro/coef/Xdsdsn" data="-1.6e-3"/>
-    <numeric name="hydro/coef/Ypdot" data="1.2e-4"/> <numeric name="hydro/coef/Yrdot" data="1.2e-3"/> <numeric name="hydro/coef/Ypq" data="4.0e-3"/> <numeric name="hydro/coef/Yqr" data="-6.5e-3"/>
-    <numeric name="hydro/coef/Yvdot" data="-5.5e-2"/> <numeric name="hydro/coef/Yp" data="3.0e-3"/> <numeric name="hydro/coef/Yr" data="3.0e-2"/> <numeric name="hydro/coef/Yvq" data="2.4e-2"/>
-    <numeric name="hydro/coef/Ywp" data="2.3e-1"/> <numeric name="hydro/coef/Ywr" data="-1.9e-2"/> <numeric name="hydro/coef/Yv" data="-1.0e-1"/> <numeric name="hydro/coef/Yvw" data="6.8e-2"/>
-    <numeric name="hydro/coef/Ydr" data="2.7e-2"/>
-    <numeric name="hydro/coef/Zqdot" data="-6.8e-3"/> <numeric name="hydro/coef/Zpp" data="1.3e-4"/> <numeric name="hydro/coef/Zpr" data="6.7e-3"/> <numeric name="hydro/coef/Zrr" data="-7.4e-3"/>
-    <numeric name="hydro/coef/Zwdot" data="-2.4e-1"/> <numeric name="hydro/coef/Zq" data="-1.4e-1"/> <numeric name="hydro/coef/Zvp" data="-4.8e-2"/> <numeric name="hydro/coef/Zvr" data="4.5e-2"/>
-    <numeric name="hydro/coef/Zw" data="-3.0e-1"/> <numeric name="hydro/coef/Zvv" data="-6.8e-2"/> <numeric name="hydro/coef/Zds" data="-7.3e-2"/> <numeric name="hydro/coef/Zdb2" data="-1.3e-2"/>
-    <numeric name="hydro/coef/Zqn" data="-2.9e-3"/> <numeric name="hydro/coef/Zwn" data="-5.1e-3"/> <numeric name="hydro/coef/Zdsn" data="-1.0e-2"/>
-    <numeric name="hydro/coef/Kpdot" data="-1.0e-3"/> <numeric name="hydro/coef/Krdot" data="-3.4e-5"/> <numeric name="hydro/coef/Kpq" data="-6.9e-5"/> <numeric name="hydro/coef/Kqr" data="1.7e-2"/>
-    <numeric name="hydro/coef/Kvdot" data="1.2e-4"/> <numeric name="hydro/coef/Kp" data="-1.1e-2"/> <numeric name="hydro/coef/Kr" data="-8.4e-4"/> <numeric name="hydro/coef/Kvq" data="-5.1e-3"/>
-    <numeric name="hydro/coef/Kwp" data="-1.3e-4"/> <numeric name="hydro/coef/Kwr" data="1.4e-2"/> <numeric name="hydro/coef/Kv" data="3.1e-3"/> <numeric name="hydro/coef/Kvw" data="-1.9e-1"/>
-    <numeric name="hydro/coef/Kdb2" data="0"/> <numeric name="hydro/coef/Kpn" data="-5.7e-4"/> <numeric name="hydro/coef/Kprop" data="0"/>
-    <numeric name="hydro/coef/Mqdot" data="-1.7e-2"/> <numeric name="hydro/coef/Mpp" data="5.3e-5"/> <numeric name="hydro/coef/Mpr" data="5.0e-3"/> <numeric name="hydro/coef/Mrr" data="2.9e-3"/>
-    <numeric name="hydro/coef/Mwdot" data="-6.8e-3"/> <numeric name="hydro/coef/Muq" data="-6.8e-2"/> <numeric name="hydro/coef/Mvp" data="1.2e-3"/> <numeric name="hydro/coef/Mvr" data="1.7e-2"/>
-    <numeric name="hydro/coef/Muw" data="1.0e-1"/> <numeric name="hydro/coef/Mvv" data="-2.6e-2"/> <numeric name="hydro/coef/Mds" data="-4.1e-2"/> <numeric name="hydro/coef/Mdb2" data="3.5e-3"/>
-    <numeric name="hydro/coef/Mqn" data="-1.6e-3"/> <numeric name="hydro/coef/Mwn" data="-2.9e-3"/> <numeric name="hydro/coef/Mdsn" data="-5.2e-3"/>
-    <numeric name="hydro/coef/Npdot" data="-3.4e-5"/> <numeric name="hydro/coef/Nrdot" data="-3.4e-3"/> <numeric name="hydro/coef/Npq" data="-2.1e-2"/> <numeric name="hydro/coef/Nqr" data="2.7e-3"/>
-    <numeric name="hydro/coef/Nvdot" data="1.2e-3"/> <numeric name="hydro/coef/Np" data="-8.4e-4"/> <numeric name="hydro/coef/Nr" data="-1.6e-2"/> <numeric name="hydro/coef/Nvq" data="-1.0e-2"/>
-    <numeric name="hydro/coef/Nwp" data="-1.7e-2"/> <numeric name="hydro/coef/Nwr" data="7.4e-3"/> <numeric name="hydro/coef/Nv" data="-7.4e-3"/> <numeric name="hydro/coef/Nvw" data="-2.7e-2"/>
-    <numeric name="hydro/coef/Ndr" data="-1.3e-2"/> <numeric name="hydro/coef/Nprop" data="0"/>
+    <text name="hydro_model" data="healey1993"/>
+    <text name="hydro_body" data="hull"/>
+    <text name="hydro_controls" data="rudder stern_planes bow_plane_port bow_plane_starboard propeller"/>
+    <numeric name="hydro_L" data="5.3"/>                    <!-- m -->
+    <numeric name="hydro_rho" data="1025"/>                 <!-- kg/m^3 -->
+    <numeric name="hydro_buoyancy" data="53400"/>           <!-- N, B = W -->
+    <numeric name="hydro_cob" data="0 0 0"/>                <!-- m, FLU: CO = CB -->
+    <numeric name="hydro_Cd0" data="0.00385"/>              <!-- propulsion drag coefficient -->
+    <numeric name="hydro_prop_speed_ratio" data="0.012"/>   <!-- m/s per rad/s: eta = 0.012 n / u -->
+    <numeric name="hydro_Ct_coeff" data="0.008"/>           <!-- Ct = 0.008 L^2 eta|eta| / 2 -->
+    <numeric name="hydro_Cdy" data="0.5"/>                  <!-- crossflow drag coefficients -->
+    <numeric name="hydro_Cdz" data="0.6"/>
+    <numeric name="hydro_crossflow_height" data="0.53"/>    <!-- m, MSS Hx -->
+    <numeric name="hydro_crossflow_width" data="0.53"/>     <!-- m, MSS Bx -->
+    <numeric name="hydro_crossflow_strips" data="11"/>      <!-- stations -L/2 : L/10 : L/2 -->
+    <numeric name="hydro_coef_Xpp" data="7.0e-3"/> <numeric name="hydro_coef_Xqq" data="-1.5e-2"/> <numeric name="hydro_coef_Xrr" data="4.0e-3"/> <numeric name="hydro_coef_Xpr" data="7.5e-4"/>
+    <numeric name="hydro_coef_Xudot" data="-7.6e-3"/> <numeric name="hydro_coef_Xwq" data="-2.0e-1"/> <numeric name="hydro_coef_Xvp" data="-3.0e-3"/> <numeric name="hydro_coef_Xvr" data="2.0e-2"/>
+    <numeric name="hydro_coef_Xqds" data="2.5e-2"/> <numeric name="hydro_coef_Xqdb2" data="-1.3e-3"/> <numeric name="hydro_coef_Xrdr" data="-1.0e-3"/> <numeric name="hydro_coef_Xvv" data="5.3e-2"/>
+    <numeric name="hydro_coef_Xww" data="1.7e-1"/> <numeric name="hydro_coef_Xvdr" data="1.7e-3"/> <numeric name="hydro_coef_Xwds" data="4.6e-2"/> <numeric name="hydro_coef_Xwdb2" data="0.5e-2"/>
+    <numeric name="hydro_coef_Xdsds" data="-1.0e-2"/> <numeric name="hydro_coef_Xdrdr" data="-1.0e-2"/> <numeric name="hydro_coef_Xqdsn" data="2.0e-3"/> <numeric name="hydro_coef_Xwdsn" data="3.5e-3"/>
+    <numeric name="hydro_coef_Xdsdsn" data="-1.6e-3"/>
+    <numeric name="hydro_coef_Ypdot" data="1.2e-4"/> <numeric name="hydro_coef_Yrdot" data="1.2e-3"/> <numeric name="hydro_coef_Ypq" data="4.0e-3"/> <numeric name="hydro_coef_Yqr" data="-6.5e-3"/>
+    <numeric name="hydro_coef_Yvdot" data="-5.5e-2"/> <numeric name="hydro_coef_Yp" data="3.0e-3"/> <numeric name="hydro_coef_Yr" data="3.0e-2"/> <numeric name="hydro_coef_Yvq" data="2.4e-2"/>
+    <numeric name="hydro_coef_Ywp" data="2.3e-1"/> <numeric name="hydro_coef_Ywr" data="-1.9e-2"/> <numeric name="hydro_coef_Yv" data="-1.0e-1"/> <numeric name="hydro_coef_Yvw" data="6.8e-2"/>
+    <numeric name="hydro_coef_Ydr" data="2.7e-2"/>
+    <numeric name="hydro_coef_Zqdot" data="-6.8e-3"/> <numeric name="hydro_coef_Zpp" data="1.3e-4"/> <numeric name="hydro_coef_Zpr" data="6.7e-3"/> <numeric name="hydro_coef_Zrr" data="-7.4e-3"/>
+    <numeric name="hydro_coef_Zwdot" data="-2.4e-1"/> <numeric name="hydro_coef_Zq" data="-1.4e-1"/> <numeric name="hydro_coef_Zvp" data="-4.8e-2"/> <numeric name="hydro_coef_Zvr" data="4.5e-2"/>
+    <numeric name="hydro_coef_Zw" data="-3.0e-1"/> <numeric name="hydro_coef_Zvv" data="-6.8e-2"/> <numeric name="hydro_coef_Zds" data="-7.3e-2"/> <numeric name="hydro_coef_Zdb2" data="-1.3e-2"/>
+    <numeric name="hydro_coef_Zqn" data="-2.9e-3"/> <numeric name="hydro_coef_Zwn" data="-5.1e-3"/> <numeric name="hydro_coef_Zdsn" data="-1.0e-2"/>
+    <numeric name="hydro_coef_Kpdot" data="-1.0e-3"/> <numeric name="hydro_coef_Krdot" data="-3.4e-5"/> <numeric name="hydro_coef_Kpq" data="-6.9e-5"/> <numeric name="hydro_coef_Kqr" data="1.7e-2"/>
+    <numeric name="hydro_coef_Kvdot" data="1.2e-4"/> <numeric name="hydro_coef_Kp" data="-1.1e-2"/> <numeric name="hydro_coef_Kr" data="-8.4e-4"/> <numeric name="hydro_coef_Kvq" data="-5.1e-3"/>
+    <numeric name="hydro_coef_Kwp" data="-1.3e-4"/> <numeric name="hydro_coef_Kwr" data="1.4e-2"/> <numeric name="hydro_coef_Kv" data="3.1e-3"/> <numeric name="hydro_coef_Kvw" data="-1.9e-1"/>
+    <numeric name="hydro_coef_Kdb2" data="0"/> <numeric name="hydro_coef_Kpn" data="-5.7e-4"/> <numeric name="hydro_coef_Kprop" data="0"/>
+    <numeric name="hydro_coef_Mqdot" data="-1.7e-2"/> <numeric name="hydro_coef_Mpp" data="5.3e-5"/> <numeric name="hydro_coef_Mpr" data="5.0e-3"/> <numeric name="hydro_coef_Mrr" data="2.9e-3"/>
+    <numeric name="hydro_coef_Mwdot" data="-6.8e-3"/> <numeric name="hydro_coef_Muq" data="-6.8e-2"/> <numeric name="hydro_coef_Mvp" data="1.2e-3"/> <numeric name="hydro_coef_Mvr" data="1.7e-2"/>
+    <numeric name="hydro_coef_Muw" data="1.0e-1"/> <numeric name="hydro_coef_Mvv" data="-2.6e-2"/> <numeric name="hydro_coef_Mds" data="-4.1e-2"/> <numeric name="hydro_coef_Mdb2" data="3.5e-3"/>
+    <numeric name="hydro_coef_Mqn" data="-1.6e-3"/> <numeric name="hydro_coef_Mwn" data="-2.9e-3"/> <numeric name="hydro_coef_Mdsn" data="-5.2e-3"/>
+    <numeric name="hydro_coef_Npdot" data="-3.4e-5"/> <numeric name="hydro_coef_Nrdot" data="-3.4e-3"/> <numeric name="hydro_coef_Npq" data="-2.1e-2"/> <numeric name="hydro_coef_Nqr" data="2.7e-3"/>
+    <numeric name="hydro_coef_Nvdot" data="1.2e-3"/> <numeric name="hydro_coef_Np" data="-8.4e-4"/> <numeric name="hydro_coef_Nr" data="-1.6e-2"/> <numeric name="hydro_coef_Nvq" data="-1.0e-2"/>
+    <numeric name="hydro_coef_Nwp" data="-1.7e-2"/> <numeric name="hydro_coef_Nwr" data="7.4e-3"/> <numeric name="hydro_coef_Nv" data="-7.4e-3"/> <numeric name="hydro_coef_Nvw" data="-2.7e-2"/>
+    <numeric name="hydro_coef_Ndr" data="-1.3e-2"/> <numeric name="hydro_coef_Nprop" data="0"/>
   </custom>
-
-  <keyframe>
-    <key name="home" qpos="0 0 -30 1 0 0 0 0 0 0 0"/>
-  </keyframe>
 </mujoco>

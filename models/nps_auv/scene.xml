@@ -1,4 +1,5 @@
-<!-- NPS AUV at 30 m depth over a flat seafloor at 40 m (paper 001's mean seafloor depth, 10 m altitude). -->
+<!-- NPS AUV over a flat seafloor at 40 m depth (paper 001's mean seafloor depth). The vehicle file has the hull at
+     the origin; the keyframe "home" puts it at 30 m depth, 10 m above the seafloor. -->
 <mujoco model="nps_auv scene">
   <!-- The underwater look: blue-green ambient light, depth fog, seafloor texture (the same in every vehicle's
        scene.xml: each model folder is self-contained).
@@ -24,10 +25,14 @@
               specular="0.05"/>
   </asset>
   <include file="nps_auv.xml"/>
-  <statistic center="0 0 -30" extent="10"/>
+  <statistic extent="10"/>
   <worldbody>
     <light name="sun" pos="0 0 0" dir="0 0.2 -1" directional="true" diffuse="0.5 0.6 0.6" castshadow="false"/>
     <geom name="seafloor" type="plane" pos="0 0 -40" size="1000 1000 1" material="seafloor"/>
     <camera name="top" pos="0 0 -5" xyaxes="1 0 0 0 1 0" fovy="60"/>
   </worldbody>
+  <keyframe>
+    <!-- qpos: hull position (m, world), quaternion (w x y z), rudder, stern planes, bow planes (rad). -->
+    <key name="home" qpos="0 0 -30 1 0 0 0 0 0 0 0"/>
+  </keyframe>
 </mujoco>

@@ -1,0 +1,88 @@
+"""Numba kernels of the plants' implicit damping, ``plant.damping_diagonal(nu_r, act)`` (FRD; N s/m, N m s), read
+from the same packed ``params`` as :mod:`auv_mujoco.hydro.kernels` and held to the Python plants by
+``tests/test_implicit_damping.py``."""
+
+from __future__ import annotations
+
+import math
+
+from auv_mujoco.hydro.healey import _HOT_ORDER
+from auv_mujoco.hydro.jit import njit
+from auv_mujoco.hydro.kernels import (
+    FIN_SIZE,
+    HEALEY_K,
+    HEALEY_R2CD0,
+    KIND,
+    KIND_HEALEY,
+    N_ACT,
+    UUV_D,
+    UUV_FINS,
+    UUV_LIFT_SLOPE,
+    UUV_Q_GAIN,
+    UUV_TAN_STALL,
+)
+
+_JIT = dict(cache=True, nogil=True, fastmath=False)
+# the implicit damping's coefficients Yv, Zw, Kp, Muq, Nr among the packed K
+HEALEY_YV, HEALEY_ZW, HEALEY_KP, HEALEY_MUQ, HEALEY_NR = (HEALEY_K + _HOT_ORDER.index(k)
+                                                          for k in ("Yv", "Zw", "Kp", "Muq", "Nr"))
+
+
+@njit(**_JIT)
+def _healey_damping(params, nu_r, out):
+    """:meth:`HealeyPlant.damping_diagonal` into ``out``."""
+    u = nu_r[0]
+    out[0] = max(0.0, 2.0 * params[HEALEY_R2CD0] * abs(u))
+    out[1] = max(0.0, -params[HEALEY_YV] * u)
+    out[2] = max(0.0, -params[HEALEY_ZW] * u)
+    out[3] = max(0.0, -params[HEALEY_KP] * u)
+    out[4] = max(0.0, -params[HEALEY_MUQ] * u)
+    out[5] = max(0.0, -params[HEALEY_NR] * u)
+
+
+@njit(**_JIT)
+def _uuvsim_damping(params, nu_r, act, out):
+    """:meth:`UUVSimPlant.damping_diagonal` into ``out``."""
+    u, v, w, p, q, r = nu_r[0], nu_r[1], nu_r[2], nu_r[3], nu_r[4], nu_r[5]
+    s = abs(u)
+    out[0] = -2.0 * s * params[UUV_D]
+    for i in range(1, 6):
+        out[i] = -s * params[UUV_D + 7 * i]
+    g = params[UUV_LIFT_SLOPE] * params[UUV_Q_GAIN]
+    for k in range(int(params[N_ACT]) - 1):
+        o = UUV_FINS + FIN_SIZE * k
+        px, py, pz = params[o], params[o + 1], params[o + 2]
+        cx, cy, cz = params[o + 3], params[o + 4], params[o + 5]
+        nx, ny, nz = params[o + 6], params[o + 7], params[o + 8]
+        vx = u + q * pz - r * py
+        vy = v + r * px - p * pz
+        vz = w + p * py - q * px
+        cd, sd = math.cos(act[k]), math.sin(act[k])
+        c0, c1, c2 = cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz
+        n0, n1, n2 = cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz
+        lx = vx * c0 + vy * c1 + vz * c2
+        ly = vx * n0 + vy * n1 + vz * n2
+        if abs(ly) > params[UUV_TAN_STALL] * abs(lx):
+            continue
+        gk = g * abs(lx)
+        w0, w1, w2 = n0, n1, n2
+        w3, w4, w5 = py * n2 - pz * n1, pz * n0 - px * n2, px * n1 - py * n0
+        out[0] += gk * w0 * w0
+        out[1] += gk * w1 * w1
+        out[2] += gk * w2 * w2
+        out[3] += gk * w3 * w3
+        out[4] += gk * w4 * w4
+        out[5] += gk * w5 * w5
+    for i in range(6):
+        if not out[i] > 0.0:
+            out[i] = 0.0
+
+
+@njit(**_JIT)
+def damping(params, nu_r, act, out):
+    """``plant.damping_diagonal(nu_r, act)`` of the packed plant into ``out`` (6,), FRD. Call after
+    :func:`kernels.tau` accepted ``params`` (its kind and layout are not checked again)."""
+    if params[KIND] == KIND_HEALEY:
+        _healey_damping(params, nu_r, out)
+    else:
+        _uuvsim_damping(params, nu_r, act, out)

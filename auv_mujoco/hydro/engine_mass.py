@@ -1,0 +1,64 @@
+"""The compiled plugin's writes into the hull's block of ``d->M``: added mass ``J^T M_A J`` and the implicit damping
+``h_d J^T diag(d) J`` (``J = blockdiag(R^T, I)``), entry for entry as the Python path's
+:class:`auv_mujoco.hydro.mass_block.HullBlock`. The block's addresses are resolved into the plugin state
+(``S_MADR``, 21 entries in ``tril`` order)."""
+
+from __future__ import annotations
+
+from numba import carray
+
+from auv_mujoco.hydro import kernels
+from auv_mujoco.hydro import plugin_abi as abi
+from auv_mujoco.hydro.jit import njit
+from auv_mujoco.hydro.native import f64_ptr, load_i64
+
+_JIT = dict(cache=True, nogil=True)
+
+
+@njit(**_JIT)
+def _ma(params, i, j):
+    """``M_A`` in FLU (``T6 M_A T6``): the sign flips of y, z, q, r."""
+    s = -1.0 if (i in (1, 2, 4, 5)) != (j in (1, 2, 4, 5)) else 1.0
+    return s * params[kernels.M_A + 6 * i + j]
+
+
+@njit(**_JIT)
+def add_mass(params, R, d, state):
+    """``J^T M_A J`` (J = blockdiag(R^T, I), M_A in FLU) into the hull's lower-triangular block of ``d->M``:
+    ``[R A11 R^T, R A12; A21 R^T, A22]``, entries summed in the order of ``G @ MA @ G.T``."""
+    M = load_i64(d + abi.D_M)
+    k = 0
+    for i in range(6):
+        for j in range(i + 1):
+            b = 0.0
+            for c in range(6):
+                gm = 0.0  # (G MA)[i, c]
+                for a in range(6):
+                    g = (R[3 * i + a] if a < 3 else 0.0) if i < 3 else (1.0 if a == i else 0.0)
+                    if g != 0.0:
+                        gm += g * _ma(params, a, c)
+                g = (R[3 * j + c] if c < 3 else 0.0) if j < 3 else (1.0 if c == j else 0.0)
+                if g != 0.0:
+                    b += gm * g
+            p = carray(f64_ptr(M + 8 * int(state[abi.S_MADR + k])), (1,))
+            p[0] += b
+            k += 1
+
+
+@njit(**_JIT)
+def add_damping(h, damp, R, d, state):
+    """``h J^T diag(damp) J`` into the same block (``damp`` FRD; a diagonal is the same in FLU):
+    ``[R diag(d_lin) R^T, 0; 0, diag(d_ang)]``, as :meth:`HullBlock.add_damping`."""
+    M = load_i64(d + abi.D_M)
+    k = 0
+    for i in range(6):
+        for j in range(i + 1):
+            if i < 3:
+                b = (R[3 * i] * damp[0] * R[3 * j] + R[3 * i + 1] * damp[1] * R[3 * j + 1]
+                     + R[3 * i + 2] * damp[2] * R[3 * j + 2])
+            else:
+                b = damp[i] if i == j else 0.0
+            if b != 0.0:
+                p = carray(f64_ptr(M + 8 * int(state[abi.S_MADR + k])), (1,))
+                p[0] += h * b
+            k += 1
