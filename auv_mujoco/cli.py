@@ -25,73 +25,26 @@ def _cmd_list(args) -> int:
     return 0
 
 
-def _print_validation(table: dict) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
-    console = Console()
-    t = Table(title=f"{table['vehicle']}: steady speed against propeller command")
-    for col in ("command", "analytic m/s", "simulated m/s", "error %"):
-        t.add_column(col, justify="right")
-    for r in table["steady_speed"]:
-        t.add_row(f"{r['command']:g}", f"{r['analytic_speed']:.4f}", f"{r['simulated_speed']:.4f}",
-                  f"{100 * r['rel_error']:+.3f}")
-    console.print(t)
-    t = Table(title="steady turn at three rudder (yaw-fin) angles")
-    for col in ("angle rad", "yaw rate rad/s", "speed m/s", "radius m", "depth change m"):
-        t.add_column(col, justify="right")
-    for r in table["turning"]:
-        t.add_row(f"{r['angle_rad']:g}", f"{r['yaw_rate_rad_s']:+.4f}", f"{r['speed_m_s']:.3f}",
-                  f"{r['radius_m']:.1f}", f"{r['depth_change_m']:+.2f}")
-    console.print(t)
-    ps = table["plane_step"]
-    t = Table(title=f"plane (pitch-fin) step of {ps['angle_rad']:g} rad at cruise")
-    for col in ("time s", "pitch (bow up) deg", "depth m"):
-        t.add_column(col, justify="right")
-    for r in ps["rows"]:
-        t.add_row(f"{r['time_s']:.0f}", f"{r['pitch_up_deg']:+.3f}", f"{r['depth_m']:.3f}")
-    console.print(t)
-
-
-def _plot_validation(table: dict, path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
-    s = table["steady_speed"]
-    ax[0].plot([r["command"] for r in s], [r["analytic_speed"] for r in s], "k--", label="analytic")
-    ax[0].plot([r["command"] for r in s], [r["simulated_speed"] for r in s], "o", label="simulated")
-    ax[0].set(xlabel="propeller command", ylabel="steady speed (m/s)", title="steady speed")
-    ax[0].legend()
-    tr = table["turning"]
-    ax[1].plot([r["angle_rad"] for r in tr], [r["radius_m"] for r in tr], "o-")
-    ax[1].set(xlabel="rudder / yaw-fin angle (rad)", ylabel="turning radius (m)", title="steady turn")
-    ps = table["plane_step"]["rows"]
-    ax[2].plot([r["time_s"] for r in ps], [r["pitch_up_deg"] for r in ps], "o-", label="pitch (deg)")
-    ax[2].plot([r["time_s"] for r in ps], [r["depth_m"] - ps[0]["depth_m"] for r in ps], "s-",
-               label="depth change (m)")
-    ax[2].set(xlabel="time (s)", title="plane step")
-    ax[2].legend()
-    fig.suptitle(f"auv-mujoco validate {table['vehicle']}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def _cmd_validate(args) -> int:
-    from auv_mujoco.validation import validation_table
+    import yaml
 
-    table = validation_table(args.vehicle)
-    _print_validation(table)
+    from auv_mujoco.validation import report, validation_table
+
+    options = {}
+    for item in args.reference_option or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--reference-option {item!r}: expected KEY=VALUE")
+        options[key] = yaml.safe_load(value)
+    table = validation_table(args.vehicle, forms=args.form, reference_options=options, kinds=args.only)
+    report.print_table(table)
     if args.json:
-        Path(args.json).write_text(json.dumps(table, indent=2))
+        Path(args.json).write_text(json.dumps(table, indent=1))
         print(f"wrote {args.json}")
     if args.plot:
-        _plot_validation(table, args.plot)
+        report.plot_table(table, args.plot)
         print(f"wrote {args.plot}")
-    return 0
+    return 0 if table["passed"] else 1
 
 
 def _cmd_meshes(args) -> int:
@@ -192,8 +145,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="auv-mujoco", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list vehicles").set_defaults(func=_cmd_list)
-    p = sub.add_parser("validate", help="steady speed, turning and plane-step table of a vehicle")
+    p = sub.add_parser("validate", help="ITTC manoeuvres against a literal transcription of the vehicle's source; "
+                                         "exit status 1 when a row fails")
     p.add_argument("vehicle", type=_vehicle)
+    p.add_argument("--form", action="append", choices=["standard", "mss"],
+                   help="model form (repeatable; default every form of the vehicle: NPS AUV standard and mss)")
+    p.add_argument("--only", action="append", metavar="KIND",
+                   choices=["speed", "turning_circle", "zigzag", "pull_out", "plane_step"],
+                   help="only these manoeuvres (repeatable): speed, turning_circle, zigzag, pull_out, plane_step")
+    p.add_argument("--reference-option", action="append", metavar="KEY=VALUE",
+                   help="switch an option of the reference (e.g. heave_rigid_body=mss: a wrong model must fail)")
     p.add_argument("--json", metavar="FILE", help="write the table as JSON")
     p.add_argument("--plot", metavar="FILE", help="draw the table (PNG)")
     p.set_defaults(func=_cmd_validate)

@@ -6,7 +6,7 @@ default timestep, with the implicit damping (today) and with it switched off (th
 Each run starts at ``k`` times top speed relative to the water, rolling at 0.2 rad/s, with the rudder (yaw fins)
 and planes (pitch fins) held over and full thrust, so every fast mode is excited; it is stable when MuJoCo raises
 no warning, the state stays finite and the angular rates stay below 10 rad/s for the whole run. The explicit
-column runs the Python path with ``hook.IMPLICIT_THETA = 0`` (the plugin compiles the weight in). The model
+column runs the Python path with ``hook.IMPLICIT_DAMPING = False`` (the plugin compiles the damping in). The model
 READMEs' "Stability" tables are this script's ``--markdown`` output.
 """
 
@@ -79,13 +79,12 @@ def sweep(seconds: float) -> list[dict]:
                                multiple=k)
                     row["implicit"] = stress_run(vehicle, k, seconds=seconds, current=current, timestep=h0 * step,
                                                  compiled=hydro.available())
-                    theta = hook.IMPLICIT_THETA
-                    hook.IMPLICIT_THETA = 0.0
+                    hook.IMPLICIT_DAMPING = False
                     try:
                         row["explicit"] = stress_run(vehicle, k, seconds=seconds, current=current,
                                                      timestep=h0 * step, compiled=False)
                     finally:
-                        hook.IMPLICIT_THETA = theta
+                        hook.IMPLICIT_DAMPING = True
                     rows.append(row)
                     print(json.dumps(row), flush=True)
     return rows

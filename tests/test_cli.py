@@ -13,17 +13,34 @@ def test_list(capsys):
     assert "eca_a9" in out and "nps_auv" in out
 
 
-@pytest.mark.parametrize("vehicle", ["nps_auv", "eca_a9"])
-def test_validate_writes_table_and_plot(vehicle, tmp_path, capsys):
+def _validate(tmp_path, *args):
     js, png = tmp_path / "v.json", tmp_path / "v.png"
-    assert cli.main(["validate", vehicle, "--json", str(js), "--plot", str(png)]) == 0
-    table = json.loads(js.read_text())
-    assert len(table["steady_speed"]) == 3 and len(table["turning"]) == 3
-    assert all(abs(r["rel_error"]) < 0.01 for r in table["steady_speed"])
-    radii = [r["radius_m"] for r in table["turning"]]
+    rc = cli.main(["validate", *args, "--json", str(js), "--plot", str(png)])
+    return rc, json.loads(js.read_text()), png
+
+
+def test_validate_nps_auv_end_to_end(tmp_path, capsys):
+    """The Makefile's call: every ITTC row of both forms against MSS passes, with the table, JSON and plot."""
+    rc, table, png = _validate(tmp_path, "nps_auv")
+    assert rc == 0 and table["passed"] and not table["skipped_forms"]
+    forms = [r["form"] for r in table["rows"]]
+    assert forms.count("standard") == 33 and forms.count("mss") == 6
+    radii = [r["reference"] for r in table["rows"] if r["quantity"] == "steady_radius"]
     assert radii == sorted(radii, reverse=True)  # more rudder, tighter turn
     assert png.stat().st_size > 10_000
-    assert "steady speed" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "zig-zag 20/20" in out and "39 of 39 rows pass" in out
+
+
+def test_validate_eca_a9_plane_step_and_speed(tmp_path):
+    rc, table, png = _validate(tmp_path, "eca_a9", "--only", "plane_step", "--only", "speed")
+    assert rc == 0 and len(table["rows"]) == 9 and png.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_validate_eca_a9_end_to_end(tmp_path):
+    rc, table, _ = _validate(tmp_path, "eca_a9")
+    assert rc == 0 and len(table["rows"]) == 33, [r for r in table["rows"] if not r["passed"]]
 
 
 def test_unknown_vehicle_is_an_error_listing_names(capsys):

@@ -103,11 +103,41 @@ def test_stable_at_three_times_top_speed_in_a_two_metre_current(vehicle, compile
 
 
 def test_explicit_damping_diverges_where_the_implicit_term_holds(monkeypatch):
-    """The same ECA A9 run with the implicit weight set to 0 on the Python path (the explicit damping of before)
-    diverges within a second; measured: BADQACC at 0.16-0.27 s from 2.5x top speed on."""
-    monkeypatch.setattr(hook, "IMPLICIT_THETA", 0.0)
+    """The same ECA A9 run with the damping explicit on the Python path (as before) diverges within a second;
+    measured: BADQACC at 0.06-0.11 s from 2.5x top speed on (benchmarks/stability.json)."""
+    monkeypatch.setattr(hook, "IMPLICIT_DAMPING", False)
     stable, t = stress_run("eca_a9", 3.0, seconds=2.0, compiled=False)
     assert not stable and t < 1.0
+
+
+def test_cruise_keeps_the_explicit_damping():
+    """Below the stiffness IMPLICIT_FROM nothing changes: at 3 m/s (ECA roll x = 0.83) the implicit integrators'
+    qacc is the explicit plant's, bit for bit, so results validated before stay."""
+    model = auv_mujoco.load_model("eca_a9")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    data.qvel[:3] = data.xmat[1].reshape(3, 3) @ [3.0, 0.1, 0.0]
+    data.qvel[3:6] = [1.0, 0.1, 0.2]
+    with hydro.attach(model, data):
+        mujoco.mj_forward(model, data)
+        acc = data.qacc.copy()
+        hook.IMPLICIT_DAMPING = False
+        try:
+            mujoco.mj_forward(model, data)
+        finally:
+            hook.IMPLICIT_DAMPING = True
+        np.testing.assert_array_equal(data.qacc, acc)
+
+
+def test_implicit_weight():
+    from auv_mujoco.hydro.plant import IMPLICIT_FROM, IMPLICIT_FULL, IMPLICIT_THETA, implicit_weight
+    assert implicit_weight(0.0) == implicit_weight(IMPLICIT_FROM) == implicit_weight(math.nan) == 0.0
+    assert implicit_weight(IMPLICIT_FULL) == implicit_weight(1e9) == IMPLICIT_THETA
+    xs = np.linspace(0.01, 50.0, 5000)
+    w = np.array([implicit_weight(x) for x in xs])
+    assert np.all(np.diff(w) >= 0)
+    assert np.all(np.abs(1.0 - xs / (1.0 + w * xs)) < 1.0)  # a linear decay's step factor: stable at every x
 
 
 def test_rk4_keeps_the_explicit_plant():
@@ -118,7 +148,7 @@ def test_rk4_keeps_the_explicit_plant():
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_forward(model, data)
-    data.qvel[:3] = data.xmat[1].reshape(3, 3) @ [3.0, 0.0, 0.0]
+    data.qvel[:3] = data.xmat[1].reshape(3, 3) @ [8.0, 0.0, 0.0]  # roll stiffness x = 2.2 at 10 ms: fully implicit
     data.qvel[3] = 1.0  # rolling: the fast, stiff roll damping
     with hydro.attach(model, data):
         mujoco.mj_forward(model, data)
@@ -126,6 +156,36 @@ def test_rk4_keeps_the_explicit_plant():
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         mujoco.mj_forward(model, data)
         acc_implicit = data.qacc.copy()
-    # the implicit step's roll acceleration is damped: |a_implicit| < |a_rk4| by the factor 1 / (1 + h_d d / I)
+    # the implicit step's roll acceleration is damped: |a_implicit| < |a_rk4| by the factor 1 / (1 + theta x)
     assert abs(acc_implicit[3]) < 0.9 * abs(acc_rk4[3])
     assert math.copysign(1, acc_implicit[3]) == math.copysign(1, acc_rk4[3])
+
+
+def _stiff_trajectory(compiled: bool, seconds: float = 3.0):
+    spec = vehicles.load_spec("eca_a9")
+    model = hydro.compile_spec(spec) if compiled else spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    v_c = np.array([0.3, -0.2, 0.0])
+    data.qvel[:3] = data.xmat[1].reshape(3, 3) @ [2.5 * TOP_SPEED["eca_a9"], 0.2, 0.1] + v_c
+    data.qvel[3:6] = [0.5, 0.1, -0.1]
+    out = []
+    with hydro.attach(model, data, hydro.OceanCurrent(mean=tuple(v_c))) as h:
+        data.ctrl[:] = vehicles.eca_fins(roll=0.02, yaw=0.1, pitch=0.05) + [1500.0]
+        for _ in range(int(round(seconds / model.opt.timestep / 100))):
+            with h.stepping(100):
+                mujoco.mj_step(model, data, 100)
+            out.append(np.concatenate([data.qpos[:7], data.qvel[:6]]))
+    return np.array(out)
+
+
+def test_stiff_regime_plugin_matches_python_path():
+    """At 2.5x top speed (roll stiffness 2.6: fully implicit, the blend crossed on the way down) the compiled plugin
+    and the Python path agree as they do at cruise (tests/test_plugin.py: 1e-9); measured 1.1e-15."""
+    if not hydro.available():
+        pytest.skip("the compiled plugin is unavailable here")
+    a, b = _stiff_trajectory(True), _stiff_trajectory(False)
+    scale = np.maximum(1.0, np.abs(b).max(axis=0))
+    rel = (np.abs(a - b) / scale).max()
+    assert rel <= 1e-9, rel

@@ -40,11 +40,11 @@ def test_named_in_the_mjcf_with_noise_and_range():
     spec = add_navigation_sensors(auv_mujoco.load_spec("eca_a9"), nav)
     m = spec.compile()
     for name in ("depth", "altimeter", "dvl", "dvl_range", "gyro", "accelerometer", "orientation"):
-        assert m.sensor(f"nav/{name}").id >= 0
-    assert m.sensor("nav/depth").noise[0] == 0.05 and m.sensor("nav/gyro").noise[0] == 1e-3
-    assert m.sensor("nav/altimeter").cutoff[0] == 60.0 and m.sensor("nav/dvl_range").cutoff[0] == 40.0
+        assert m.sensor(f"nav_{name}").id >= 0
+    assert m.sensor("nav_depth").noise[0] == 0.05 and m.sensor("nav_gyro").noise[0] == 1e-3
+    assert m.sensor("nav_altimeter").cutoff[0] == 60.0 and m.sensor("nav_dvl_range").cutoff[0] == 40.0
     xml = spec.to_xml()
-    assert 'name="nav/altimeter"' in xml and 'name="nav/dvl"' in xml
+    assert 'name="nav_altimeter"' in xml and 'name="nav_dvl"' in xml and "nav/" not in xml  # PyMJCF-safe names
     r = NavigationReader(m)
     assert r.altimeter_range == 60.0 and r.dvl_range == 40.0 and r.noise["depth"] == 0.05
 
@@ -146,3 +146,19 @@ def test_unknown_sites_and_missing_sensors():
         NavigationReader(auv_mujoco.load_model("eca_a9"))
     with pytest.raises(ValueError, match="own geom"):  # an altimeter under the fins would see them
         setup(NavigationSensors(altimeter_pos=(-0.70777, 0.07876, -0.2)))
+
+
+def test_two_sets_by_name_and_the_old_names_refused():
+    spec = add_navigation_sensors(auv_mujoco.load_spec("eca_a9"))
+    add_navigation_sensors(spec, NavigationSensors(name="backup", altimeter_range=30.0, dvl_pos=(0.3, 0.0, 0.0)))
+    with pytest.raises(ValueError, match="already has navigation sensors named 'nav'"):
+        add_navigation_sensors(spec)
+    with pytest.raises(ValueError, match="without '/'"):
+        NavigationSensors(name="auv1/nav")
+    m = spec.compile()
+    assert NavigationReader(m).altimeter_range == 100.0 and NavigationReader(m, name="backup").altimeter_range == 30.0
+    old = mujoco.MjModel.from_xml_string(spec.to_xml().replace('"nav_', '"nav/'))  # a scene saved before the rename
+    assert old.sensor("nav/depth").id >= 0
+    with pytest.raises(auv_mujoco.hydro.ParameterError, match=r"'nav/depth' -> 'nav_depth'.*PyMJCF"):
+        NavigationReader(old)
+    assert NavigationReader(old, name="backup").altimeter_range == 30.0  # the other set kept its new names

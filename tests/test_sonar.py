@@ -94,7 +94,7 @@ def test_adds_nothing_unless_asked():
     add_navigation_sensors(add_multibeam(auv_mujoco.load_spec("eca_a9")))  # nothing global is left behind
     for vehicle in ("eca_a9", "nps_auv"):
         m = auv_mujoco.load_model(vehicle)
-        assert not [n for n in _names(m) if n and n.startswith(("sonar/", "nav/"))]
+        assert not [n for n in _names(m) if n and n.startswith(("sonar_", "nav_"))]
         assert not [s for s in range(m.nsensor) if m.sensor_type[s] == mujoco.mjtSensor.mjSENS_RANGEFINDER]
 
 
@@ -104,20 +104,21 @@ def test_named_sites_and_rangefinders_in_the_mjcf():
     add_multibeam(spec)
     m = spec.compile()
     assert m.nsensor - n0 == 225
-    s = m.sensor("sonar/beam_07_07")
+    s = m.sensor("sonar_beam_07_07")
     assert s.type[0] == mujoco.mjtSensor.mjSENS_RANGEFINDER and s.cutoff[0] == 40.0
-    assert m.site_bodyid[m.site("sonar/beam_03_11").id] == m.body("hull").id
-    np.testing.assert_allclose(m.site("sonar/mount").pos, [0.99, 0, 0], atol=1e-6)  # the ECA A9 nose
+    assert m.site_bodyid[m.site("sonar_beam_03_11").id] == m.body("hull").id
+    np.testing.assert_allclose(m.site("sonar_mount").pos, [0.99, 0, 0], atol=1e-6)  # the ECA A9 nose
     xml = spec.to_xml()
-    assert '<rangefinder name="sonar/beam_14_14" site="sonar/beam_14_14" cutoff="40"' in xml or \
-           ('name="sonar/beam_14_14"' in xml and 'cutoff="40"' in xml)
+    assert '<rangefinder name="sonar_beam_14_14" site="sonar_beam_14_14" cutoff="40"' in xml or \
+           ('name="sonar_beam_14_14"' in xml and 'cutoff="40"' in xml)
+    assert "sonar/" not in xml  # PyMJCF reserves '/' for attachment prefixes (issue #17)
     # A vehicle written to MJCF and read back keeps its sonar.
     toy = mujoco.MjSpec()
     toy.worldbody.add_body(name="hull").add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0])
     sonar = Multibeam(5, 3, 60, 30, 12.5, range_noise=0.01, dropout=0.02)
     add_multibeam(toy, sonar)
     again = mujoco.MjModel.from_xml_string(toy.to_xml())
-    assert Multibeam.from_model(again) == Multibeam(5, 3, 60, 30, 12.5, site="sonar/mount", range_noise=0.01,
+    assert Multibeam.from_model(again) == Multibeam(5, 3, 60, 30, 12.5, site="sonar_mount", range_noise=0.01,
                                                     dropout=0.02)
     MultibeamReader(again)
 
@@ -129,6 +130,68 @@ def test_second_sonar_needs_its_own_name():
         add_multibeam(spec)
     add_multibeam(spec, Multibeam(3, 3, name="aft"))
     assert MultibeamReader(spec.compile(), name="aft").shape == (3, 3)
+    with pytest.raises(ValueError, match="without '/'"):
+        Multibeam(name="auv1/sonar")
+
+
+def obstacle_course_spec():
+    """The obstacle-course scene as ``tasks/obstacle_course_scene.make_physics`` builds it (no plane seafloor, bow
+    sonar, spheres, target site, engine plugin where numba runs), plus the navigation sensors and a second sonar."""
+    spec = open_water(nav=True)
+    add_multibeam(spec, Multibeam(3, 3, name="aft"))
+    add_spheres(spec, [[12, 1, -50], [20, -4, -47], [30, 6, -55]], [3.0, 4.0, 5.0])
+    spec.worldbody.add_site(name="target", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.0, 0, 0])
+    auv_mujoco.hydro.add_plugin(spec)
+    return spec
+
+
+def _readings(m):
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    return MultibeamReader(m).ranges(d), MultibeamReader(m, name="aft").ranges(d), NavigationReader(m).read(d)
+
+
+def test_saved_scene_with_sensors_loads_in_pymjcf(tmp_path):
+    from dm_control import mjcf
+
+    spec = obstacle_course_spec()
+    (tmp_path / "scene.xml").write_text(spec.to_xml())  # load_spec made the mesh paths absolute
+    root = mjcf.from_path(str(tmp_path / "scene.xml"))  # refuses any identifier with '/'
+    m = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+    m0 = spec.compile()
+    assert _names(m) == _names(m0) and mjcf.Physics.from_mjcf_model(root).model.nsensor == m0.nsensor
+    added = [n for n in _names(m) if n and n.startswith(("sonar_beam_", "aft_beam_", "nav_"))]
+    assert len(added) == 2 * (225 + 9) + 7 + 3  # a site and a rangefinder per beam; 7 navigation sensors, 3 sites
+    (sonar, aft, nav), (sonar0, aft0, nav0) = _readings(m), _readings(m0)
+    assert 5 < (sonar < 40.0).sum() < 225  # echoes and misses: the comparison has teeth
+    # MJCF keeps 6 significant digits of each beam quaternion: the ranges moved by 1.8e-5 m at most (measured).
+    np.testing.assert_allclose(sonar, sonar0, atol=1e-4)
+    np.testing.assert_allclose(aft, aft0, atol=1e-4)
+    assert nav.depth == pytest.approx(nav0.depth, abs=1e-9) and math.isnan(nav.altitude) == math.isnan(nav0.altitude)
+
+
+def old_named(xml: str, name: str) -> str:
+    """``xml`` as saved before the rename: every ``<name>_...`` element called ``<name>/...``."""
+    assert f'"{name}_' in xml
+    return xml.replace(f'"{name}_', f'"{name}/')
+
+
+def test_scene_saved_with_the_old_names_is_refused_naming_the_rename(tmp_path):
+    from dm_control import mjcf
+
+    spec = open_water(nav=True)
+    old = old_named(old_named(spec.to_xml(), "sonar"), "nav")
+    m = mujoco.MjModel.from_xml_string(old)
+    assert m.sensor("sonar/beam_07_07").id >= 0 and m.sensor("nav/dvl").id >= 0
+    for read in (Multibeam.from_model, MultibeamReader):
+        with pytest.raises(auv_mujoco.hydro.ParameterError, match=r"'sonar/beams' -> 'sonar_beams'.*PyMJCF"):
+            read(m)
+    with pytest.raises(auv_mujoco.hydro.ParameterError, match=r"'nav/depth' -> 'nav_depth'.*PyMJCF"):
+        NavigationReader(m)
+    (tmp_path / "old.xml").write_text(old)
+    with pytest.raises(ValueError, match="cannot contain a '/'"):  # what the rename is for
+        mjcf.from_path(str(tmp_path / "old.xml"))
 
 
 # -- geometry ------------------------------------------------------------------------------------------------
@@ -189,7 +252,7 @@ def test_own_geoms_never_hit_at_any_fin_angle():
 def test_mount_whose_rays_cross_the_fins_is_refused():
     spec = open_water(sonar=Multibeam(site="thruster"))
     m, d = posed(spec)
-    raw = d.sensordata[[m.sensor(f"sonar/beam_{r:02d}_{c:02d}").adr[0] for r in range(15) for c in range(15)]]
+    raw = d.sensordata[[m.sensor(f"sonar_beam_{r:02d}_{c:02d}").adr[0] for r in range(15) for c in range(15)]]
     assert ((raw > 0) & (raw < 1.0)).any()  # the stern mount really sees its own fins
     with pytest.raises(ValueError, match="own geom 'fin"):
         MultibeamReader(m)
@@ -250,7 +313,7 @@ def test_heightfield_seafloor_altimeter_and_downward_beams(kind):
         assert abs(r - t) <= tol_z / slope + 1e-9, (r, t)
         checked += 1
     assert checked >= 40
-    site = m.site("nav/altimeter").id
+    site = m.site("nav_altimeter").id
     down = d.site_xmat[site].reshape(3, 3)[:, 2]
     expected = _first_crossing(surface, d.site_xpos[site], down, 40.0)
     assert abs(NavigationReader(m).read(d).altitude - expected) <= tol_z / abs(down[2]) + 1e-9

@@ -31,7 +31,6 @@ from auv_mujoco.hydro import damping_kernels, engine_mass, kernels, native
 from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.jit import cfunc, njit
 from auv_mujoco.hydro.native import address, f64_ptr, load_f64, load_i32, load_i64, load_u8, load_u64
-from auv_mujoco.hydro.plant import IMPLICIT_THETA
 
 _OBJ_BODY, _OBJ_ACTUATOR, _OBJ_NUMERIC = (int(mujoco.mjtObj.mjOBJ_BODY), int(mujoco.mjtObj.mjOBJ_ACTUATOR),
                                           int(mujoco.mjtObj.mjOBJ_NUMERIC))
@@ -209,14 +208,16 @@ def _apply(m, d, instance, state):
     dVc[2] = -(r2 * ax + r5 * ay + r8 * az)
     params = carray(f64_ptr(load_i64(m + abi.M_NUMDATA) + 8 * int(state[abi.S_PARAMS])), (int(state[abi.S_NPARAMS]),))
     kernels.tau(params, nu_r, down, act, dVc, tau)
-    implicit = load_i32(m + abi.M_INTEGRATOR) != INTEGRATOR_RK4  # RK4's stages need the true acceleration
-    if implicit:
-        h = IMPLICIT_THETA * load_f64(m + abi.M_TIMESTEP)
+    engine_mass.add_mass(params, R, d, state)
+    if load_i32(m + abi.M_INTEGRATOR) != INTEGRATOR_RK4:  # RK4's stages need the true acceleration
+        h = load_f64(m + abi.M_TIMESTEP)
         damping_kernels.damping(params, nu_r, act, damp)
+        engine_mass.weigh_damping(h, damp, R, d, state)
         u, v, w, p, q, r = nu_r[0], nu_r[1], nu_r[2], nu_r[3], nu_r[4], nu_r[5]
         tau[0] += h * damp[0] * (q * w - r * v + dVc[0])  # Plant.damping_bias
         tau[1] += h * damp[1] * (r * u - p * w + dVc[1])
         tau[2] += h * damp[2] * (p * v - q * u + dVc[2])
+        engine_mass.add_damping(h, damp, R, d, state)
     fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
     f = carray(f64_ptr(load_i64(d + abi.D_QFRC) + 8 * dof), (6,))
     f[0] += r0 * fx + r1 * fy + r2 * fz
@@ -225,9 +226,6 @@ def _apply(m, d, instance, state):
     f[3] += tau[3]
     f[4] -= tau[4]
     f[5] -= tau[5]
-    engine_mass.add_mass(params, R, d, state)
-    if implicit:
-        engine_mass.add_damping(h, damp, R, d, state)
     native.mj_freeStack(d)
     native.mj_factorM(m, d)
     if load_i32(d + abi.D_NEFC):

@@ -11,6 +11,7 @@ from auv_mujoco.hydro import kernels
 from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.jit import njit
 from auv_mujoco.hydro.native import f64_ptr, load_i64
+from auv_mujoco.hydro.plant import implicit_weight
 
 _JIT = dict(cache=True, nogil=True)
 
@@ -43,6 +44,36 @@ def add_mass(params, R, d, state):
             p = carray(f64_ptr(M + 8 * int(state[abi.S_MADR + k])), (1,))
             p[0] += b
             k += 1
+
+
+@njit(**_JIT)
+def _entry(d, state, k):
+    """Entry ``k`` (tril order) of the hull's block of ``d->M``."""
+    return carray(f64_ptr(load_i64(d + abi.D_M) + 8 * int(state[abi.S_MADR + k])), (1,))[0]
+
+
+@njit(**_JIT)
+def weigh_damping(h, damp, R, d, state):
+    """``damp[i] *= implicit_weight(h damp[i] / m_i)`` with ``m_i`` the block's inertia on body axis ``i``, as
+    :meth:`HullBlock.axis_inertia` and :meth:`Hydrodynamics._apply`."""
+    # tril order: (0,0)=0 (1,0)=1 (1,1)=2 (2,0)=3 (2,1)=4 (2,2)=5; (3,3)=9 (4,4)=14 (5,5)=20
+    m00, m10, m11, m20, m21, m22 = (_entry(d, state, 0), _entry(d, state, 1), _entry(d, state, 2),
+                                    _entry(d, state, 3), _entry(d, state, 4), _entry(d, state, 5))
+    for i in range(3):
+        r0, r1, r2 = R[i], R[3 + i], R[6 + i]  # column i of R
+        acc = 0.0
+        acc += r0 * m00 * r0
+        acc += r0 * m10 * r1
+        acc += r0 * m20 * r2
+        acc += r1 * m10 * r0
+        acc += r1 * m11 * r1
+        acc += r1 * m21 * r2
+        acc += r2 * m20 * r0
+        acc += r2 * m21 * r1
+        acc += r2 * m22 * r2
+        damp[i] = implicit_weight(h * damp[i] / acc) * damp[i]
+    for i, k in ((3, 9), (4, 14), (5, 20)):
+        damp[i] = implicit_weight(h * damp[i] / _entry(d, state, k)) * damp[i]
 
 
 @njit(**_JIT)

@@ -8,9 +8,10 @@ Everything is in Fossen's FRD body frame, about CO (= centre of buoyancy). MSS's
 rigid-body Coriolis terms; MuJoCo computes those itself, so they are left out here, and the rest is kept
 term by term. MuJoCo's are the standard Newton-Euler terms; MSS (and paper 001's appendix) writes the heave one
 with the opposite sign, ``m (v p - u q + x_G p r + y_G q r - z_G (p^2 + q^2))`` on the right-hand side where the
-standard form has its negative. ``rigid_body_form="mss"`` adds twice that term, so that the equations of motion are
-MSS's (exactly so without current; model README, "Rigid-body form"). Three deliberate, documented choices (model
-README):
+standard form has its negative. ``rigid_body_form="mss"`` adds twice that term: the equations of motion of paper
+001's appendix. MSS's current file also writes the pitch gyroscopic term ``-(Iz - Ix) p r`` with the opposite sign
+(paper 001 and MSS's 2019 file do not); the variant does not copy that one (model README, "Rigid-body form", with the
+measured effect). Three deliberate, documented choices (model README):
 
 * propulsion ``r2 u^2 X_prop`` written as ``r2 Cd0 (a|a| - u|u|)`` with ``a = 0.012 n``: equal for ``u > 0``,
   finite at ``u = 0`` and dissipative in reverse;

@@ -32,7 +32,7 @@ from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6, body_velocity
 from auv_mujoco.hydro.mass_block import HullBlock
 from auv_mujoco.hydro.params import ParameterError, build_plant, hull, vehicle_prefix
-from auv_mujoco.hydro.plant import IMPLICIT_THETA
+from auv_mujoco.hydro.plant import implicit_weight
 from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 
 # Weak: a handle nobody holds (an env dropped without close()) is detached by its finalizer, which frees its
@@ -41,6 +41,8 @@ _HANDLES: dict[int, tuple[weakref.ref[Hydrodynamics], ...]] = {}  # address of t
 # id(model) -> {"model" or a hull body id: [handle count, restores what attaching switched off of it]}
 _MODELS: dict[int, dict] = {}
 _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+#: False: the damping stays explicit on this path (benchmarks/stability_sweep.py compares); the plugin compiles it in.
+IMPLICIT_DAMPING = True
 
 
 @_PASSIVE
@@ -237,13 +239,17 @@ class Hydrodynamics:
         act = [act[i] for i in self.act_adr]
         dVc = (r0 * ax + r3 * ay + r6 * az, -(r1 * ax + r4 * ay + r7 * az), -(r2 * ax + r5 * ay + r8 * az))
         tau = self.plant.tau(nu_r, (-r6, r7, r8), act, dVc)  # (-r6, r7, r8): world z-down axis in body FRD
-        implicit = m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4  # RK4's stages need the true acceleration
-        if implicit:
-            damping = self.plant.damping_diagonal(nu_r, act)
-            bx, by, bz = self.plant.damping_bias(IMPLICIT_THETA * m.opt.timestep, damping, nu_r, dVc)
+        self._block.add_added_mass()
+        # RK4's stages need the true acceleration; IMPLICIT_DAMPING = False: the explicit damping, for comparisons
+        if IMPLICIT_DAMPING and m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
+            h = m.opt.timestep
+            damping = [implicit_weight(h * dk / mk) * dk
+                       for dk, mk in zip(self.plant.damping_diagonal(nu_r, act), self._block.axis_inertia())]
+            bx, by, bz = self.plant.damping_bias(h, damping, nu_r, dVc)
             tau[0] += bx
             tau[1] += by
             tau[2] += bz
+            self._block.add_damping(h, damping)
         fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
         f = self._qfrc  # free joint: world force at the body origin, torque in the body frame
         f[0] += r0 * fx + r1 * fy + r2 * fz
@@ -252,9 +258,6 @@ class Hydrodynamics:
         f[3] += tau[3]
         f[4] -= tau[4]
         f[5] -= tau[5]
-        self._block.add_added_mass()
-        if implicit:
-            self._block.add_damping(IMPLICIT_THETA * m.opt.timestep, damping)
         mujoco.mj_factorM(m, d)
         if d.nefc:
             mujoco.mj_projectConstraint(m, d)

@@ -15,10 +15,31 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Weight of the next step's velocity in the implicit damping (``h_d = IMPLICIT_THETA h``): 1/2 is the trapezoidal
-#: rule, second order in the damping terms and A-stable. Measured (README "Validation"): 1/2 halves the worst
-#: error against the reference where 1 (backward Euler) raised it from 0.07 % to 0.11 % of the distance run.
+from auv_mujoco.hydro.jit import njit
+
+#: The implicit damping's weight of the next step's velocity where a damping term is stiff: 1/2, the trapezoidal rule
+#: (second order in the damping terms, A-stable).
 IMPLICIT_THETA = 0.5
+#: Stiffness ``x = h d_i / m_i`` (timestep times damping rate on axis ``i``) from which a term is made implicit, and
+#: from which it is fully so. An explicit step of ``x`` multiplies that velocity by ``1 - x``: it diverges beyond 2,
+#: and below 1 it is stable and as accurate as it was validated. Measured (README "Validation"): making every
+#: term implicit moved the ECA A9's worst error against the reference at 10 ms from 0.018 % of the distance run to
+#: 0.062 % (trapezoidal) or 0.106 % (backward Euler), and every released policy's episodes; the ECA's roll reaches
+#: x = 1 only above its top speed (x = 0.276 per m/s at 10 ms), the NPS AUV's largest is 0.01 per m/s at 20 ms.
+IMPLICIT_FROM, IMPLICIT_FULL = 1.2, 2.0
+
+
+@njit(cache=True, nogil=True)
+def implicit_weight(x):
+    """Weight ``theta(x)`` of the implicit damping on an axis of stiffness ``x = h d / m``: 0 up to
+    :data:`IMPLICIT_FROM`, :data:`IMPLICIT_THETA` from :data:`IMPLICIT_FULL` on, a smoothstep between (so the
+    dynamics stay smooth in the state). The step is then stable for every ``x``: ``|1 - x / (1 + theta x)| < 1``."""
+    if not x > IMPLICIT_FROM:  # NaN too
+        return 0.0
+    if x >= IMPLICIT_FULL:
+        return IMPLICIT_THETA
+    s = (x - IMPLICIT_FROM) / (IMPLICIT_FULL - IMPLICIT_FROM)
+    return IMPLICIT_THETA * s * s * (3.0 - 2.0 * s)
 
 
 def sparse_entries(A, tol: float = 0.0) -> tuple[tuple[int, int, float], ...]:
@@ -71,11 +92,12 @@ class Plant:
     def damping_diagonal(self, nu_r, act):  # pragma: no cover - abstract
         """The fast damping terms' rates ``d_i >= 0`` (FRD; N s/m, N m s): an estimate of ``-d tau_i / d nu_r,i``.
 
-        The MuJoCo side adds ``h_d J^T diag(d) J`` to the mass matrix with implicit integrators (Euler, implicit,
-        implicitfast; ``h_d`` = :data:`IMPLICIT_THETA` times the timestep), which makes these terms implicit as MuJoCo
-        makes joint damping: the step solves ``(M + M_A + h_d D) a = f + damping_bias``. Steady states are unchanged;
-        the speed-proportional roll and fin damping, stiff at high speed, then cannot diverge. Clamped at 0 so that
-        the mass matrix stays positive definite."""
+        With implicit integrators (Euler, implicit, implicitfast) the MuJoCo side adds ``h J^T diag(theta_i d_i) J``
+        to the mass matrix, ``theta_i`` = :func:`implicit_weight` of the axis' stiffness ``h d_i / m_i`` (``m_i``
+        its inertia with added mass), which makes the stiff terms implicit as MuJoCo makes joint damping: the step
+        solves ``(M + M_A + h D_theta) a = f + damping_bias``. Steady states are unchanged; the speed-proportional
+        roll and fin damping, stiff at high speed, then cannot diverge. Clamped at 0 so that the mass matrix stays
+        positive definite."""
         raise NotImplementedError
 
     @staticmethod

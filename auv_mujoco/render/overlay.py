@@ -22,7 +22,7 @@ ROTOR_UNITS = {"healey1993": "rpm", "uuvsim": "rad/s"}
 
 
 class Sonar:
-    """The model's multibeam sonar (``sonar/beam_*`` rangefinders), or ``None`` from :meth:`of` without one."""
+    """The model's multibeam sonar (``sonar_beam_*`` rangefinders), or ``None`` from :meth:`of` without one."""
 
     def __init__(self, reader):
         self.reader = reader
@@ -33,6 +33,8 @@ class Sonar:
 
         try:
             Multibeam.from_model(model, name)
+        except params.ParameterError:
+            raise  # a sonar saved with the old names: the rename error, not a silently missing overlay
         except ValueError:
             return None
         return cls(MultibeamReader(model, name=name))

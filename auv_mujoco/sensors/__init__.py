@@ -3,7 +3,8 @@
 ``add_multibeam(spec, Multibeam())`` / ``add_navigation_sensors(spec)`` write the sensors into a vehicle's
 ``mujoco.MjSpec``; ``MultibeamReader`` / ``NavigationReader`` read them from a compiled model's data; the
 :mod:`~auv_mujoco.sensors.processing` functions turn range images into the paper's observation; the
-:mod:`~auv_mujoco.sensors.schedule` helpers compute sensors at control steps only.
+:mod:`~auv_mujoco.sensors.schedule` helpers compute sensors at control steps only. Every element they add is named
+``<name>_<suffix>`` by :mod:`~auv_mujoco.sensors.naming` (``sonar_beam_07_07``, ``nav_dvl``), which PyMJCF loads.
 """
 
 from auv_mujoco.sensors.multibeam import Multibeam, MultibeamReader, add_multibeam, beam_angles, beam_directions

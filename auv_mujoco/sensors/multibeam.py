@@ -6,11 +6,11 @@ Beam geometry, in the mounting site's frame (x forward, y port, z up; the vehicl
   both uniform in angle: ``az = linspace(+fov_h/2, -fov_h/2, n_h)``, ``el = linspace(+fov_v/2, -fov_v/2, n_v)``,
   so the range image reads like a picture seen from behind the vehicle (row 0 up, column 0 port);
 * its direction is ``(cos el cos az, cos el sin az, sin el)``;
-* it is the +z axis of site ``<name>/beam_RR_CC``, read by the rangefinder of the same name (``cutoff`` = range).
+* it is the +z axis of site ``<name>_beam_RR_CC``, read by the rangefinder of the same name (``cutoff`` = range).
 
-The description is also stored in the model (custom numerics ``<name>/beams``, ``<name>/fov``, ``<name>/range``,
-``<name>/noise`` and text ``<name>/mount``), so any MuJoCo tool sees the sensor and :class:`MultibeamReader`
-rebuilds it from a compiled model alone.
+The description is also stored in the model (custom numerics ``<name>_beams``, ``<name>_fov``, ``<name>_range``,
+``<name>_noise`` and text ``<name>_mount``), so any MuJoCo tool sees the sensor and :class:`MultibeamReader`
+rebuilds it from a compiled model alone. Names follow :mod:`auv_mujoco.sensors.naming` (no '/': PyMJCF loads them).
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import numpy as np
 
 from auv_mujoco.hydro.params import ParameterError, text
 from auv_mujoco.sensors import clearance
+from auv_mujoco.sensors.naming import check_name, check_not_renamed, element_name
 from auv_mujoco.sensors.processing import add_range_noise
 
 #: Site group of the beam sites: hidden in the viewer by default (groups 0-2 are shown), 225 sites would clutter it.
@@ -81,12 +82,12 @@ class Multibeam:
     n_horizontal, n_vertical: beams across (azimuth) and up-down (elevation), positive integers.
     fov_horizontal, fov_vertical: full fields of view (deg), in (0, 180): every beam points ahead of the mount.
     max_range: sonar range (m); a miss or a hit beyond it reads ``max_range``.
-    site: mounting site (its +x is the sonar axis, +y port, +z up); ``None`` creates ``<name>/mount`` on the
+    site: mounting site (its +x is the sonar axis, +y port, +z up); ``None`` creates ``<name>_mount`` on the
         hull axis at the bow of ``body`` (the forward-most point of that body's geoms).
     body: the body carrying the default mount (ignored when ``site`` is given).
     range_noise: standard deviation of the Gaussian range noise as a fraction of the range (dimensionless, >= 0).
     dropout: probability that a beam returns no echo and reads ``max_range`` (in [0, 1]).
-    name: prefix of every element the sonar adds to the model.
+    name: prefix of every element the sonar adds to the model (``<name>_<suffix>``; no '/').
     """
 
     n_horizontal: int = 15
@@ -108,8 +109,7 @@ class Multibeam:
         _finite("max_range (m)", self.max_range, 0.0, math.inf, low_open=True, high_open=True)
         _finite("range_noise (fraction of range)", self.range_noise, 0.0, math.inf, high_open=True)
         _finite("dropout (probability)", self.dropout, 0.0, 1.0)
-        if not isinstance(self.name, str) or not self.name or "/" in self.name:
-            raise ValueError(f"name must be a non-empty string without '/', got {self.name!r}")
+        check_name(self.name)
 
     # -- geometry ----------------------------------------------------------------------------------------------
     @property
@@ -132,24 +132,26 @@ class Multibeam:
         return beam_directions(self.azimuths, self.elevations)
 
     def beam_name(self, row: int, col: int) -> str:
-        """Name of the site and rangefinder of beam ``(row, col)``, e.g. ``sonar/beam_07_07``."""
-        return f"{self.name}/beam_{row:02d}_{col:02d}"
+        """Name of the site and rangefinder of beam ``(row, col)``, e.g. ``sonar_beam_07_07``."""
+        return element_name(self.name, f"beam_{row:02d}_{col:02d}")
 
     @property
     def mount_name(self) -> str:
-        return self.site if self.site is not None else f"{self.name}/mount"
+        return self.site if self.site is not None else element_name(self.name, "mount")
 
     # -- from a compiled model ---------------------------------------------------------------------------------
     @classmethod
     def from_model(cls, model: mujoco.MjModel, name: str = "sonar") -> Multibeam:
-        """The description that :func:`add_multibeam` stored in ``model`` under ``name``."""
+        """The description that :func:`add_multibeam` stored in ``model`` under ``name``; a model saved with the
+        old ``<name>/beams`` names raises :class:`~auv_mujoco.hydro.ParameterError` naming the rename."""
         try:
-            nh, nv = model.numeric(f"{name}/beams").data
-            fh, fv = model.numeric(f"{name}/fov").data
-            (rng,) = model.numeric(f"{name}/range").data
-            noise, dropout = model.numeric(f"{name}/noise").data
-            mount = text(model, f"{name}/mount")
+            nh, nv = model.numeric(element_name(name, "beams")).data
+            fh, fv = model.numeric(element_name(name, "fov")).data
+            (rng,) = model.numeric(element_name(name, "range")).data
+            noise, dropout = model.numeric(element_name(name, "noise")).data
+            mount = text(model, element_name(name, "mount"))
         except (KeyError, ParameterError):
+            check_not_renamed(model, mujoco.mjtObj.mjOBJ_NUMERIC, name, "beams", "multibeam sonar")
             raise ValueError(f"the model has no multibeam sonar named '{name}' (add one with add_multibeam)") from None
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, mount)
         if sid < 0:
@@ -184,7 +186,7 @@ def add_multibeam(spec: mujoco.MjSpec, sonar: Multibeam | None = None) -> mujoco
     (MuJoCo excludes the site's own body); :class:`MultibeamReader` checks that no other vehicle geom is in a path.
     """
     sonar = sonar or Multibeam()
-    if spec.numeric(f"{sonar.name}/beams") is not None:
+    if spec.numeric(element_name(sonar.name, "beams")) is not None:
         raise ValueError(f"the model already has a sonar named '{sonar.name}'")
     compiled = spec.copy().compile()  # resolves the mount's pose whatever orientation form the MJCF used
     if sonar.site is not None:
@@ -212,11 +214,11 @@ def add_multibeam(spec: mujoco.MjSpec, sonar: Multibeam | None = None) -> mujoco
             body.add_site(name=name, pos=pos, quat=q.copy(), size=[0.005, 0, 0], group=BEAM_SITE_GROUP)
             spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_RANGEFINDER, objtype=mujoco.mjtObj.mjOBJ_SITE,
                             objname=name, cutoff=sonar.max_range, intprm=dist_only)
-    spec.add_numeric(name=f"{sonar.name}/beams", data=[sonar.n_horizontal, sonar.n_vertical])
-    spec.add_numeric(name=f"{sonar.name}/fov", data=[sonar.fov_horizontal, sonar.fov_vertical])
-    spec.add_numeric(name=f"{sonar.name}/range", data=[sonar.max_range])
-    spec.add_numeric(name=f"{sonar.name}/noise", data=[sonar.range_noise, sonar.dropout])
-    spec.add_text(name=f"{sonar.name}/mount", data=sonar.mount_name)
+    spec.add_numeric(name=element_name(sonar.name, "beams"), data=[sonar.n_horizontal, sonar.n_vertical])
+    spec.add_numeric(name=element_name(sonar.name, "fov"), data=[sonar.fov_horizontal, sonar.fov_vertical])
+    spec.add_numeric(name=element_name(sonar.name, "range"), data=[sonar.max_range])
+    spec.add_numeric(name=element_name(sonar.name, "noise"), data=[sonar.range_noise, sonar.dropout])
+    spec.add_text(name=element_name(sonar.name, "mount"), data=sonar.mount_name)
     return spec
 
 

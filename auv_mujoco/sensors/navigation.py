@@ -1,9 +1,10 @@
 """Navigation sensors: depth (pressure), altimeter, DVL, IMU (gyro, accelerometer) and heading.
 
-Every sensor is an MJCF element named ``<name>/...`` (default ``nav/``), its noise standard deviation kept in the
-sensor's ``noise`` attribute (MuJoCo stores it and never applies it) and its range in ``cutoff``, so
-:class:`NavigationReader` needs only the compiled model. Frames: world ENU with z up and the sea surface at z = 0;
-body FLU. Noise is white Gaussian, off by default, drawn only from the generator passed to ``read``.
+Every sensor is an MJCF element named ``<name>_<suffix>`` (default ``nav_depth``, ``nav_dvl``, ...; see
+:mod:`auv_mujoco.sensors.naming`), its noise standard deviation kept in the sensor's ``noise`` attribute (MuJoCo
+stores it and never applies it) and its range in ``cutoff``, so :class:`NavigationReader` needs only the compiled
+model. Frames: world ENU with z up and the sea surface at z = 0; body FLU. Noise is white Gaussian, off by default,
+drawn only from the generator passed to ``read``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.sensors import clearance
 from auv_mujoco.sensors.multibeam import _finite, _site_names
+from auv_mujoco.sensors.naming import check_name, check_not_renamed, element_name
 
 _DOWN = [0.0, 1.0, 0.0, 0.0]  # site frame turned 180 deg about x: its +z (the rangefinder ray) is the body's -z
 _SITE_GROUP = 5
@@ -59,15 +61,14 @@ class NavigationSensors:
             v = np.asarray(getattr(self, f), dtype=float)
             if v.shape != (3,) or not np.isfinite(v).all():
                 raise ValueError(f"{f} must be 3 finite numbers (m, body FLU), got {getattr(self, f)!r}")
-        if not isinstance(self.name, str) or not self.name or "/" in self.name:
-            raise ValueError(f"name must be a non-empty string without '/', got {self.name!r}")
+        check_name(self.name)
 
 
 def add_navigation_sensors(spec: mujoco.MjSpec, nav: NavigationSensors | None = None) -> mujoco.MjSpec:
     """Add the navigation sites and sensors to ``spec`` (edited in place and returned)."""
     nav = nav or NavigationSensors()
     n = nav.name
-    if spec.sensor(f"{n}/depth") is not None:
+    if spec.sensor(element_name(n, "depth")) is not None:
         raise ValueError(f"the model already has navigation sensors named '{n}'")
     for site in (nav.depth_site, nav.imu_site):
         if spec.site(site) is None:
@@ -80,16 +81,17 @@ def add_navigation_sensors(spec: mujoco.MjSpec, nav: NavigationSensors | None = 
     dist = [1 << int(mujoco.mjtRayDataField.mjRAYDATA_DIST), 0, 0]
 
     def sensor(kind, suffix, site, **kw):
-        spec.add_sensor(name=f"{n}/{suffix}", type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site, **kw)
+        spec.add_sensor(name=element_name(n, suffix), type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site, **kw)
 
     sensor(S.mjSENS_FRAMEPOS, "depth", nav.depth_site, noise=nav.depth_noise)
-    body.add_site(name=f"{n}/altimeter", pos=nav.altimeter_pos, quat=_DOWN, size=[0.01, 0, 0], group=_SITE_GROUP)
-    sensor(S.mjSENS_RANGEFINDER, "altimeter", f"{n}/altimeter", cutoff=nav.altimeter_range,
-           noise=nav.altimeter_noise, intprm=dist)
-    body.add_site(name=f"{n}/dvl", pos=nav.dvl_pos, size=[0.01, 0, 0], group=_SITE_GROUP)
-    body.add_site(name=f"{n}/dvl_beam", pos=nav.dvl_pos, quat=_DOWN, size=[0.01, 0, 0], group=_SITE_GROUP)
-    sensor(S.mjSENS_VELOCIMETER, "dvl", f"{n}/dvl", noise=nav.dvl_noise)
-    sensor(S.mjSENS_RANGEFINDER, "dvl_range", f"{n}/dvl_beam", cutoff=nav.dvl_range, intprm=dist)
+    altimeter, dvl, dvl_beam = (element_name(n, s) for s in ("altimeter", "dvl", "dvl_beam"))
+    body.add_site(name=altimeter, pos=nav.altimeter_pos, quat=_DOWN, size=[0.01, 0, 0], group=_SITE_GROUP)
+    sensor(S.mjSENS_RANGEFINDER, "altimeter", altimeter, cutoff=nav.altimeter_range, noise=nav.altimeter_noise,
+           intprm=dist)
+    body.add_site(name=dvl, pos=nav.dvl_pos, size=[0.01, 0, 0], group=_SITE_GROUP)
+    body.add_site(name=dvl_beam, pos=nav.dvl_pos, quat=_DOWN, size=[0.01, 0, 0], group=_SITE_GROUP)
+    sensor(S.mjSENS_VELOCIMETER, "dvl", dvl, noise=nav.dvl_noise)
+    sensor(S.mjSENS_RANGEFINDER, "dvl_range", dvl_beam, cutoff=nav.dvl_range, intprm=dist)
     sensor(S.mjSENS_GYRO, "gyro", nav.imu_site, noise=nav.gyro_noise)
     sensor(S.mjSENS_ACCELEROMETER, "accelerometer", nav.imu_site, noise=nav.accelerometer_noise)
     sensor(S.mjSENS_FRAMEQUAT, "orientation", nav.imu_site, noise=nav.heading_noise)
@@ -121,24 +123,27 @@ class NavigationReader:
     """Reads the navigation sensors ``name`` of a compiled model (addresses resolved once, here).
 
     ``data`` (optional) is the configuration at which the altimeter and DVL rays are checked against the
-    vehicle's own geoms (default keyframe 0, else ``qpos0``).
+    vehicle's own geoms (default keyframe 0, else ``qpos0``). A model saved with the old ``<name>/depth`` names
+    raises :class:`~auv_mujoco.hydro.ParameterError` naming the rename.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None, name: str = "nav"):
         self.model, self.name = model, name
         try:
-            s = {k: model.sensor(f"{name}/{k}") for k in
+            s = {k: model.sensor(element_name(name, k)) for k in
                  ("depth", "altimeter", "dvl", "dvl_range", "gyro", "accelerometer", "orientation")}
         except KeyError:
+            check_not_renamed(model, mujoco.mjtObj.mjOBJ_SENSOR, name, "depth", "navigation sensors")
             raise ValueError(f"the model has no navigation sensors named '{name}' (add_navigation_sensors)") from None
         self._adr = {k: int(v.adr[0]) for k, v in s.items()}
         self.noise = {k: float(model.sensor_noise[v.id]) for k, v in s.items()}
         self.altimeter_range = float(model.sensor_cutoff[s["altimeter"].id])
         self.dvl_range = float(model.sensor_cutoff[s["dvl_range"].id])
-        self._dvl_site = model.site(f"{name}/dvl").id
-        sites = [model.site(f"{name}/altimeter").id, model.site(f"{name}/dvl_beam").id]
+        self._dvl_site = model.site(element_name(name, "dvl")).id
+        sites = [model.site(element_name(name, k)).id for k in ("altimeter", "dvl_beam")]
+        labels = [element_name(name, k) for k in ("altimeter", "dvl_range")]
         clearance.check(model, data if data is not None else clearance.reference_data(model), sites,
-                        [self.altimeter_range, self.dvl_range], [f"{name}/altimeter", f"{name}/dvl_range"])
+                        [self.altimeter_range, self.dvl_range], labels)
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator | None = None) -> NavReading:
         """The sensors as last computed in ``data.sensordata``; noise (where the model has any) from ``rng``."""
