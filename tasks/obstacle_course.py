@@ -30,6 +30,14 @@ maximum speed on this plant (surge damping 8|u|u N: 14 N gives 1.32 m/s); 32 N (
 
 The velocities are relative to the water: no seafloor is in DVL range, so a DVL tracks the water.
 
+A sonar cell whose beams echo nothing within range reads exactly 0 (Eq. 5: nothing within ``max_range``), with or
+without sonar noise (a miss has no range to perturb; noise on it would invent echoes), so cells that never see a
+sphere stay constant along an episode. dm_control's check for constant observation elements finds them: over its 2
+random episodes (seed 0, up to 1000 steps) 33 (``paper``), 22 (``dense``) and 30 (``current``) of the 64 cells,
+mostly the lower rows and the outer columns, which look away from the spheres laid along the course. They are
+excluded from that check as misses (each such element must be 0), not as dead cells: each cell sees a sphere
+that fills its beams.
+
 ## Rewards (Eqs. 6-10, Table VI)
 | term | value |
 |---|---|
@@ -100,7 +108,7 @@ class ObstacleCourse(base.AUVTask):
     ACTUATED = ("fin0", "fin1", "fin2", "fin3", "thruster")
     OBS_BOUNDS = {"velocity": (-4.0, 4.0), "angular_velocity": (-math.pi, math.pi),
                   "angle_errors": (-math.pi, math.pi), "sonar": (0.0, 1.0)}
-    #: Observations that can stay constant over a short random rollout: nothing may be in sonar range.
+    #: Observations that can stay constant over a random rollout: sonar cells that see nothing read 0 (a miss).
     SPARSE_OBSERVATIONS = ("sonar",)
 
     def __init__(self, target_distance=400.0, target_elevation=0.1, heading_offset=math.pi / 6, radius=(2.0, 8.0),

@@ -1,4 +1,5 @@
-"""The MJCF models on their own: layout, mass properties, plain-MuJoCo behaviour, meshes."""
+"""The MJCF models on their own: mass properties, plain-MuJoCo behaviour (thrust calibration included), meshes.
+Menagerie conventions, the MJX and MuJoCo Warp variants and dm_control's suite checks: ``tests/models/``."""
 
 import hashlib
 import math
@@ -8,29 +9,10 @@ import numpy as np
 import pytest
 
 import auv_mujoco
-from auv_mujoco import meshes
+from auv_mujoco import hydro, meshes
 from auv_mujoco.vehicles import MODELS_DIR
 
 VEHICLES = list(auv_mujoco.VEHICLES)
-ACTUATORS = {"eca_a9": ["fin0", "fin1", "fin2", "fin3", "thruster"],
-             "nps_auv": ["rudder", "stern_planes", "bow_plane_port", "bow_plane_starboard", "propeller"]}
-
-
-@pytest.mark.parametrize("vehicle", VEHICLES)
-def test_menagerie_layout_and_named_elements(vehicle):
-    folder = MODELS_DIR / vehicle
-    for f in ("README.md", "LICENSE", "CHANGELOG.md", f"{vehicle}.xml", "scene.xml", "assets"):
-        assert (folder / f).exists(), f
-    m = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))  # plain MuJoCo, no Python plugin
-    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
-    assert names == ACTUATORS[vehicle]
-    cams = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam)}
-    assert {"chase", "side"} <= cams
-    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home") >= 0
-    sensors = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, i) for i in range(m.nsensor)}
-    assert {"position", "orientation", "velocity", "gyro", "accelerometer", "depth"} <= sensors
-    assert m.opt.density > 1000 and m.opt.viscosity > 0
-    assert np.all(m.actuator_ctrllimited)
 
 
 def test_ctrlranges_are_physical():
@@ -128,6 +110,75 @@ def test_plain_mujoco_weathervanes_into_the_flow(vehicle):
     assert u == pytest.approx(cruise[1], rel=0.1)  # README, "Plain MuJoCo": drag calibrated at the cruise point
 
 
+def _surge_force(m, d, u, w):
+    """Net surge force (N) at surge speed ``u`` (m/s), level, with the thrust lag state at command ``w``."""
+    d.qvel[:] = 0.0
+    d.qvel[0] = u
+    d.act[:] = 0.0
+    d.ctrl[:] = 0.0
+    d.ctrl[-1] = d.act[m.actuator_actadr[m.nu - 1]] = w
+    mujoco.mj_forward(m, d)
+    return d.qfrc_passive[0] + d.qfrc_actuator[0]
+
+
+def _steady_speed(m, d, w):
+    """The straight, level steady speed (m/s): the root of the surge force balance."""
+    from scipy.optimize import brentq
+
+    return brentq(lambda u: _surge_force(m, d, u, w), 1e-6, 10.0, xtol=1e-10)
+
+
+#: Plain / plugin steady speed at 25, 50, 75, 100 % command, measured (README, "Plain MuJoCo").
+PLAIN_OVER_PLUGIN = [1.0447, 0.9866, 0.9657, 0.9549]
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_plain_thrust_cruises_within_5_percent_of_the_plugin_from_25_to_100_percent_command(vehicle):
+    """The plain thrust ``(g0 + g2 u) w`` against MuJoCo's fluid drag, and the plugin's thrust against its damping
+    (Python path), balance at speeds within 5 % of each other; the ratios are the README table's."""
+    m = auv_mujoco.load_model(vehicle)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    commands = np.array([0.25, 0.5, 0.75, 1.0]) * m.actuator_ctrlrange[-1, 1]
+    with hydro.attach(m, d):
+        plugin = np.array([_steady_speed(m, d, w) for w in commands])
+    plain = np.array([_steady_speed(m, d, w) for w in commands])
+    assert np.all(np.abs(plain / plugin - 1.0) < 0.05), plain / plugin
+    assert np.allclose(plain / plugin, PLAIN_OVER_PLUGIN, atol=2e-4)
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_plain_mujoco_settles_at_the_force_balance_speed(vehicle):
+    """Stepped from the balance speed at half command, plain MuJoCo stays there: the root is the steady state."""
+    m = auv_mujoco.load_model(vehicle)
+    d = mujoco.MjData(m)
+    w = 0.5 * m.actuator_ctrlrange[-1, 1]
+    u = _steady_speed(m, d, w)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qvel[0], d.ctrl[-1], d.act[-1] = u, w, w
+    mujoco.mj_step(m, d, int(60.0 / m.opt.timestep))
+    assert d.qvel[0] == pytest.approx(u, rel=2e-3)
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_plain_thrust_is_never_astern_and_at_most_the_plugins_full_thrust(vehicle):
+    """forcerange [0, T(100 %)]: astern commands, and ahead commands while moving astern, give no thrust (the
+    velocity term would otherwise turn astern motion into a runaway); the plugin path leaves the actuator at 0."""
+    m = auv_mujoco.load_model(vehicle)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    W = m.actuator_ctrlrange[-1, 1]
+    for u, w in ((1.0, -W), (-1.0, W), (10.0, W)):
+        _surge_force(m, d, u, w)
+        assert 0.0 <= d.actuator_force[-1] <= m.actuator_forcerange[-1, 1]
+    _surge_force(m, d, 0.0, -W)
+    assert d.actuator_force[-1] == 0.0
+    with hydro.attach(m, d):
+        full = _surge_force(m, d, 0.0, W) - _surge_force(m, d, 0.0, 0.0)  # the plugin's thrust at rest, 100 %
+        assert d.actuator_force[-1] == 0.0
+    assert m.actuator_forcerange[-1, 1] == pytest.approx(full, rel=1e-4)
+
+
 def test_meshes_are_committed_and_reproducible():
     report = meshes.generate_all(MODELS_DIR, write=False)
     for entry in report.values():
@@ -137,35 +188,3 @@ def test_meshes_are_committed_and_reproducible():
             assert mesh["watertight"] and mesh["volume"] > 0
     assert report["eca_a9"]["volume_ratio"] == pytest.approx(1.0, abs=0.02)
     assert report["nps_auv"]["volume_ratio"] == pytest.approx(1.0, abs=1e-3)
-
-
-@pytest.mark.parametrize("name", sorted(auv_mujoco.VEHICLES))
-def test_a_model_folder_copied_alone_loads_and_a_saved_spec_reloads_from_elsewhere(name, tmp_path):
-    """Menagerie folders are self-contained; ``load_spec(...).to_xml()`` reloads from any directory."""
-    import shutil
-
-    folder = shutil.copytree(auv_mujoco.model_path(name).parent, tmp_path / name)
-    for xml in ("scene.xml", f"{name}.xml"):
-        assert mujoco.MjModel.from_xml_path(str(folder / xml)).nbody > 1
-    elsewhere = tmp_path / "elsewhere"
-    elsewhere.mkdir()
-    (elsewhere / "saved.xml").write_text(auv_mujoco.load_spec(name).to_xml())
-    reloaded = mujoco.MjModel.from_xml_path(str(elsewhere / "saved.xml"))
-    assert reloaded.nmesh == auv_mujoco.load_model(name).nmesh > 0
-
-
-@pytest.mark.parametrize("vehicle", VEHICLES)
-def test_menagerie_conventions(vehicle):
-    """MuJoCo Menagerie's folder conventions, checked here (its own tests also check catalogue registration)."""
-    import re
-
-    folder = MODELS_DIR / vehicle
-    readme = (folder / "README.md").read_text()
-    assert re.match(r"# .+ Description \(MJCF\)\n", readme) and "](LICENSE)" in readme
-    assert f"]({vehicle}.png)" in readme and (folder / f"{vehicle}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    license_text = (folder / "LICENSE").read_text()
-    assert "Apache License" in license_text and "TERMS AND CONDITIONS" in license_text  # the full text
-    headings = re.findall(r"^## (.+)$", (folder / "CHANGELOG.md").read_text(), re.M)
-    assert headings and all(re.fullmatch(r"\d{4}-\d{2}-\d{2}", h) for h in headings), headings
-    for xml in folder.glob("*.xml"):  # nothing outside the folder
-        assert not re.search(r'file="\.\./', xml.read_text()), xml.name

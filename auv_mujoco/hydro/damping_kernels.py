@@ -4,8 +4,6 @@ from the same packed ``params`` as :mod:`auv_mujoco.hydro.kernels` and held to t
 
 from __future__ import annotations
 
-import math
-
 from auv_mujoco.hydro.healey import _HOT_ORDER
 from auv_mujoco.hydro.jit import njit
 from auv_mujoco.hydro.kernels import (
@@ -20,6 +18,7 @@ from auv_mujoco.hydro.kernels import (
     UUV_LIFT_SLOPE,
     UUV_Q_GAIN,
     UUV_TAN_STALL,
+    fin_flow,
 )
 
 _JIT = dict(cache=True, nogil=True, fastmath=False)
@@ -52,16 +51,7 @@ def _uuvsim_damping(params, nu_r, act, out):
     for k in range(int(params[N_ACT]) - 1):
         o = UUV_FINS + FIN_SIZE * k
         px, py, pz = params[o], params[o + 1], params[o + 2]
-        cx, cy, cz = params[o + 3], params[o + 4], params[o + 5]
-        nx, ny, nz = params[o + 6], params[o + 7], params[o + 8]
-        vx = u + q * pz - r * py
-        vy = v + r * px - p * pz
-        vz = w + p * py - q * px
-        cd, sd = math.cos(act[k]), math.sin(act[k])
-        c0, c1, c2 = cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz
-        n0, n1, n2 = cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz
-        lx = vx * c0 + vy * c1 + vz * c2
-        ly = vx * n0 + vy * n1 + vz * n2
+        _, _, _, n0, n1, n2, lx, ly = fin_flow(params, o, act[k], u, v, w, p, q, r)
         if abs(ly) > params[UUV_TAN_STALL] * abs(lx):
             continue
         gk = g * abs(lx)

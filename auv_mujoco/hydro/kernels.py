@@ -167,8 +167,9 @@ def _healey(params, nu_r, act, out):
 
 
 @njit(**_JIT)
-def _fin_force(params, o, delta, u, v, w, p, q, r):
-    """Lift (FRD) of the fin stored at ``params[o:o+9]``, as :meth:`UUVSimPlant.fin_force`."""
+def fin_flow(params, o, delta, u, v, w, p, q, r):
+    """Deflected chord and normal (FRD) of the fin stored at ``params[o:o+9]`` and its velocity through the water
+    along them, ``(c0, c1, c2, n0, n1, n2, lx, ly)``, as :meth:`UUVSimPlant.fin_flow`."""
     px, py, pz = params[o], params[o + 1], params[o + 2]
     cx, cy, cz = params[o + 3], params[o + 4], params[o + 5]
     nx, ny, nz = params[o + 6], params[o + 7], params[o + 8]
@@ -178,8 +179,13 @@ def _fin_force(params, o, delta, u, v, w, p, q, r):
     cd, sd = math.cos(delta), math.sin(delta)
     c0, c1, c2 = cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz
     n0, n1, n2 = cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz
-    lx = vx * c0 + vy * c1 + vz * c2
-    ly = vx * n0 + vy * n1 + vz * n2
+    return c0, c1, c2, n0, n1, n2, vx * c0 + vy * c1 + vz * c2, vx * n0 + vy * n1 + vz * n2
+
+
+@njit(**_JIT)
+def _fin_force(params, o, delta, u, v, w, p, q, r):
+    """Lift (FRD) of the fin stored at ``params[o:o+9]``, as :meth:`UUVSimPlant.fin_force`."""
+    c0, c1, c2, n0, n1, n2, lx, ly = fin_flow(params, o, delta, u, v, w, p, q, r)
     speed2 = lx * lx + ly * ly
     if speed2 < 1e-18:
         return 0.0, 0.0, 0.0

@@ -49,18 +49,23 @@ class UUVSimPlant(Plant):
         self.thrust_axis = tuple(t)
         self.thrust_moment_arm = tuple(np.cross(np.asarray(thrust_pos, dtype=float), t))
 
-    def fin_force(self, fin, delta, v_r, omega):
-        """Lift force (FRD) on one fin with deflection ``delta`` (rad); pure function of the state."""
+    @staticmethod
+    def fin_flow(fin, delta, v_r, omega):
+        """``(c, n, lx, ly)``: one fin's deflected chord and normal (FRD) and its velocity through the water along
+        them, ``v_r + omega x p`` at the fin position ``p``."""
         (px, py, pz), (cx, cy, cz), (nx, ny, nz) = fin
         p, q, r = omega
-        vx = v_r[0] + q * pz - r * py  # fin velocity through the water: v_r + omega x p
+        vx = v_r[0] + q * pz - r * py
         vy = v_r[1] + r * px - p * pz
         vz = v_r[2] + p * py - q * px
         cd, sd = math.cos(delta), math.sin(delta)
-        c = (cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz)  # deflected chord
-        n = (cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz)  # deflected normal
-        lx = vx * c[0] + vy * c[1] + vz * c[2]
-        ly = vx * n[0] + vy * n[1] + vz * n[2]
+        c = (cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz)
+        n = (cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz)
+        return c, n, vx * c[0] + vy * c[1] + vz * c[2], vx * n[0] + vy * n[1] + vz * n[2]
+
+    def fin_force(self, fin, delta, v_r, omega):
+        """Lift force (FRD) on one fin with deflection ``delta`` (rad); pure function of the state."""
+        c, n, lx, ly = self.fin_flow(fin, delta, v_r, omega)
         speed2 = lx * lx + ly * ly
         if speed2 < 1e-18:
             return 0.0, 0.0, 0.0
@@ -128,15 +133,9 @@ class UUVSimPlant(Plant):
         D = self.D_fwd
         out = [-2.0 * s * D[0, 0], -s * D[1, 1], -s * D[2, 2], -s * D[3, 3], -s * D[4, 4], -s * D[5, 5]]
         g = self.lift_slope * self._q_gain
-        for k, ((px, py, pz), (cx, cy, cz), (nx, ny, nz)) in enumerate(self.fins):
-            vx = u + q * pz - r * py
-            vy = v + r * px - p * pz
-            vz = w + p * py - q * px
-            cd, sd = math.cos(act[k]), math.sin(act[k])
-            c = (cd * cx + sd * nx, cd * cy + sd * ny, cd * cz + sd * nz)
-            n = (cd * nx - sd * cx, cd * ny - sd * cy, cd * nz - sd * cz)
-            lx = vx * c[0] + vy * c[1] + vz * c[2]
-            ly = vx * n[0] + vy * n[1] + vz * n[2]
+        for k, fin in enumerate(self.fins):
+            _, n, lx, ly = self.fin_flow(fin, act[k], (u, v, w), (p, q, r))
+            px, py, pz = fin[0]
             if abs(ly) > self._tan_stall * abs(lx):
                 continue  # stalled (or broadside): the lift no longer grows with the normal velocity
             gk = g * abs(lx)

@@ -33,8 +33,9 @@ from auv_mujoco.validation.runs import trajectory
 #: quantity prefix -> (tolerance, kind, reason). kind "rel": a fraction of |reference|; "abs": in the quantity's unit;
 #: "steps": that many of the timestep h our side ran at (s); "travel": the distance run at the approach speed in that
 #: many steps (m). After a command step our side lags the reference by one to two steps: MuJoCo advances the
-#: actuator lag states after the step's forces (RK4 within the step), and the implicit damping is first order in h.
-#: Each tolerance is a few times the largest error measured on both vehicles; the wrong models named fail it.
+#: actuator lag states after the step's forces (RK4 within the step). Each tolerance is a few times the largest error
+#: measured on both vehicles (the maxima quoted include a run with the damping implicit at every speed, which moved
+#: some errors up to the quoted values); the wrong models named fail it.
 TOLERANCES = {
     "speed": (1e-3, "rel", "straight run; measured <= 3e-7"),
     "advance": (2.5, "travel", "position at 90 deg, early in the turn, shifted by the lag: measured NPS <= 0.012 m, "

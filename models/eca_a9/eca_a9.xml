@@ -95,9 +95,11 @@
     <!-- ctrl = rotor speed w (rad/s), +forward. First-order lag 0.1 s. The plugin applies T = 4.9e-5 w|w| N
          (its steady speed is 0.002475 w m/s). Plain MuJoCo: T = (g0 + g2 u) w, u = the surge speed at the
          site (m/s), g0 = 0.0024 N/(rad/s), g2 = 0.01822 N s/(m rad); against the hull's 8.0 u|u| N this cruises
-         within 5 % of the plugin from 25 % to 100 % command (README, "Plain MuJoCo"). The plugin zeroes gainprm. -->
+         within 5 % of the plugin from 25 % to 100 % command (README, "Plain MuJoCo"). forcerange: no astern
+         thrust (which the u term would turn into a runaway astern) and at most the plugin's 110.25 N at 1500 rad/s.
+         The plugin zeroes gainprm (its force is then 0, inside forcerange). -->
     <general name="thruster" site="thruster" gear="1 0 0 0 0 0" dyntype="filterexact" dynprm="0.1"
-             gaintype="affine" gainprm="0.0024 0 0.01822" ctrlrange="-1500 1500"/>
+             gaintype="affine" gainprm="0.0024 0 0.01822" forcerange="0 110.25" ctrlrange="-1500 1500"/>
   </actuator>
 
   <sensor>

@@ -115,9 +115,10 @@
     <general name="fin1" joint="fin1" class="fin"/>
     <general name="fin2" joint="fin2" class="fin"/>
     <general name="fin3" joint="fin3" class="fin"/>
-    <!-- eca_a9.xml's plain thrust: T = (0.0024 + 0.01822 u) w N, w rad/s, u surge speed at the site (m/s). -->
+    <!-- eca_a9.xml's plain thrust: T = (0.0024 + 0.01822 u) w N in [0, 110.25] N, w rad/s, u surge speed at the
+         site (m/s). -->
     <general name="thruster" site="thruster" gear="1 0 0 0 0 0" dyntype="filterexact" dynprm="0.1"
-             gaintype="affine" gainprm="0.0024 0 0.01822" ctrlrange="-1500 1500"/>
+             gaintype="affine" gainprm="0.0024 0 0.01822" forcerange="0 110.25" ctrlrange="-1500 1500"/>
   </actuator>
 
   <sensor>

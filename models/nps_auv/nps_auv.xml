@@ -109,9 +109,11 @@
     <!-- ctrl = shaft speed N (rpm), first-order lag 0.1 s. The plugin applies Healey's r2 Cd0 (0.012 n)^2 (n rad/s;
          its steady speed is 0.012 n = 0.0012566 N m/s). Plain MuJoCo: T = (g0 + g2 u) N, u = the surge speed at
          the site (m/s), g0 = 0.00434 N/rpm, g2 = 0.0646 N s/(m rpm); against the hull's 55.9 u|u| N this cruises
-         within 5 % of the plugin from 25 % to 100 % command (README, "Plain MuJoCo"). The plugin zeroes gainprm. -->
+         within 5 % of the plugin from 25 % to 100 % command (README, "Plain MuJoCo"). forcerange: no astern
+         thrust (which the u term would turn into a runaway astern) and at most the plugin's 196.92 N at 1500 rpm.
+         The plugin zeroes gainprm (its force is then 0, inside forcerange). -->
     <general name="propeller" site="propeller" gear="1 0 0 0 0 0" dyntype="filterexact" dynprm="0.1"
-             gaintype="affine" gainprm="0.00434 0 0.0646" ctrlrange="-1500 1500"/>
+             gaintype="affine" gainprm="0.00434 0 0.0646" forcerange="0 196.92" ctrlrange="-1500 1500"/>
   </actuator>
 
   <sensor>

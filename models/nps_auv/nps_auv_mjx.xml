@@ -132,9 +132,10 @@
     <general name="stern_planes" joint="stern_planes" class="surface"/>
     <general name="bow_plane_port" joint="bow_plane_port" class="surface"/>
     <general name="bow_plane_starboard" joint="bow_plane_starboard" class="surface"/>
-    <!-- nps_auv.xml's plain propulsion: T = (0.00434 + 0.0646 u) N newtons, N rpm, u surge speed at the site (m/s). -->
+    <!-- nps_auv.xml's plain propulsion: T = (0.00434 + 0.0646 u) N newtons in [0, 196.92] N, N rpm, u surge speed
+         at the site (m/s). -->
     <general name="propeller" site="propeller" gear="1 0 0 0 0 0" dyntype="filterexact" dynprm="0.1"
-             gaintype="affine" gainprm="0.00434 0 0.0646" ctrlrange="-1500 1500"/>
+             gaintype="affine" gainprm="0.00434 0 0.0646" forcerange="0 196.92" ctrlrange="-1500 1500"/>
   </actuator>
 
   <sensor>
