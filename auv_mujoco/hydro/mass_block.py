@@ -56,16 +56,8 @@ class HullBlock:
         """Inertia on each body axis (FLU; kg, kg m^2) as the block now holds it, added mass included: the
         diagonal of ``J^-T M J^-1``, i.e. ``R[:, i]^T M_ll R[:, i]`` for the linear axes."""
         v = self._data.M[self._index]  # tril order: (0,0) (1,0) (1,1) (2,0) (2,1) (2,2) (3,0) ... (5,5)
-        Mll = ((v[0], v[1], v[3]), (v[1], v[2], v[4]), (v[3], v[4], v[5]))
-        R = self._R
-        out = []
-        for i in range(3):
-            acc = 0.0
-            for a in range(3):
-                for b in range(3):
-                    acc += R[a, i] * Mll[a][b] * R[b, i]
-            out.append(acc)
-        return out + [float(v[9]), float(v[14]), float(v[20])]
+        M_ll = np.array(((v[0], v[1], v[3]), (v[1], v[2], v[4]), (v[3], v[4], v[5])))
+        return [*np.einsum("ai,ab,bi->i", self._R, M_ll, self._R).tolist(), float(v[9]), float(v[14]), float(v[20])]
 
     def add_damping(self, h: float, damping) -> None:
         """``h J^T diag(damping) J`` (implicit damping, :meth:`Plant.damping_diagonal`):
