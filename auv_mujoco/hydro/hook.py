@@ -32,7 +32,7 @@ from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6, body_velocity
 from auv_mujoco.hydro.mass_block import HullBlock
 from auv_mujoco.hydro.params import ParameterError, build_plant, hull, vehicle_prefix
-from auv_mujoco.hydro.plant import implicit_weight
+from auv_mujoco.hydro.plant import IMPLICIT_FROM, implicit_weight
 from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 
 # Weak: a handle nobody holds (an env dropped without close()) is detached by its finalizer, which frees its
@@ -110,6 +110,7 @@ class Hydrodynamics:
         self._xmat = data.xmat[self.body_id]
         self._R = self._xmat.reshape(3, 3)
         self._block = HullBlock(model, data, self.dof, self._R, T6 @ self.plant.M_A @ T6)  # M_A in FLU
+        self._inertia_floor = None  # half the axis inertia at the first evaluation (data.M is unset before it)
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._qfrc = data.qfrc_passive[self.dof:self.dof + 6]
         self._t_current = data.time
@@ -242,14 +243,7 @@ class Hydrodynamics:
         self._block.add_added_mass()
         # RK4's stages need the true acceleration; IMPLICIT_DAMPING = False: the explicit damping, for comparisons
         if IMPLICIT_DAMPING and m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
-            h = m.opt.timestep
-            damping = [implicit_weight(h * dk / mk) * dk
-                       for dk, mk in zip(self.plant.damping_diagonal(nu_r, act), self._block.axis_inertia())]
-            bx, by, bz = self.plant.damping_bias(h, damping, nu_r, dVc)
-            tau[0] += bx
-            tau[1] += by
-            tau[2] += bz
-            self._block.add_damping(h, damping)
+            self._implicit_damping(m.opt.timestep, nu_r, act, dVc, tau)
         fx, fy, fz = tau[0], -tau[1], -tau[2]  # FRD -> FLU
         f = self._qfrc  # free joint: world force at the body origin, torque in the body frame
         f[0] += r0 * fx + r1 * fy + r2 * fz
@@ -261,6 +255,22 @@ class Hydrodynamics:
         mujoco.mj_factorM(m, d)
         if d.nefc:
             mujoco.mj_projectConstraint(m, d)
+
+    def _implicit_damping(self, h, nu_r, act, dVc, tau):
+        """The stiff damping terms into the block and their frame term into ``tau`` (``Plant.damping_diagonal``).
+        Skipped, as the plugin's weights would be exactly 0, while every axis is below half the threshold stiffness
+        against half its inertia at the first evaluation (moving fins change it by far less)."""
+        if self._inertia_floor is None:
+            self._inertia_floor = [0.5 * IMPLICIT_FROM * mk for mk in self._block.axis_inertia()]
+        damping = self.plant.damping_diagonal(nu_r, act)
+        if all(h * dk <= fk for dk, fk in zip(damping, self._inertia_floor)):
+            return
+        damping = [implicit_weight(h * dk / mk) * dk for dk, mk in zip(damping, self._block.axis_inertia())]
+        bx, by, bz = self.plant.damping_bias(h, damping, nu_r, dVc)
+        tau[0] += bx
+        tau[1] += by
+        tau[2] += bz
+        self._block.add_damping(h, damping)
 
     # -- conveniences ---------------------------------------------------------------------------------------
     def body_velocity(self):
