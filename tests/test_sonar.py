@@ -319,6 +319,82 @@ def test_heightfield_seafloor_altimeter_and_downward_beams(kind):
     assert abs(NavigationReader(m).read(d).altitude - expected) <= tol_z / abs(down[2]) + 1e-9
 
 
+# -- beam cone (issue #18) -------------------------------------------------------------------------------------
+def _gap_sphere_scene(sonar, distance):
+    """A 2 m radius sphere (the smallest of paper 002's course) midway between beams (7, 7) and (7, 8), i.e. at
+    -5 deg azimuth, ``distance`` m ahead of the nose, 5 deg from both beam axes."""
+    spec = open_water(sonar=sonar)
+    az = math.radians(-5.0)
+    nose = np.array([0.99, 0.0, -50.0])
+    add_spheres(spec, [nose + distance * np.array([math.cos(az), math.sin(az), 0.0])], [2.0])
+    m, d = posed(spec)
+    return MultibeamReader(m), d
+
+
+@pytest.mark.parametrize("distance", [35.0, 37.5])
+def test_sphere_between_two_beams_is_missed_by_single_rays_and_seen_by_the_cone(distance):
+    # 5 deg off both axes is 3.1-3.3 m from either ray at 35-37.5 m: a 2 m sphere lies between them.
+    single, d1 = _gap_sphere_scene(Multibeam(), distance)
+    assert (single.ranges(d1) == 40.0).all()
+    cone, d7 = _gap_sphere_scene(Multibeam(cone_rays=7), distance)
+    r = cone.ranges(d7)
+    seen = np.argwhere(r < 40.0)
+    assert {tuple(x) for x in seen} == {(7, 7), (7, 8)}  # the two beams whose cones overlap the sphere
+    assert (r[7, 7:9] > distance - 2.0).all() and (r[7, 7:9] < distance).all()  # its near side, not its centre
+
+
+def test_cone_rays_lie_on_the_ring_and_read_the_nearest_echo():
+    rng = np.random.default_rng(5)
+    sonar = Multibeam(cone_rays=7, beam_opening=10.0)
+    spec = open_water(sonar=sonar)
+    start = np.array([0.0, 0.0, -50.0])
+    centres = start + rng.uniform([5, -30, -30], [40, 30, 30], (40, 3))
+    radii = rng.uniform(1.0, 3.0, 40)
+    add_spheres(spec, centres, radii)
+    m, d = posed(spec, start, Q_TILTED)
+    reader = MultibeamReader(m)
+    assert reader.ray_adr.shape == (225, 7) and (m.sensor_type == mujoco.mjtSensor.mjSENS_RANGEFINDER).sum() == 1575
+    _, axes = analytic_rays(m, d, sonar)
+    ids = np.array([[m.site(sonar.beam_name(r, c, k)).id for k in range(7)] for r in range(15) for c in range(15)])
+    origins, dirs = d.site_xpos[ids], d.site_xmat[ids].reshape(225, 7, 3, 3)[..., 2]
+    np.testing.assert_allclose(dirs[:, 0], axes, atol=1e-12)                         # ray 0 is the beam axis
+    off = np.degrees(np.arccos(np.clip(np.einsum("bk,brk->br", axes, dirs[:, 1:]), -1, 1)))
+    np.testing.assert_allclose(off, 5.0, atol=1e-6)                                   # the ring at half the opening
+    ring = dirs[:, 1:] - np.einsum("br,bk->brk", np.einsum("bk,brk->br", axes, dirs[:, 1:]), axes)
+    ring /= np.linalg.norm(ring, axis=-1, keepdims=True)
+    cos_next = np.einsum("brk,brk->br", ring, np.roll(ring, -1, axis=1))
+    np.testing.assert_allclose(cos_next, 0.5, atol=1e-6)                             # 6 rays, 60 deg apart
+    expected = np.array([[min([ray_sphere(o, u, c, r) for c, r in zip(centres, radii)] + [math.inf])
+                          for o, u in zip(ob, db)] for ob, db in zip(origins, dirs)])
+    expected = np.minimum(expected.min(axis=1), 40.0).reshape(15, 15)
+    got = reader.ranges(d)
+    assert np.abs(got - expected).max() < 1e-6
+    axis_only = np.minimum(np.where(d.sensordata[reader.sensor_adr] < 0, 40.0, d.sensordata[reader.sensor_adr]), 40)
+    assert (got.ravel() <= axis_only + 1e-12).all() and (got.ravel() < axis_only - 0.1).sum() >= 5  # cone sees more
+
+
+def test_default_sonar_is_the_single_ray_model_as_released():
+    base, cone1 = open_water(), open_water(sonar=Multibeam(cone_rays=1))
+    assert base.to_xml() == cone1.to_xml() and "sonar_cone" not in base.to_xml()
+    rangefinders = (base.compile().sensor_type == mujoco.mjtSensor.mjSENS_RANGEFINDER).sum()
+    assert "sonar_beam_07_07_1" not in base.to_xml() and rangefinders == 225
+
+
+def test_cone_round_trips_through_mjcf():
+    toy = mujoco.MjSpec()
+    toy.worldbody.add_body(name="hull").add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0])
+    sonar = Multibeam(5, 3, 60, 30, 12.5, cone_rays=9, beam_opening=12.5, name="fwd")
+    add_multibeam(toy, sonar)
+    again = mujoco.MjModel.from_xml_string(toy.to_xml())
+    assert Multibeam.from_model(again, "fwd") == Multibeam(5, 3, 60, 30, 12.5, site="fwd_mount", cone_rays=9,
+                                                           beam_opening=12.5, name="fwd")
+    assert MultibeamReader(again, name="fwd").ray_adr.shape == (15, 9)
+    wide = mujoco.MjSpec()
+    wide.worldbody.add_body(name="hull").add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.3, 0, 0])
+    add_multibeam(wide, Multibeam(3, 3, beam_opening=20.0))  # a single ray with another opening is stored too
+    assert Multibeam.from_model(wide.compile()).beam_opening == 20.0
+
+
 # -- processing ----------------------------------------------------------------------------------------------
 def test_normalise_by_hand():
     np.testing.assert_allclose(normalise([[0.0, 10.0], [40.0, 20.0]], 40.0), [[1.0, 0.75], [0.0, 0.5]])
@@ -459,7 +535,10 @@ def test_control_step_sensors_equal_every_step_sensors():
     ({"max_range": -5.0}, "max_range.*-5"), ({"fov_horizontal": 180}, "fov_horizontal.*180"),
     ({"fov_vertical": 200.0}, "fov_vertical.*200"), ({"fov_vertical": 0}, "fov_vertical.*0"),
     ({"range_noise": -0.1}, "range_noise.*-0.1"), ({"dropout": 1.5}, "dropout.*1.5"),
-    ({"max_range": math.inf}, "max_range.*inf")])
+    ({"max_range": math.inf}, "max_range.*inf"), ({"cone_rays": 0}, "cone_rays.*0"),
+    ({"cone_rays": 2}, "cone_rays.*at least 4.*2"), ({"cone_rays": 3}, "cone_rays.*3"),
+    ({"cone_rays": 7.0}, "cone_rays.*7.0"), ({"beam_opening": 0}, "beam_opening.*0"),
+    ({"beam_opening": 90}, "beam_opening.*90"), ({"beam_opening": "wide"}, "beam_opening.*wide")])
 def test_bad_description(kw, match):
     with pytest.raises(ValueError, match=match):
         Multibeam(**kw)

@@ -46,9 +46,8 @@ class Sonar:
         from auv_mujoco.sensors.draw import draw_beams
 
         origins, dirs = self.reader.rays(pose_data)
-        ranges = sensor_data.sensordata[self.reader.sensor_adr]
+        ranges = self.reader.echo_ranges(sensor_data).ravel()  # each beam's nearest echo (over its cone, if any)
         max_range = self.reader.max_range
-        ranges = np.where(ranges < 0.0, max_range, np.minimum(ranges, max_range))
         try:
             return draw_beams(scene, origins, dirs, ranges, max_range, line_width=2.0, show_misses=False)
         except ValueError:

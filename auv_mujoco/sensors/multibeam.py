@@ -8,9 +8,15 @@ Beam geometry, in the mounting site's frame (x forward, y port, z up; the vehicl
 * its direction is ``(cos el cos az, cos el sin az, sin el)``;
 * it is the +z axis of site ``<name>_beam_RR_CC``, read by the rangefinder of the same name (``cutoff`` = range).
 
+Beam cone (``cone_rays > 1``): paper 002's beams open 10 deg, but one ray per beam leaves gaps (beams 10 deg apart
+are 7 m apart at 40 m: a 2 m sphere passes between them). Each beam then also casts ``cone_rays - 1`` rays on a ring
+``beam_opening / 2`` off its axis (sites and rangefinders ``<name>_beam_RR_CC_K``, K = 1..), evenly spaced around
+it starting in the beam's vertical plane; the beam reads the nearest echo among its rays.
+
 The description is also stored in the model (custom numerics ``<name>_beams``, ``<name>_fov``, ``<name>_range``,
-``<name>_noise`` and text ``<name>_mount``), so any MuJoCo tool sees the sensor and :class:`MultibeamReader`
-rebuilds it from a compiled model alone. Names follow :mod:`auv_mujoco.sensors.naming` (no '/': PyMJCF loads them).
+``<name>_noise``, ``<name>_cone`` (only when the cone is not the default) and text ``<name>_mount``), so any MuJoCo
+tool sees the sensor and :class:`MultibeamReader` rebuilds it from a compiled model alone. Names follow
+:mod:`auv_mujoco.sensors.naming` (no '/': PyMJCF loads them).
 """
 
 from __future__ import annotations
@@ -23,11 +29,14 @@ import numpy as np
 
 from auv_mujoco.hydro.params import ParameterError, text
 from auv_mujoco.sensors import clearance
+from auv_mujoco.sensors.beam_geometry import beam_angles, beam_directions, beam_frame_quat, cone_offsets, mount_quat
 from auv_mujoco.sensors.naming import check_name, check_not_renamed, element_name
 from auv_mujoco.sensors.processing import add_range_noise
 
 #: Site group of the beam sites: hidden in the viewer by default (groups 0-2 are shown), 225 sites would clutter it.
 BEAM_SITE_GROUP = 5
+#: Beam opening angle (deg, full cone), paper 002 section II.B: "15*15 ranging sonars with an opening angle of 10 deg".
+BEAM_OPENING = 10.0
 
 
 def _positive_int(label: str, value) -> int:
@@ -49,32 +58,6 @@ def _finite(label: str, value, low: float, high: float, low_open=False, high_ope
     return v
 
 
-def beam_angles(n: int, fov_deg: float) -> np.ndarray:
-    """Beam angles (deg), uniform over ``[+fov/2, -fov/2]``; a single beam looks straight ahead."""
-    if n == 1:
-        return np.zeros(1)
-    return np.linspace(fov_deg / 2, -fov_deg / 2, n)
-
-
-def beam_directions(azimuths_deg, elevations_deg) -> np.ndarray:
-    """Unit directions ``(n_v, n_h, 3)``, mount frame (x forward, y port, z up), of an azimuth x elevation grid."""
-    az = np.radians(np.asarray(azimuths_deg, float))[None, :]
-    el = np.radians(np.asarray(elevations_deg, float))[:, None]
-    return np.stack(np.broadcast_arrays(np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)), axis=-1)
-
-
-def _beam_frame_quat(direction) -> np.ndarray:
-    """Quaternion of a frame whose +z is ``direction`` and whose y stays horizontal (unit, w first)."""
-    z = np.asarray(direction, float)
-    y = np.array([-z[1], z[0], 0.0])
-    n = np.linalg.norm(y)
-    y = y / n if n > 1e-12 else np.array([0.0, 1.0, 0.0])  # straight up/down: any horizontal y works
-    x = np.cross(y, z)
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).ravel())
-    return q
-
-
 @dataclass(frozen=True)
 class Multibeam:
     """A forward-looking multibeam ranging sonar. Defaults: paper 002 (15 x 15 beams, +-70 deg, 40 m, bow).
@@ -88,6 +71,9 @@ class Multibeam:
     range_noise: standard deviation of the Gaussian range noise as a fraction of the range (dimensionless, >= 0).
     dropout: probability that a beam returns no echo and reads ``max_range`` (in [0, 1]).
     name: prefix of every element the sonar adds to the model (``<name>_<suffix>``; no '/').
+    cone_rays: rays per beam (positive integer): 1 = the beam axis alone (as released); n >= 4 adds a ring of
+        n - 1 rays around the axis and the beam reads the nearest echo (2 and 3 give no ring around the axis).
+    beam_opening: full opening angle of each beam (deg, in (0, 90)); the ring lies at half of it from the axis.
     """
 
     n_horizontal: int = 15
@@ -100,6 +86,8 @@ class Multibeam:
     range_noise: float = 0.0
     dropout: float = 0.0
     name: str = "sonar"
+    cone_rays: int = 1
+    beam_opening: float = BEAM_OPENING
 
     def __post_init__(self):
         _positive_int("n_horizontal", self.n_horizontal)
@@ -110,6 +98,10 @@ class Multibeam:
         _finite("range_noise (fraction of range)", self.range_noise, 0.0, math.inf, high_open=True)
         _finite("dropout (probability)", self.dropout, 0.0, 1.0)
         check_name(self.name)
+        if _positive_int("cone_rays (rays per beam)", self.cone_rays) in (2, 3):
+            raise ValueError(f"cone_rays (rays per beam) must be 1 (the axis alone) or at least 4 (a ring of 3 or "
+                             f"more around the axis), got {self.cone_rays!r}")
+        _finite("beam_opening (deg)", self.beam_opening, 0.0, 90.0, low_open=True, high_open=True)
 
     # -- geometry ----------------------------------------------------------------------------------------------
     @property
@@ -131,9 +123,15 @@ class Multibeam:
         """Unit beam directions ``(n_v, n_h, 3)`` in the mount frame."""
         return beam_directions(self.azimuths, self.elevations)
 
-    def beam_name(self, row: int, col: int) -> str:
-        """Name of the site and rangefinder of beam ``(row, col)``, e.g. ``sonar_beam_07_07``."""
-        return element_name(self.name, f"beam_{row:02d}_{col:02d}")
+    def beam_name(self, row: int, col: int, ray: int = 0) -> str:
+        """Name of the site and rangefinder of ray ``ray`` (0 = the axis) of beam ``(row, col)``, e.g.
+        ``sonar_beam_07_07`` (the axis) and ``sonar_beam_07_07_3`` (ring ray 3)."""
+        return element_name(self.name, f"beam_{row:02d}_{col:02d}" + (f"_{ray}" if ray else ""))
+
+    @property
+    def has_default_cone(self) -> bool:
+        """True for the released single ray with the default opening: nothing about the cone is stored then."""
+        return self.cone_rays == 1 and self.beam_opening == BEAM_OPENING
 
     @property
     def mount_name(self) -> str:
@@ -157,7 +155,10 @@ class Multibeam:
         if sid < 0:
             raise ValueError(f"sonar '{name}' is mounted on site '{mount}', which the model does not have")
         body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.site_bodyid[sid]))
-        return cls(int(nh), int(nv), float(fh), float(fv), float(rng), mount, body, float(noise), float(dropout), name)
+        cone_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, element_name(name, "cone"))
+        cone = model.numeric(cone_id).data if cone_id >= 0 else (1, BEAM_OPENING)  # absent: single ray, as released
+        return cls(int(nh), int(nv), float(fh), float(fv), float(rng), mount, body, float(noise), float(dropout), name,
+                   int(cone[0]), float(cone[1]))
 
 
 def _site_names(spec: mujoco.MjSpec) -> list[str]:
@@ -206,18 +207,26 @@ def add_multibeam(spec: mujoco.MjSpec, sonar: Multibeam | None = None) -> mujoco
         body.add_site(name=sonar.mount_name, pos=pos, quat=quat, size=[0.02, 0, 0], group=BEAM_SITE_GROUP)
     dirs = sonar.directions()
     dist_only = [1 << int(mujoco.mjtRayDataField.mjRAYDATA_DIST), 0, 0]  # rangefinder output: distance alone
-    q = np.zeros(4)
+    offsets = cone_offsets(sonar.cone_rays, sonar.beam_opening)
+    R_beam = np.zeros(9)
     for r in range(sonar.n_vertical):
         for c in range(sonar.n_horizontal):
-            mujoco.mju_mulQuat(q, quat, _beam_frame_quat(dirs[r, c]))
-            name = sonar.beam_name(r, c)
-            body.add_site(name=name, pos=pos, quat=q.copy(), size=[0.005, 0, 0], group=BEAM_SITE_GROUP)
-            spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_RANGEFINDER, objtype=mujoco.mjtObj.mjOBJ_SITE,
-                            objname=name, cutoff=sonar.max_range, intprm=dist_only)
+            q_beam = beam_frame_quat(dirs[r, c])
+            mujoco.mju_quat2Mat(R_beam, q_beam)
+            for k, offset in enumerate(offsets):
+                # The axis keeps the single-ray frame exactly (k = 0): the released sonar is unchanged.
+                q = mount_quat(quat, q_beam if k == 0 else beam_frame_quat(R_beam.reshape(3, 3) @ offset))
+                name = sonar.beam_name(r, c, k)
+                body.add_site(name=name, pos=pos, quat=q, size=[0.005, 0, 0], group=BEAM_SITE_GROUP)
+                spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
+                                objtype=mujoco.mjtObj.mjOBJ_SITE, objname=name, cutoff=sonar.max_range,
+                                intprm=dist_only)
     spec.add_numeric(name=element_name(sonar.name, "beams"), data=[sonar.n_horizontal, sonar.n_vertical])
     spec.add_numeric(name=element_name(sonar.name, "fov"), data=[sonar.fov_horizontal, sonar.fov_vertical])
     spec.add_numeric(name=element_name(sonar.name, "range"), data=[sonar.max_range])
     spec.add_numeric(name=element_name(sonar.name, "noise"), data=[sonar.range_noise, sonar.dropout])
+    if not sonar.has_default_cone:  # written only when set, so the released single-ray model stays as it was
+        spec.add_numeric(name=element_name(sonar.name, "cone"), data=[sonar.cone_rays, sonar.beam_opening])
     spec.add_text(name=element_name(sonar.name, "mount"), data=sonar.mount_name)
     return spec
 
@@ -226,20 +235,22 @@ class MultibeamReader:
     """Reads the sonar ``name`` of a compiled model. Addresses are resolved once, here.
 
     ``data`` (optional) gives the configuration at which the beams are checked against the vehicle's own geoms
-    (default: keyframe 0, else ``qpos0``); a beam that could hit one raises ``ValueError``.
+    (default: keyframe 0, else ``qpos0``); a ray that could hit one raises ``ValueError``. ``sensor_adr`` and
+    ``site_ids`` are the beam axes ``(n_beams,)``; ``ray_adr`` every ray ``(n_beams, cone_rays)``, axis first.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None, name: str = "sonar"):
         self.model = model
         self.sonar = Multibeam.from_model(model, name)
         nv, nh = self.sonar.shape
-        names = [self.sonar.beam_name(r, c) for r in range(nv) for c in range(nh)]
-        sensors = [model.sensor(n) for n in names]
-        self.sensor_adr = np.array([s.adr[0] for s in sensors])
-        self.site_ids = np.array([model.site(n).id for n in names])
+        k = self.sonar.cone_rays
+        names = [self.sonar.beam_name(r, c, i) for r in range(nv) for c in range(nh) for i in range(k)]
+        self.ray_adr = np.array([model.sensor(n).adr[0] for n in names]).reshape(nv * nh, k)
+        ray_sites = np.array([model.site(n).id for n in names])
+        self.sensor_adr, self.site_ids = self.ray_adr[:, 0].copy(), ray_sites.reshape(nv * nh, k)[:, 0].copy()
         if data is None:
             data = clearance.reference_data(model)
-        clearance.check(model, data, self.site_ids, np.full(len(names), self.sonar.max_range), names)
+        clearance.check(model, data, ray_sites, np.full(len(names), self.sonar.max_range), names)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -255,14 +266,19 @@ class MultibeamReader:
         The sensors must have been computed for this state (see :mod:`auv_mujoco.sensors.schedule`). With noise in
         the description, ``rng`` is required and is the only source of randomness.
         """
-        raw = data.sensordata[self.sensor_adr]
-        r = np.where(raw < 0.0, self.sonar.max_range, np.minimum(raw, self.sonar.max_range)).reshape(self.shape)
+        r = self.echo_ranges(data)
         if self.sonar.range_noise > 0.0 or self.sonar.dropout > 0.0:
             if not isinstance(rng, np.random.Generator):
                 raise ValueError(f"sonar '{self.sonar.name}' has noise; pass a numpy.random.Generator, got {rng!r}")
             r = add_range_noise(r, self.sonar.max_range, self.sonar.range_noise, self.sonar.dropout, rng)
         return r
 
+    def echo_ranges(self, data: mujoco.MjData) -> np.ndarray:
+        """Noise-free range image ``(n_vertical, n_horizontal)`` (m): each beam's nearest echo among its rays."""
+        raw = data.sensordata[self.ray_adr]
+        nearest = np.where(raw < 0.0, np.inf, raw).min(axis=1)  # MuJoCo reads -1 for a miss
+        return np.minimum(nearest, self.sonar.max_range).reshape(self.shape)
+
     def rays(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """World origins and unit directions of the beams, each ``(n_vertical * n_horizontal, 3)``, row-major."""
+        """World origins and unit directions of the beam axes, each ``(n_vertical * n_horizontal, 3)``, row-major."""
         return data.site_xpos[self.site_ids].copy(), data.site_xmat[self.site_ids].reshape(-1, 3, 3)[:, :, 2].copy()
