@@ -1,5 +1,5 @@
 """The compiled plugin's writes into the hull's block of ``d->M``: added mass ``J^T M_A J`` and the implicit damping
-``h_d J^T diag(d) J`` (``J = blockdiag(R^T, I)``), entry for entry as the Python path's
+``h J^T diag(theta_i d_i) J`` (``J = blockdiag(R^T, I)``), entry for entry as the Python path's
 :class:`auv_mujoco.hydro.mass_block.HullBlock`. The block's addresses are resolved into the plugin state
 (``S_MADR``, 21 entries in ``tril`` order)."""
 

@@ -8,8 +8,9 @@ evaluation (once per ``mj_step`` with Euler / implicitfast, four times with RK4,
 2. ``tau`` from the plant, mapped to the free joint (world force, body torque) into ``qfrc_passive``;
 3. ``J^T M_A J`` added to the hull's block of ``data.M`` (:mod:`mass_block`) and the factorisation redone, so that
    ``-M_A nu_r_dot`` is implicit and stays stable when added mass exceeds the body mass; with Euler and
-   implicitfast also ``h_d J^T D J`` (``D`` = ``plant.damping_diagonal``, ``h_d`` = ``IMPLICIT_THETA`` x timestep)
-   with its frame term ``plant.damping_bias``, which makes the fast damping implicit.
+   implicitfast also ``h J^T D_theta J`` (``D_theta = diag(theta_i d_i)``, ``d`` = ``plant.damping_diagonal``,
+   ``theta_i`` = ``plant.implicit_weight`` of the axis' stiffness) with its frame term ``plant.damping_bias``,
+   which makes the stiff damping implicit.
 
 While attached, the MuJoCo fluid model, the buoyancy ``gravcomp`` and the plain-MuJoCo thrust gain of the
 model are switched off (the plant replaces them) and the current is written to ``opt.wind``; ``detach()``

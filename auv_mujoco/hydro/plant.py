@@ -22,10 +22,11 @@ from auv_mujoco.hydro.jit import njit
 IMPLICIT_THETA = 0.5
 #: Stiffness ``x = h d_i / m_i`` (timestep times damping rate on axis ``i``) from which a term is made implicit, and
 #: from which it is fully so. An explicit step of ``x`` multiplies that velocity by ``1 - x``: it diverges beyond 2,
-#: and below 1 it is stable and as accurate as it was validated. Measured (README "Validation"): making every
+#: and below 1 it is stable and as accurate as it was validated. Measured (2026-12-15, before this weight): making every
 #: term implicit moved the ECA A9's worst error against the reference at 10 ms from 0.018 % of the distance run to
 #: 0.062 % (trapezoidal) or 0.106 % (backward Euler), and every released policy's episodes; the ECA's roll reaches
-#: x = 1 only above its top speed (x = 0.276 per m/s at 10 ms), the NPS AUV's largest is 0.01 per m/s at 20 ms.
+#: the threshold only at 4.3 m/s, above its 3.71 m/s top speed (x = 0.276 per m/s at 10 ms); the NPS AUV's largest,
+#: also roll, is 0.021 per m/s at 20 ms.
 IMPLICIT_FROM, IMPLICIT_FULL = 1.2, 2.0
 
 
