@@ -21,6 +21,9 @@ def add_parser(subparsers):
     p.add_argument("--max-minutes", type=float, metavar="MIN",
                    help="paper000, paper002: wall-clock cap of each training run (default: the full budget; "
                         "paper001 takes its budget from its sweep file)")
+    p.add_argument("--from-releases", action="store_true",
+                   help="paper001: measure Table 2 again on the published releases (no training) and update the "
+                        "Table 2 section of the page in --docs")
     p.set_defaults(func=run)
     return p
 
@@ -40,8 +43,13 @@ def run(args) -> int:
         if not args.max_minutes > 0:
             raise ValueError(f"--max-minutes must be positive, got {args.max_minutes}")
         kwargs["max_minutes"] = args.max_minutes
-    res = module.reproduce(out, quick=args.quick, workers=args.workers, docs=Path(args.docs) if args.docs else None,
-                           **kwargs)
+    docs = Path(args.docs) if args.docs else None
+    if args.from_releases:
+        if args.paper != "paper001" or args.quick or kwargs:
+            raise ValueError("--from-releases is an option of paper001 alone, without --quick or --max-minutes")
+        res = module.remeasure(out, workers=args.workers, docs=docs)
+    else:
+        res = module.reproduce(out, quick=args.quick, workers=args.workers, docs=docs, **kwargs)
     print(f"wrote {res['page']}")
     for f in res["figures"]:
         print(f"wrote {f}")

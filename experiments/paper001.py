@@ -15,16 +15,26 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.experiments import common, release
+from auv_mujoco.experiments import common, paper001_table2, release
 
 SWEEP_FILE = Path(__file__).resolve().parent / "sweeps" / "paper001-architectures.yaml"
 # Paper 001, Table 2 (no 256-256 row; altitude MSE 0.001 for every architecture, in the text).
 PAPER_TABLE2 = {"64-64": (0.090, 0.043), "400-300": (0.199, 0.029), "100-50-25": (0.021, 0.020)}
 PAPER_ALTITUDE_MSE = 0.001
+# Why the criterion is ours: the paper's stop rule cannot be met as the paper states it.
+CRITERION_NOTE = (
+    "**The criterion is ours.** The paper stops training at a 10-episode average reward of 5,950, but with its 1 s "
+    "step and 600 s episodes a return is at most 600 x 2 = 1,200 (the two bonuses are the only positive terms), "
+    "so that rule cannot be met as written; nor does the paper judge a trained agent by any other rule. We judge "
+    "an episode by the fraction of its last 300 s inside both bonus bands (the paper's |dz| <= 0.1 m and "
+    "dtheta² <= 0.00524, i.e. 4.1 deg; we use 4 deg) and call it a success from 90 %. Reward scales: our returns "
+    "are at the 0.1 s step, at most 6,000 x 2 = 12,000 per episode; the paper's, at 1 s, at most 1,200, against "
+    "its threshold of 5,950 (4.96 times its maximum). Without a crash (-10,000 once), a return at 1 s steps is "
+    "about a tenth of ours.")
 COLUMNS = (("paper001_criterion_fraction", "criterion fraction"), ("success_rate", "success rate"),
            ("stern_planes_mse_to_smooth", "control MSE to smooth fit (deg²)"),
            ("pitch_error_mse", "pitch MSE (deg²)"), ("altitude_error_mse", "altitude MSE (m²)"),
-           ("return", "return"))
+           ("return", "return (0.1 s steps)"))
 
 
 def _stats(values):
@@ -162,12 +172,13 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
     md = ["# Paper 001 reproduced: DDPG architectures for seafloor following" + (" (--quick)" if quick else ""), "",
           f"Task `{spec['task']}` (NPS AUV, 600 s episodes), DDPG with configuration "
           f"`{spec['config']}` (paper 001, Table 1), architectures {', '.join(spec['grid']['arch'])}, seeds "
-          f"{', '.join(map(str, spec['seeds']))}. Each trial trains until every evaluation episode meets the "
-          "paper's criterion (|dz| <= 0.1 m and pitch within 4 deg of the surface for >= 90 % of the last 300 s) "
+          f"{', '.join(map(str, spec['seeds']))}. Each trial trains until every evaluation episode meets our "
+          "criterion (|dz| <= 0.1 m and pitch within 4 deg of the surface, the paper's bonus bands, for >= 90 % of "
+          "the last 300 s; the window and the 90 % are ours, see below) "
           f"or its budget ends ({t0['timesteps']} steps, "
           f"{t0.get('max_minutes') or 'no'} minutes), then its best model is evaluated on held-out seeds "
           f"{ev['seed_start']}..{ev['seed_start'] + ev['episodes'] - 1}. Mean ± std over seeds of the per-trial "
-          "means over those episodes.", "",
+          "means over those episodes.", "", CRITERION_NOTE, "",
           "## Table 2 (ours)", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for ln in lines:
         cells = [ln["policy"], "" if ln["seeds"] is None else str(ln["seeds"])]
@@ -229,9 +240,29 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
             list(COLUMNS),
             f"Trial `{r['trial_id']}` of `auv-mujoco reproduce paper001` (sweep `{SWEEP_FILE.name}`): see "
             "docs/results/paper001.md.")
+    table2 = paper001_table2.measure_releases(out / "paper001_table2.json", releases=list(released.values()),
+                                              workers=min(workers or 1, len(released) + 1), task=sweep.spec["task"],
+                                              seed_start=ev["seed_start"], episodes=ev["episodes"],
+                                              task_kwargs=ev.get("task_kwargs"))
     page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released)
     (out / "paper001.md").write_text(page)
+    paper001_table2.update_page(out / "paper001.md", table2, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))
-    common.copy_to(docs, [out / "paper001.md", *figures])
+    common.copy_to(docs, [out / "paper001.md", out / "paper001_table2.json", *figures])
     return dict(dir=out, lines=lines, failed=report["failed"], page=out / "paper001.md", figures=figures,
                 released=released)
+
+
+def remeasure(out: Path, workers: int | None = None, docs: Path | None = None) -> dict:
+    """Table 2 measured again on the published releases (no training): ``out/paper001_table2.json`` and, with
+    ``docs``, that file and the Table 2 section of ``docs/paper001.md`` rewritten in place."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = paper001_table2.measure_releases(out / "paper001_table2.json", workers=workers or 1)
+    if docs is not None:
+        page = Path(docs) / "paper001.md"
+        if not page.is_file():
+            raise ValueError(f"--docs {docs}: no paper001.md there to update")
+        common.copy_to(docs, [out / "paper001_table2.json"])
+        paper001_table2.update_page(page, data, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
+    return dict(dir=out, data=data, failed=[], page=out / "paper001_table2.json", figures=[])

@@ -78,24 +78,61 @@ def _figure8(per_episode, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(rows, plan, wall, quick, run_dir, figures, rel) -> str:
+CONE_RAYS = 7  # the beam cone: the axis and 6 rays on a ring at half the paper's 10 deg opening (sensors.Multibeam)
+MODELS = (("PPO", "best"), ("PPO final", "final"))  # (label, which model of the run)
+
+
+def _sonar_label(rays: int) -> str:
+    return "1 ray per beam" if rays == 1 else f"{rays}-ray cone"
+
+
+def _validation(run_dir: Path) -> dict:
+    """The run's checkpoint evaluations (on its validation courses) and the one the selected model came from."""
+    from auv_mujoco.train import trust, yamlio
+
+    run = RunDir(run_dir)
+    cfg = yamlio.load(run.config_path, "configuration")
+    evals = run.evaluations()
+    best = (trust.read_manifest(run.best) or {}).get("evaluation", {}).get("timesteps")
+    return dict(seed_start=cfg.get("eval_seed_start"), episodes=cfg.get("eval_episodes"), selected_steps=best,
+                history=[dict(timesteps=e["timesteps"], success_rate=e.get("success_rate"),
+                              mean_return=e["mean_return"]) for e in evals])
+
+
+def markdown(rows, plan, wall, quick, run_dir, figures, releases, validation) -> str:
     steps, episodes = RunDir(run_dir).steps_done(), common.training_episodes(run_dir)
-    head = ["policy", "courses"] + [name for _, name in COLUMNS]
+    head = ["policy", "sonar", "courses"] + [name for _, name in COLUMNS]
+    n20, n100 = plan["episodes"]
+    val = validation
     md = ["# Paper 002 reproduced: PPO path planning with a multibeam sonar" + (" (--quick)" if quick else ""), "",
           f"Task `{TASK}` (ECA A9, 10 spheres, 400 m to the target, 0.1 s step), PPO with configuration "
-          f"`paper002-ppo` (Table V), seed 0, {plan['n_envs']} environment(s), budget {plan['timesteps']} steps or "
-          f"{plan['max_minutes'] or 'no'} minutes: {steps} steps, {episodes} training episodes, {wall / 60:.1f} min. "
-          f"Evaluation of the best model (deterministic) on the {plan['episodes'][0]} "
-          f"courses of seeds {SEEDS_20}.. (the paper's 20 test environments) and the {plan['episodes'][1]} of seeds "
-          f"{SEEDS_100}.., the PID baseline on the same courses.", "",
+          f"`paper002-ppo` (Table V), seed 0 (training courses seeded from 0), {plan['n_envs']} environment(s), "
+          f"budget {plan['timesteps']} steps or {plan['max_minutes'] or 'no'} minutes: {steps} steps, {episodes} "
+          f"training episodes, {wall / 60:.1f} min. The checkpoint is selected on {val['episodes']} validation "
+          f"courses (seeds {val['seed_start']}..{val['seed_start'] + val['episodes'] - 1}, the same at every "
+          f"evaluation): the model of {val['selected_steps']} steps. It and the run's final model are evaluated "
+          f"(deterministic) on the paper's {n20} test environments (seeds {SEEDS_20}..{SEEDS_20 + n20 - 1}) and "
+          f"{n100} held-out courses (seeds {SEEDS_100}..{SEEDS_100 + n100 - 1}), with the sonar as trained (one "
+          f"ray per beam) and with a {CONE_RAYS}-ray beam cone, and the PID baseline on the same courses.", "",
           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        md.append("| " + " | ".join([r["policy"], str(r["courses"])] +
+        md.append("| " + " | ".join([r["policy"], r["sonar"], str(r["courses"])] +
                                     ["–" if r[k] is None else f"{r[k]:.3g}" for k, _ in COLUMNS]) + " |")
     md += ["", f"Paper 002: {PAPER_SUCCESS:.0%} success (19 of 20 environments) after {PAPER_EPISODES} training "
-           "episodes (its step count is not given).", "", "## Figures", ""]
+           "episodes (its step count is not given).", "", "## Checkpoint selection", "",
+           f"Success on the {val['episodes']} validation courses at each evaluation during training (ranked by "
+           "success, then return; the selected one in bold):", "", "| steps | success | return |", "|---|---|---|"]
+    for e in val["history"]:
+        cells = [str(e["timesteps"]), "–" if e["success_rate"] is None else f"{e['success_rate']:.3g}",
+                 f"{e['mean_return']:.4g}"]
+        if e["timesteps"] == val["selected_steps"]:
+            cells = [f"**{c}**" for c in cells]
+        md.append("| " + " | ".join(cells) + " |")
+    md += ["", "## Figures", ""]
     md += [f"![{p.stem}]({p.name})" for p in figures]
-    md += common.how_made(plan["command"], f"Training run: `{run_dir}`, released as `{release.PUBLISHED}/{rel.name}`.")
+    md += common.how_made(plan["command"], f"Training run: `{run_dir}`, released as " + " and ".join(
+        f"`{release.PUBLISHED}/{r.name}`" for r in releases) + "; every number above is in `paper002.json` and the "
+                          "releases' evaluation files.")
     return "\n".join(md)
 
 
@@ -111,26 +148,54 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     run_dir = out / "ppo"
     wall = common.train_to_budget(TASK, "ppo", "paper002-ppo", run_dir, plan)
     n20, n100 = plan["episodes"]
-    jobs = {(name, n, start): dict(policy=policy, task=TASK, episodes=n, seed_start=start,
-                                   json_path=str(out / f"{name.split()[0]}_{start}_{n}.json"),
-                                   task_kwargs=plan.get("eval_task_kwargs"))
-            for name, policy in (("PPO", str(run_dir)), ("PID (line of sight + sonar avoidance)", "pid"))
-            for n, start in ((n20, SEEDS_20), (n100, SEEDS_100))}
+    final = RunDir(run_dir).latest_checkpoint()
+    sources = {"best": str(run_dir), "final": str(final)}
+    base_kwargs = dict(plan.get("eval_task_kwargs") or {})
+    jobs = {}
+    for (label, which), rays in [(m, r) for m in MODELS for r in (1, CONE_RAYS)] + [(("PID", "pid"), 1)]:
+        kwargs = dict(base_kwargs, **({"sonar": {"cone_rays": rays}} if rays != 1 else {}))
+        for n, start in ((n20, SEEDS_20), (n100, SEEDS_100)):
+            stem = f"eval_{label.split()[0].lower()}{'' if which in ('best', 'pid') else '_' + which}" \
+                   f"{'' if rays == 1 else f'_cone{rays}'}_{start}_{n}"
+            jobs[(label, rays, n, start)] = dict(policy=sources.get(which, "pid"), task=TASK, episodes=n,
+                                                 seed_start=start, json_path=str(out / f"{stem}.json"),
+                                                 task_kwargs=kwargs or None)
     results = common.evaluate_all(jobs, workers=1 if quick else EVAL_WORKERS)
-    rows = [dict(_row(name, r["summary"]), courses=n) for (name, n, _), r in results.items()]
+    names = {"PPO": "PPO (selected on validation)", "PPO final": "PPO (final model)",
+             "PID": "PID (line of sight + sonar avoidance)"}
+    rows = {k: dict(_row(names[k[0]], r["summary"]), sonar=_sonar_label(k[1]), courses=k[2], seed_start=k[3])
+            for k, r in results.items()}
+    validation = _validation(run_dir)
     figures = [out / "paper002_training.png", out / "paper002_fig8.png", out / "paper002_fig9.png"]
     shutil.copy(plots.training_curves(run_dir, out / "plots"), figures[0])
-    e20 = results[("PPO", n20, SEEDS_20)]["per_episode"]
-    _figure8(e20, figures[1])
+    _figure8(results[("PPO", 1, n20, SEEDS_20)]["per_episode"], figures[1])
     plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20))],
                                           plan.get("eval_task_kwargs")), figures[2],
                     "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")
-    rel = release.release(
-        run_dir, out / "policies" / "paper002-ppo-s0", "PPO (paper 002) on the obstacle course",
-        {k[0]: results[k] for k in results if k[1:] == (n100, SEEDS_100)},
-        [("success_rate", "success rate"), ("collision_rate", "collision rate"), ("return", "return"),
-         ("length", "steps"), ("duration_s", "time (s)")], f"From `{plan['command']}`: see docs/results/paper002.md.")
-    (out / "paper002.md").write_text(markdown(rows, plan, wall, quick, run_dir, figures, rel))
-    (out / "table.json").write_text(json.dumps(rows, indent=1))
-    common.copy_to(docs, [out / "paper002.md", *figures])
+    metrics = [("success_rate", "success rate"), ("collision_rate", "collision rate"), ("return", "return"),
+               ("length", "steps"), ("duration_s", "time (s)")]
+    releases = []
+    pid_main = ("PID", 1, n100, SEEDS_100)
+    for (label, which), dest, title in (
+            (MODELS[0], "paper002-ppo-s0", "PPO (paper 002) on the obstacle course, selected on validation courses"),
+            (MODELS[1], "paper002-ppo-s0-final", "PPO (paper 002) on the obstacle course: the final model")):
+        main = (label, 1, n100, SEEDS_100)
+        extra_keys = [k for k in results if k[0] == label and k != main]
+        if which == "best":  # PID's other course set is stored with the selected model
+            extra_keys += [k for k in results if k[0] == "PID" and k != pid_main]
+        rel = release.release(
+            run_dir, out / "policies" / dest, title, {names[label]: results[main], "PID": results[pid_main]},
+            metrics, f"From `{plan['command']}`: see docs/results/paper002.md.", model=which,
+            extra={Path(jobs[k]["json_path"]).stem: results[k] for k in extra_keys})
+        releases.append(rel)
+        # where each row's numbers are stored (release() names its main files after the label's first word)
+        rows[main].update(release=rel.name, file=f"eval_{names[label].split()[0].lower()}_{SEEDS_100}_{n100}.json")
+        if which == "best":
+            rows[pid_main].update(release=rel.name, file=f"eval_pid_{SEEDS_100}_{n100}.json")
+        for k in extra_keys:
+            rows[k].update(release=rel.name, file=Path(jobs[k]["json_path"]).name)
+    rows = list(rows.values())
+    (out / "paper002.md").write_text(markdown(rows, plan, wall, quick, run_dir, figures, releases, validation))
+    (out / "paper002.json").write_text(json.dumps(dict(rows=rows, validation=validation), indent=1))
+    common.copy_to(docs, [out / "paper002.md", out / "paper002.json", *figures])
     return dict(dir=out, rows=rows, failed=[], page=out / "paper002.md", figures=figures)

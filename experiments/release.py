@@ -13,7 +13,8 @@ import json
 import shutil
 from pathlib import Path
 
-from auv_mujoco.train.rundir import user_command
+from auv_mujoco.train import policy_format
+from auv_mujoco.train.rundir import RunDir, user_command
 
 MAX_MODEL_BYTES = 1_000_000
 # Where released folders are committed (a reproduction writes them under its results directory first).
@@ -69,30 +70,48 @@ def upgrade(folder, *, trust: bool = False) -> Path:
     return folder
 
 
+def _sonar_note(result: dict) -> str:
+    sonar = (result.get("task_kwargs") or {}).get("sonar")
+    rays = sonar.get("cone_rays", 1) if isinstance(sonar, dict) else getattr(sonar, "cone_rays", 1)
+    return f", sonar cone of {rays} rays per beam" if rays != 1 else ""
+
+
 def _fmt(s) -> str:
     if isinstance(s, dict):
         return f"{s['mean']:.3g} ± {s['std']:.2g}"
     return "–" if s is None else f"{s:.3g}"
 
 
-def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = "", trust: bool = False) -> Path:
-    """Write the release folder ``dest`` of ``run_dir``'s best model.
+def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = "", trust: bool = False,
+            model: str = "best", extra: dict | None = None) -> Path:
+    """Write the release folder ``dest`` of ``run_dir``'s best model (``model="final"``: its latest checkpoint).
 
     ``evaluations``: ``{label: evaluate() result}`` (the first is this policy's; others, e.g. PID on the same
     seeds, are shown beside it); ``metrics``: ``[(summary key, row label)]`` for the README table. ``trust``: export
-    a best model this machine did not write (see :func:`_export_best`). ``command.txt`` is copied with each command
-    as a user types it (:func:`user_command`).
+    a best model this machine did not write (see :func:`_export_best`). ``extra``: ``{file stem: evaluate()
+    result}`` stored beside them (other seeds or sensor settings), listed in the README. ``command.txt`` is copied
+    with each command as a user types it (:func:`user_command`).
     """
     from auv_mujoco.train.policy import WEIGHTS
 
     run_dir, dest = Path(run_dir), Path(dest)
-    if not (run_dir / "best").is_dir():
+    if model not in ("best", "final"):
+        raise ValueError(f"model must be 'best' or 'final', got {model!r}")
+    final = RunDir(run_dir).latest_checkpoint() if model == "final" else None
+    if model == "best" and not (run_dir / "best").is_dir():
         raise ValueError(f"'{run_dir}' has no best model (best/) to release")
+    if model == "final" and (final is None or not (final / policy_format.SPEC).is_file()):
+        raise ValueError(f"'{run_dir}' has no latest checkpoint with a safe export to release")
     if dest.exists():
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
     meta = json.loads((run_dir / "meta.json").read_text())
-    _export_best(run_dir, dest, trust)
+    if final is not None:
+        policy_format.load_exported(final)  # a complete, consistent pair
+        for name in (policy_format.WEIGHTS, policy_format.SPEC):
+            shutil.copy(final / name, dest / name)
+    else:
+        _export_best(run_dir, dest, trust)
     size = (dest / WEIGHTS).stat().st_size
     if size > MAX_MODEL_BYTES:
         raise ValueError(f"the released model of '{run_dir}' is {size} bytes, over the {MAX_MODEL_BYTES}-byte limit")
@@ -111,6 +130,10 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     for label, res in evaluations.items():
         files[label] = f"eval_{label.split()[0].lower()}_{start}_{n}.json"
         (dest / files[label]).write_text(json.dumps(res, indent=1, default=float))
+    extra_files = {}
+    for stem, res in (extra or {}).items():
+        extra_files[stem] = f"{stem}.json"
+        (dest / extra_files[stem]).write_text(json.dumps(res, indent=1, default=float))
     evals = json.loads((run_dir / "evaluations.json").read_text()) if (run_dir / "evaluations.json").exists() else []
     steps = max((e["timesteps"] for e in evals), default=0)
     cmd = f"auv-mujoco evaluate {PUBLISHED}/{dest.name} --episodes {n} --seed-start {start}"
@@ -125,6 +148,10 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     md += ["", f"Files: {FILES_NOTE}, `config.yaml` (resolved configuration), "
            "`meta.json`, `command.txt`, `evaluations.json` and `training_curves.png` (the evaluation curve of the "
            "run), " + ", ".join(f"`{f}` ({label}, every metric per episode)" for label, f in files.items()) + "."]
+    if extra_files:
+        md += ["", "Further evaluations, every metric per episode: " + ", ".join(
+            f"`{f}` ({extra[stem]['episodes']} episodes of seeds {extra[stem]['seed_start']}.."
+            f"{_sonar_note(extra[stem])})" for stem, f in extra_files.items()) + "."]
     if notes:
         md += ["", notes]
     (dest / "README.md").write_text("\n".join(md) + "\n")

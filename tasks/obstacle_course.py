@@ -70,8 +70,8 @@ target distance + 100 m) or the time limit, 400 s (the paper's 4000-step limit, 
 
 ## Arguments
 ``tasks.load("obstacle_course", variant, task_kwargs)``: ``time_limit`` (s), ``random`` (seed), ``n_obstacles``,
-``sonar`` (a :class:`~auv_mujoco.sensors.Multibeam`) and the :class:`ObstacleCourse` keyword arguments named above
-(``target_distance``, ``target_elevation``, ``heading_offset``, ``radius``, ``spread``, ``gap``,
+``sonar`` (a :class:`~auv_mujoco.sensors.Multibeam` or a mapping of its fields) and the :class:`ObstacleCourse`
+keyword arguments named above (``target_distance``, ``target_elevation``, ``heading_offset``, ``radius``, ``spread``, ``gap``,
 ``start_clearance``, ``target_radius``, ``target_clearance``, ``max_distance``, ``min_reward``, ``r1``, ``r2``,
 ``r3``, ``v_cruise``, ``v_max``, ``dt`` (control step, 0.1 s), ``thrust_max``, ``fin_max``, ``current_speed``,
 ``current_speed_std``, ``current_sigma``, ``current_mu``, ``max_attempts``).
@@ -236,7 +236,8 @@ def _environment(n_obstacles, time_limit, random, environment_kwargs, sonar, tas
 
 @SUITE.add("paper")
 def paper(time_limit=EPISODE_S, random=None, environment_kwargs=None, n_obstacles=10, sonar=None, **task_kwargs):
-    """Paper 002: 10 spheres, 400 m, weak current, 0.1 s control step. ``sonar``: a :class:`Multibeam`."""
+    """Paper 002: 10 spheres, 400 m, weak current, 0.1 s control step. ``sonar``: a :class:`Multibeam` or a
+    mapping of its fields (e.g. ``{"cone_rays": 7}``)."""
     return _environment(n_obstacles, time_limit, random, environment_kwargs, sonar, task_kwargs)
 
 

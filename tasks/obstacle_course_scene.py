@@ -93,10 +93,10 @@ def beam_weights(physics):
     return beam_influence(s.azimuths, s.elevations, s.fov_horizontal / 2, s.fov_vertical / 2)
 
 
-def make_physics(n_obstacles: int, sonar: Multibeam | None) -> Physics:
+def make_physics(n_obstacles: int, sonar: Multibeam | dict | None) -> Physics:
     spec = auv_mujoco.load_spec("eca_a9")
     spec.delete(spec.geom("seafloor"))  # the paper's course has spheres only; the plane also costs ray casts
-    add_multibeam(spec, sonar or Multibeam())
+    add_multibeam(spec, Multibeam.of(sonar))
     for i in range(n_obstacles):  # placeholders far above the surface, re-laid every episode; rays only, no contacts
         spec.worldbody.add_geom(name=f"obstacle_{i:02d}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.0, 0, 0],
                                 pos=[0.0, 0.0, 1e4 + 3.0 * i], contype=0, conaffinity=0, rgba=OBSTACLE_RGBA)

@@ -84,11 +84,13 @@ ALTITUDE = 10.0  # m
 HULL_RADIUS = 0.6444  # m: the hull touches the seafloor (or breaks the surface) at this distance of CO
 CRUISE_RPM = 1000.0
 EPISODE_S = 600.0
+SEAFLOOR_K = 0.0209  # rad/m: wavenumber of paper 001's seafloor (a 300.6 m wavelength)
 
 
 def paper_seafloor(x):
     """``(S(x), dS/dx)`` of paper 001's seafloor."""
-    return 2.0 * math.sin(0.0209 * x + math.pi / 2) - 40.0, 2.0 * 0.0209 * math.cos(0.0209 * x + math.pi / 2)
+    phase = SEAFLOOR_K * x + math.pi / 2
+    return 2.0 * math.sin(phase) - 40.0, 2.0 * SEAFLOOR_K * math.cos(phase)
 
 
 def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.1, pitch_tol=0.06981317):

@@ -43,6 +43,8 @@ def test_exponent_notation_parses_in_set_in_config_files_and_in_sweep_grids(tmp_
     ("tau=0", r"'tau' = 0: must be a number in \(0, 1\]"),
     ("n_timesteps=0", r"'n_timesteps' = 0: must be an integer >= 1"),
     ("eval_episodes=.nan", r"'eval_episodes' = nan"),
+    ("eval_seed_start=-1", r"'eval_seed_start' = -1: must be an integer >= 0"),
+    ("eval_seed_start=1.5", r"'eval_seed_start' = 1.5: must be an integer >= 0"),
     ("weight_decay=-1", r"'weight_decay' = -1"),
     ("stop_on_success=maybe", r"'stop_on_success' = 'maybe': must be one of True, False"),
     ("noise.sigma=-0.1", r"'noise.sigma' = -0.1"),

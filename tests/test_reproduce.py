@@ -27,24 +27,88 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     assert "| 64-64 seed 0 |" in page and "`experiments/policies/paper001-ddpg-64-64-s0` |" in page
     _check_release(out / "sweep" / "trials" / "arch=64-64_s0", out / "policies" / "paper001-ddpg-64-64-s0",
                    "eval_ddpg_100000_1.json")
+    check_paper001_table2(page, json.loads((out / "paper001_table2.json").read_text()),
+                          {p.name: json.loads(next(p.glob("table2_*.json")).read_text())
+                           for p in (out / "policies").iterdir()})
     # Re-running continues: every trial is finished, nothing is trained again.
     assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out)]) == 0
+
+
+def check_paper001_table2(page: str, data: dict, releases: dict) -> None:
+    """The page's Table 2 section shows ``data`` (paper001_table2.json), whose trial means are the per-episode
+    records stored beside each release (``releases``: folder name -> its table2 file)."""
+    import numpy as np
+
+    from auv_mujoco.experiments import paper001_table2 as t2
+
+    assert "## Table 2, measured as the paper measures it" in page
+    for name, (arch, seed) in ((n, (n.split("-ddpg-")[1].rsplit("-s", 1))) for n in releases):
+        stored = data["trials"][f"{arch} seed {seed}"]["summary"]
+        for key, _ in t2.COLUMNS:
+            per_episode = [e[key] for e in releases[name]["per_episode"]]
+            assert stored[key]["mean"] == pytest.approx(np.mean(per_episode), rel=1e-12), (name, key)
+    for ln in data["lines"]:
+        cells = [t2._ms(ln[key]) for key, _ in t2.COLUMNS]
+        assert f"| {ln['arch']} | {ln['seeds']} | " + " | ".join(cells) + " |" in page
+        for key, _ in t2.COLUMNS:
+            trials = [data["trials"][f"{ln['arch']} seed {s}"]["summary"][key]["mean"]
+                      for s in range(ln["seeds"])]
+            assert ln[key]["per_seed"] == pytest.approx(trials, rel=1e-12)
+    test = data["oscillation_test"]
+    assert f"p = {test['p_one_sided']:.3g} over {test['relabellings']} relabellings" in page
+
+
+def check_paper002_page(page: str, table: dict, policies: Path) -> None:
+    """Every row of the page's table is a row of ``table`` (paper002.json), and each row's numbers are the summary
+    of the evaluation file it names in its release (under ``policies``); the validation table is the record's."""
+    from auv_mujoco.experiments import paper002
+
+    rows = table["rows"]
+    lines = [ln for ln in page.splitlines() if ln.startswith("| PPO (") or ln.startswith("| PID (")]
+    assert len(lines) == len(rows)
+    for ln, r in zip(lines, rows):
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        assert cells[:3] == [r["policy"], r["sonar"], str(r["courses"])]
+        stored = json.loads((policies / r["release"] / r["file"]).read_text())
+        summary = stored["summary"]
+        assert stored["episodes"] == r["courses"] and stored["seed_start"] == r["seed_start"]
+        assert ("cone" in r["file"]) == (r["sonar"] != "1 ray per beam")
+        for (key, _), cell in zip(paper002.COLUMNS, cells[3:]):
+            v = summary[key]["mean"] if isinstance(summary[key], dict) else summary[key]
+            assert r[key] == v and cell == f"{v:.3g}", (r["file"], key)
+    val = table["validation"]
+    for e in val["history"]:
+        assert f"| {e['timesteps']} | {e['success_rate']:.3g} | {e['mean_return']:.4g} |" in page or \
+            f"| **{e['timesteps']}** |" in page
+    assert f"the model of {val['selected_steps']} steps" in page
 
 
 def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
     out = tmp_path / "paper002"
     assert cli.main(["reproduce", "paper002", "--quick", "--out", str(out)]) == 0
-    rows = json.loads((out / "table.json").read_text())
-    assert [(r["policy"].split()[0], r["courses"]) for r in rows] == [("PPO", 1), ("PPO", 2), ("PID", 1), ("PID", 2)]
+    table = json.loads((out / "paper002.json").read_text())
+    rows = table["rows"]
+    assert [(r["policy"].split()[0], r["sonar"], r["courses"]) for r in rows] == [
+        (p, s, n) for p, cones in (("PPO", ("1 ray per beam", "7-ray cone")), ("PPO", ("1 ray per beam", "7-ray cone")),
+                                   ("PID", ("1 ray per beam",))) for s in cones for n in (1, 2)]
     pid = [r for r in rows if r["policy"].startswith("PID")]
     assert all(r["success_rate"] == 1.0 and r["collision_rate"] == 0.0 for r in pid)  # PID reaches these targets
     page = (out / "paper002.md").read_text()
-    assert "95%" in page and "| PPO | 2 |" in page
+    assert "95%" in page and "| PPO (selected on validation) | 1 ray per beam | 2 |" in page
+    check_paper002_page(page, table, out / "policies")
     for name in ("paper002_training.png", "paper002_fig8.png", "paper002_fig9.png"):
         assert (out / name).stat().st_size > 1000, name
     _check_release(out / "ppo", out / "policies" / "paper002-ppo-s0", "eval_ppo_300000_2.json")
-    # the obstacle course signals success: training ranked its checkpoints by it
-    assert all("success_rate" in e for e in json.loads((out / "ppo" / "evaluations.json").read_text()))
+    final = out / "policies" / "paper002-ppo-s0-final"
+    assert json.loads((final / "eval_ppo_300000_2.json").read_text())["policy"].endswith(
+        str(Path("ppo") / "checkpoints" / json.loads((out / "ppo" / "checkpoints" / "latest.json").read_text())[
+            "folder"]))
+    # the cone's evaluations record the sonar they ran with, in a form task_kwargs reads back
+    cone = json.loads((out / "eval_ppo_cone7_300000_2.json").read_text())
+    assert cone["task_kwargs"]["sonar"] == {"cone_rays": 7}
+    # checkpoints were ranked on the same validation course at every evaluation
+    evals = json.loads((out / "ppo" / "evaluations.json").read_text())
+    assert all("success_rate" in e for e in evals) and table["validation"]["seed_start"] == 400_000
 
 
 def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):

@@ -599,3 +599,19 @@ def test_cli_writes_picture_and_json(tmp_path):
     assert not np.array_equal(reader.ranges(data), ranges)
     with pytest.raises(ValueError, match="unknown vehicle 'orca'"):
         cli.scan("orca", 0)
+
+
+def test_a_sonar_given_as_a_mapping_of_its_fields():
+    """Task keyword arguments in JSON or YAML give the sonar as its fields; an unknown one is named."""
+    from auv_mujoco import tasks
+
+    assert Multibeam.of({"cone_rays": 7}) == Multibeam(cone_rays=7) and Multibeam.of(None) == Multibeam()
+    import dataclasses
+
+    assert Multibeam.of(dataclasses.asdict(Multibeam(cone_rays=7))) == Multibeam(cone_rays=7)
+    env = tasks.load("obstacle_course", "paper", task_kwargs={"sonar": {"cone_rays": 7}, "random": 1})
+    assert env.physics.sonar.sonar.cone_rays == 7
+    with pytest.raises(ValueError, match=r"unknown sonar field\(s\) \['cone'\]; valid: n_horizontal"):
+        Multibeam.of({"cone": 7})
+    with pytest.raises(ValueError, match="sonar must be a Multibeam or a mapping of its fields, got int"):
+        Multibeam.of(7)

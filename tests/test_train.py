@@ -90,6 +90,55 @@ def test_smoothness_metrics():
     assert seafloor_criterion([0, 100, 200, 300, 400], [1, 0.05, 0.05, 0.2, 0.0], [0] * 5) == 0.75
 
 
+@pytest.mark.parametrize("seed_start", [None, 400_000])
+def test_validation_episodes_are_the_same_at_every_evaluation(seed_start, tmp_path):
+    """With ``eval_seed_start`` every evaluation runs the episodes of seeds ``eval_seed_start..``: a model that does
+    not change (DDPG before ``learning_starts``) scores the same each time; without it each evaluation has new
+    episodes (other random starts) and other returns."""
+    out = tmp_path / "run"
+    extra = [] if seed_start is None else ["--set", f"eval_seed_start={seed_start}"]
+    assert cli.main(["train", "seafloor_following/fast", "--algo", "ddpg", "--timesteps", "300", "--out", str(out),
+                     "--set", "task_kwargs.time_limit=5", "--set", "eval_episodes=2", "--set", "eval_freq=100",
+                     "--set", "learning_starts=100000", "--no-progress", *extra]) == 0
+    returns = [(e["mean_return"], e["std_return"]) for e in json.loads((out / "evaluations.json").read_text())]
+    assert len(returns) == 3
+    if seed_start is None:
+        assert len(set(returns)) == 3
+    else:
+        assert len(set(returns)) == 1
+
+
+SEAFLOOR_HZ = 0.0209 * 1.26 / (2 * np.pi)  # paper 001's seafloor (0.0209 rad/m) passed at the cruise speed: 0.0042 Hz
+
+
+@pytest.mark.parametrize("window_s, dt", [(600.0, 0.1), (300.0, 0.1), (600.0, 1.0), (300.0, 1.0)])
+def test_fit_sinusoid_leaves_the_noise_of_a_sinusoid_at_the_seafloor_frequency(window_s, dt):
+    """A sinusoid at the seafloor's 0.0042 Hz (1.3 to 2.5 periods in the window) plus noise: the residual is the
+    noise's variance (within its sampling spread), the frequency is found; a fixed 400-point grid up to Nyquist (a
+    0.0125 Hz step at dt = 0.1 s, as before) left nearly the whole signal."""
+    rng = np.random.default_rng(7)
+    t = np.arange(dt, window_s + dt / 2, dt)
+    u = 0.5 + 8.6 * np.sin(2 * np.pi * SEAFLOOR_HZ * t + 3.366) + rng.normal(0.0, 0.1, len(t))
+    fit, f = metrics.fit_sinusoid(t, u)
+    # the residual's variance estimate has a relative spread of sqrt(2 / n): held to 4 of those
+    assert np.mean((u - fit) ** 2) == pytest.approx(0.01, rel=4 * np.sqrt(2 / len(t)))
+    assert f == pytest.approx(SEAFLOOR_HZ, rel=0.01)
+    coarse, _ = metrics.fit_sinusoid(t, u, frequencies=np.linspace(0.0, 0.5 / dt, 400))
+    assert np.mean((u - coarse) ** 2) > 10 * np.mean((u - fit) ** 2)
+
+
+def test_fit_sinusoid_bang_bang_and_short_records():
+    """Bang-bang between +-20 deg around a smooth command stays far from any sinusoid; degenerate records give
+    their mean."""
+    t = np.arange(0.1, 300.05, 0.1)
+    smooth = 8.6 * np.sin(2 * np.pi * SEAFLOOR_HZ * t)
+    bang = 20.0 * np.sign(np.sin(2 * np.pi * 0.05 * t))
+    assert np.mean((bang - metrics.fit_sinusoid(t, bang)[0]) ** 2) > 0.15 * 400
+    assert np.mean((smooth - metrics.fit_sinusoid(t, smooth)[0]) ** 2) < 1e-8
+    fit, f = metrics.fit_sinusoid([0.0, 1.0], [1.0, 3.0])
+    assert list(fit) == [2.0, 2.0] and f == 0.0
+
+
 @pytest.mark.parametrize("algo", ["ddpg", "td3", "sac", "ppo"])
 def test_train_smoke_run_is_evaluable(algo, tmp_path):
     out = tmp_path / algo

@@ -145,7 +145,8 @@ class RunCallback(BaseCallback):
         print(text, file=self.stream, flush=True)
 
     def evaluate(self):
-        """Deterministic episodes on the held-out evaluation environment; the best model is kept.
+        """Deterministic episodes on the held-out evaluation environment (the same seeds every time with
+        ``eval_seed_start``: validation episodes); the best model is kept.
 
         Where the task defines the paper's success criterion (seafloor following) or signals reaching its goal
         (obstacle course, position), models are ranked by success rate, then mean criterion fraction (where
@@ -154,7 +155,9 @@ class RunCallback(BaseCallback):
         """
         if isinstance(self.model.get_env(), VecNormalize):
             self.eval_env.obs_rms = self.model.get_env().obs_rms
-        rows = [self._episode() for _ in range(int(self.cfg.get("eval_episodes", 3)))]
+        start = self.cfg.get("eval_seed_start")
+        rows = [self._episode(None if start is None else int(start) + k)
+                for k in range(int(self.cfg.get("eval_episodes", 3)))]
         returns = np.array([r["return"] for r in rows])
         entry = dict(timesteps=self.num_timesteps, mean_return=float(returns.mean()), std_return=float(returns.std()),
                      wall_s=time.time(), elapsed_s=self.elapsed_s)
@@ -174,9 +177,12 @@ class RunCallback(BaseCallback):
         if self.cfg.get("stop_on_success") and entry.get("success_rate") == 1.0:
             self.succeeded = True
 
-    def _episode(self) -> dict:
-        """One deterministic evaluation episode: its return and, where defined, the task's criterion or success."""
+    def _episode(self, seed: int | None = None) -> dict:
+        """One deterministic evaluation episode (of ``seed``; None: the evaluation environment's next): its return
+        and, where defined, the task's criterion or success."""
         env, dt = self.eval_env, self.eval_dt
+        if seed is not None:
+            env.seed(seed)  # applied by the reset below
         obs, done, total, t, signals = env.reset(), False, 0.0, [], {}
         while not done:
             action, _ = self.model.predict(obs, deterministic=True)

@@ -26,8 +26,9 @@ SB3_KEYS = {
 SB3_KEYS["td3"] = SB3_KEYS["ddpg"] | {"policy_delay", "target_policy_noise", "target_noise_clip"}
 # Keys our runner interprets. checkpoint_seconds: wall-clock interval of the "latest" checkpoint (a kill loses
 # at most that much training); checkpoint_freq: steps between kept periodic models; vec_env: how the training
-# environments run (schema.VEC_ENVS; default "batched").
-RUN_KEYS = {"n_timesteps", "net_arch", "activation", "normalize", "eval_freq", "eval_episodes",
+# environments run (schema.VEC_ENVS; default "batched"); eval_seed_start: every evaluation runs the same episodes,
+# seeds eval_seed_start.. (validation courses, to select checkpoints on), instead of new ones seeded from the run's.
+RUN_KEYS = {"n_timesteps", "net_arch", "activation", "normalize", "eval_freq", "eval_episodes", "eval_seed_start",
             "checkpoint_freq", "checkpoint_seconds", "task_kwargs", "weight_decay", "stop_on_success", "vec_env"}
 OFF_POLICY_KEYS = {"critic_learning_rate", "noise"}
 RECORD_KEYS = {"algo", "task", "config_source"}  # written by resolve() into config.yaml

@@ -3,6 +3,7 @@ plots. Policies are loaded by :func:`auv_mujoco.train.policy.load_policy` (no un
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -90,7 +91,7 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
     result = dict(policy=str(policy), task=name, episodes=episodes, seed_start=seed_start, summary=summary,
                   per_episode=episodes_out, task_kwargs=dict(task_kwargs or {}))
     if json_path:
-        Path(json_path).write_text(json.dumps(result, indent=1, default=float))
+        Path(json_path).write_text(json.dumps(result, indent=1, default=_jsonable))
     if plots_dir:
         from auv_mujoco.train import plots
 
@@ -98,6 +99,12 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
         if run_dir is not None:
             plots.training_curves(run_dir, Path(plots_dir))
     return result
+
+
+def _jsonable(value):
+    """A task keyword argument or metric JSON lacks: a sensor configuration (a dataclass) as its fields, a number
+    as float."""
+    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) else float(value)
 
 
 def _summarise(rows):

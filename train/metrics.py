@@ -9,21 +9,54 @@ from __future__ import annotations
 import numpy as np
 
 
-def fit_sinusoid(t, u, frequencies=None):
-    """Least-squares ``a + b sin(2 pi f t + phi)`` over a grid of ``f`` (Hz); returns (fitted, f)."""
+def _sinusoid_fit(t, u, f):
+    """Least-squares ``a + b sin(2 pi f t) + c cos(2 pi f t)`` at the frequency ``f`` (Hz): (fitted, MSE)."""
+    w = 2 * np.pi * f * t
+    basis = np.column_stack([np.ones_like(t), np.sin(w), np.cos(w)])
+    coef, *_ = np.linalg.lstsq(basis, u, rcond=None)
+    fit = basis @ coef
+    return fit, float(np.mean((u - fit) ** 2))
+
+
+def fit_sinusoid(t, u, frequencies=None, band=None):
+    """Least-squares ``a + b sin(2 pi f t + phi)``, the frequency ``f`` (Hz) included; returns (fitted, f).
+
+    ``f`` is solved for: candidates on a grid of a twentieth of ``1/T`` (``T``: the record's span) up to
+    ``3/T``, where a record holds too few periods for a periodogram, and around the three highest peaks of an
+    8x zero-padded periodogram up to the Nyquist frequency; the best is refined by a bounded scalar search. So a
+    sinusoid at any frequency the samples resolve, even one cycle in the record, is removed (a fixed grid with a
+    step above the signal's own frequency cannot represent it). ``band``: ``(lo, hi)`` (Hz), solve for ``f`` in
+    that band only (a grid of 200 steps, refined); ``frequencies``: search only these.
+    """
+    from scipy.optimize import minimize_scalar
+
     t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
-    if frequencies is None:
-        dt = np.median(np.diff(t)) if len(t) > 1 else 1.0
-        frequencies = np.linspace(0.0, 0.5 / dt, 400)
-    best, best_err, best_f = None, np.inf, 0.0
-    for f in frequencies:
-        A = np.column_stack([np.ones_like(t), np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
-        coef, *_ = np.linalg.lstsq(A, u, rcond=None)
-        fit = A @ coef
-        err = float(np.mean((u - fit) ** 2))
-        if err < best_err - 1e-15:
-            best, best_err, best_f = fit, err, f
-    return best, best_f
+    if frequencies is not None:
+        best = min(frequencies, key=lambda f: _sinusoid_fit(t, u, f)[1])
+        return _sinusoid_fit(t, u, best)[0], float(best)
+    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    if len(t) < 4 or span <= 0:
+        return np.full_like(u, u.mean() if len(u) else 0.0), 0.0
+    dt = float(np.median(np.diff(t)))
+    nyquist, step = 0.5 / dt, 1.0 / (20 * span)
+    if band is not None:
+        lo, hi = float(band[0]), float(band[1])
+        if not 0.0 <= lo < hi:
+            raise ValueError(f"band must be (lo, hi) with 0 <= lo < hi (Hz), got {band!r}")
+        candidates, step = list(np.linspace(lo, hi, 201)), (hi - lo) / 200
+        nyquist = hi
+    else:
+        lo = 0.0
+        candidates = list(np.arange(0.0, min(3.0 / span, nyquist), step))
+        power = np.abs(np.fft.rfft(u - u.mean(), 8 * len(u))) ** 2
+        freqs = np.fft.rfftfreq(8 * len(u), dt)
+        for k in np.argsort(power)[-3:]:
+            candidates += list(np.clip(freqs[k] + np.linspace(-1.0, 1.0, 21) / span, 0.0, nyquist))
+    f0 = min(candidates, key=lambda f: _sinusoid_fit(t, u, f)[1])
+    res = minimize_scalar(lambda f: _sinusoid_fit(t, u, f)[1], method="bounded",
+                          bounds=(max(f0 - step, lo), min(f0 + step, nyquist)), options=dict(xatol=1e-4 * step))
+    f = float(res.x) if _sinusoid_fit(t, u, res.x)[1] < _sinusoid_fit(t, u, f0)[1] else float(f0)
+    return _sinusoid_fit(t, u, f)[0], f
 
 
 def smoothness(t, u, cutoff_hz=None):

@@ -115,7 +115,8 @@ RULES = {
     "policy_delay": COUNT, "target_policy_noise": NON_NEGATIVE, "target_noise_clip": NON_NEGATIVE,
     # our runner
     "n_timesteps": COUNT, "activation": Choice(ACTIVATIONS), "eval_freq": COUNT, "eval_episodes": COUNT,
-    "checkpoint_freq": COUNT, "checkpoint_seconds": POSITIVE, "weight_decay": NON_NEGATIVE,
+    "eval_seed_start": Number(lo=0, integer=True, none_ok=True), "checkpoint_freq": COUNT,
+    "checkpoint_seconds": POSITIVE, "weight_decay": NON_NEGATIVE,
     "stop_on_success": BOOL, "vec_env": Choice(VEC_ENVS),
 }
 NOISE_RULES = {"type": Choice(NOISE_TYPES), "sigma": NON_NEGATIVE, "theta": NON_NEGATIVE,

@@ -22,7 +22,7 @@ tool sees the sensor and :class:`MultibeamReader` rebuilds it from a compiled mo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import mujoco
 import numpy as np
@@ -102,6 +102,19 @@ class Multibeam:
             raise ValueError(f"cone_rays (rays per beam) must be 1 (the axis alone) or at least 4 (a ring of 3 or "
                              f"more around the axis), got {self.cone_rays!r}")
         _finite("beam_opening (deg)", self.beam_opening, 0.0, 90.0, low_open=True, high_open=True)
+
+    @classmethod
+    def of(cls, value) -> Multibeam:
+        """``value`` as a Multibeam: one already, ``None`` (the defaults) or a mapping of its fields (a JSON or
+        YAML ``task_kwargs``: ``{"cone_rays": 7}``). ValueError naming an unknown field."""
+        if value is None or isinstance(value, cls):
+            return value or cls()
+        if not isinstance(value, dict):
+            raise ValueError(f"sonar must be a Multibeam or a mapping of its fields, got {type(value).__name__}")
+        valid = [f.name for f in fields(cls)]
+        if set(value) - set(valid):
+            raise ValueError(f"unknown sonar field(s) {sorted(set(value) - set(valid))}; valid: {', '.join(valid)}")
+        return cls(**value)
 
     # -- geometry ----------------------------------------------------------------------------------------------
     @property

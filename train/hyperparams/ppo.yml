@@ -29,7 +29,10 @@ paper002-ppo:
   gae_lambda: 0.95
   net_arch: 128-128-64
   activation: tanh
-  # 5 evaluation courses of up to 4000 steps cost as much as 20000 training steps: every 100000 keeps them ~1/6
+  # Checkpoints are selected on 20 validation courses (seeds 400000..400019), the same at every evaluation and
+  # apart from the paper's 20 test courses (200000..) and the 100 held-out ones (300000..). Up to 4000 steps each:
+  # one evaluation costs about 10 % of the 100000 training steps between two.
   eval_freq: 100000
-  eval_episodes: 5
+  eval_episodes: 20
+  eval_seed_start: 400000
   checkpoint_freq: 50000
