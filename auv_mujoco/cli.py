@@ -85,7 +85,11 @@ def _cmd_evaluate(args) -> int:
         raise ValueError(f"--seed-start {args.seed_start}: must be a non-negative integer")
     outputs.check_file(args.json, "--json")
     outputs.check_dir(args.plots, "--plots")
-    result = evaluate(policy, args.task, args.episodes, args.seed_start, args.json, args.plots, trust=args.trust)
+    from auv_mujoco.train.config import parse_override
+
+    task_kwargs = dict(parse_override(item) for item in args.task_kwarg or ()) or None
+    result = evaluate(policy, args.task, args.episodes, args.seed_start, args.json, args.plots,
+                      task_kwargs=task_kwargs, trust=args.trust)
     t = Table(title=f"{result['policy']} on {result['task']}: {args.episodes} episodes from seed {args.seed_start}")
     for col in ("metric", "mean", "std", "min", "max"):
         t.add_column(col, justify="right" if col != "metric" else "left")
@@ -185,6 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed-start", type=int, default=100_000, help="first held-out seed")
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--plots", metavar="DIR")
+    p.add_argument("--task-kwarg", action="append", metavar="KEY=VALUE", dest="task_kwarg",
+                   help="a task argument (YAML value) over the run's own, e.g. 'sonar={cone_rays: 7}' "
+                        "or time_limit=120; repeatable")
     p.add_argument("--trust", action="store_true",
                    help="load a pickled model (SB3 zip, .pkl) that this machine did not write (it can run code)")
     p.set_defaults(func=_cmd_evaluate)

@@ -86,8 +86,10 @@ def measure(source: str, task: str, seed_start: int, episodes: int, json_path=No
     import gymnasium
 
     from auv_mujoco.train.envs import gym_id
-    from auv_mujoco.train.policy import load_policy
+    from auv_mujoco.train.policy import BASELINES, load_policy, source_task_kwargs
 
+    trained = {} if source in BASELINES else source_task_kwargs(source)  # as `evaluate`: the run's task by default
+    task_kwargs = dict(trained, **(task_kwargs or {})) or None
     env = gymnasium.make(gym_id(task), task_kwargs=task_kwargs)
     try:
         policy = load_policy(source, env, seed=seed_start)
@@ -96,7 +98,8 @@ def measure(source: str, task: str, seed_start: int, episodes: int, json_path=No
         env.close()
     summary = {key: dict(mean=float(np.mean([r[key] for r in rows])), std=float(np.std([r[key] for r in rows])))
                for key, _ in COLUMNS}
-    out = dict(policy=str(source), task=task, seed_start=seed_start, episodes=episodes, settled_s=SETTLED_S,
+    out = dict(policy=str(source), task=task, task_kwargs=task_kwargs, seed_start=seed_start, episodes=episodes,
+               settled_s=SETTLED_S,
                high_freq_hz=HIGH_HZ, summary=summary, per_episode=rows)
     if json_path is not None:
         Path(json_path).write_text(json.dumps(out, indent=1))

@@ -308,3 +308,20 @@ def test_the_demo_films_the_released_policy_and_shows_its_training():
     assert "compare demo/eval_released.json demo/eval_pid.json" in recipe
     train_line = next(ln for ln in recipe.splitlines() if "auv-mujoco train" in ln)
     assert "--no-progress" not in train_line
+
+
+def test_evaluate_runs_the_task_the_policy_was_trained_on(tmp_path):
+    """A run trained with task arguments is evaluated with them unless told otherwise; ``--task-kwarg`` overrides
+    one (a YAML value), and a malformed one is refused before anything runs."""
+    out = tmp_path / "run"
+    assert cli.main(["train", "seafloor_following/fast", "--algo", "ddpg", "--timesteps", "100", "--out", str(out),
+                     "--set", "task_kwargs.time_limit=3", "--set", "eval_freq=1000", "--set", "learning_starts=1000",
+                     "--no-progress"]) == 0
+    res = evaluate.evaluate(str(out), episodes=1)
+    assert res["task_kwargs"] == {"time_limit": 3} and res["per_episode"][0]["length"] == 30
+    longer = tmp_path / "e.json"
+    assert cli.main(["evaluate", str(out), "--episodes", "1", "--task-kwarg", "time_limit=5",
+                     "--json", str(longer)]) == 0
+    saved = json.loads(longer.read_text())
+    assert saved["task_kwargs"] == {"time_limit": 5} and saved["per_episode"][0]["length"] == 50
+    assert cli.main(["evaluate", str(out), "--task-kwarg", "time_limit"]) == 2

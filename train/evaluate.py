@@ -55,8 +55,9 @@ def run_episode(env, policy, seed: int) -> dict:
 def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_start: int = 100_000,
              json_path=None, plots_dir=None, task_kwargs=None, trust: bool = False) -> dict:
     """Evaluate a released policy folder, a run directory or a baseline (``pid``, ``zero``, ``random``) on seeds
-    ``seed_start..``; ``task_kwargs``: the task's constructor arguments (e.g. a shorter ``time_limit``), default
-    the task's own. ``trust``: load a run directory's pickled model even when this machine did not write it (see
+    ``seed_start..``; ``task_kwargs``: the task's constructor arguments (e.g. a shorter ``time_limit``) over
+    those the run was trained with (its ``config.yaml``; a baseline: the task's defaults). ``trust``: load a run
+    directory's pickled model even when this machine did not write it (see
     :func:`auv_mujoco.train.policy.load_policy`; a released folder never needs it)."""
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
@@ -64,6 +65,8 @@ def evaluate(policy: str, task: str | None = None, episodes: int = 10, seed_star
     run_dir = Path(policy) if kind == "run" else None
     if kind != "baseline":
         task = task or policy_mod.source_task(policy)
+        trained = policy_mod.source_task_kwargs(policy)
+        task_kwargs = dict(trained, **(task_kwargs or {})) if trained or task_kwargs else None
     if task is None:
         raise ValueError("--task is required with a baseline policy")
     name = task_name(task)

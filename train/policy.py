@@ -117,6 +117,16 @@ def source_kind(source) -> str:
                      f"{SPEC}) nor one of {', '.join(BASELINES)}")
 
 
+def source_task_kwargs(source) -> dict:
+    """The task arguments a released folder or run directory was trained with (``config.yaml``'s
+    ``task_kwargs``; ``{}`` without them or without a ``config.yaml``, as in a checkpoint folder)."""
+    path = Path(source)
+    kwargs = _config(path).get("task_kwargs") if (path / "config.yaml").is_file() else None
+    if kwargs is not None and not isinstance(kwargs, dict):
+        raise ValueError(f"{path / 'config.yaml'}: task_kwargs must be a mapping, got {kwargs!r}")
+    return dict(kwargs or {})
+
+
 def source_task(source) -> str | None:
     """The task a released folder or run directory was trained on (its ``config.yaml``); None for a baseline."""
     if source_kind(source) == "baseline":
