@@ -54,6 +54,8 @@ def check_paper001_table2(page: str, data: dict, releases: dict) -> None:
             trials = [data["trials"][f"{ln['arch']} seed {s}"]["summary"][key]["mean"]
                       for s in range(ln["seeds"])]
             assert ln[key]["per_seed"] == pytest.approx(trials, rel=1e-12)
+    pid = data["pid"]["summary"]
+    assert "| PID | | " + " | ".join(f"{pid[k]['mean']:.3g} ± {pid[k]['std']:.2g}" for k, _ in t2.COLUMNS) in page
     test = data["oscillation_test"]
     assert f"p = {test['p_one_sided']:.3g} over {test['relabellings']} relabellings" in page
 
