@@ -91,17 +91,22 @@ class Posture(ECATask):
     inside the 50 m to either boundary), yaw uniform; initial yaw uniform. Observation ``error_sin`` and
     ``error_cos`` of ``e = wrap(target - (roll, pitch, yaw))``. Terms: ``attitude = 1 - mean|e|/pi`` (a
     gradient at any error), ``precision = exp(-|e|^2 / 0.1^2)`` (0.1 rad = 6 deg: holding), ``speed =
-    -min(|u - u_ref| / u_ref, 1)``; reward in [-10.3, 1].
+    -min(|u - u_ref| / u_ref, 1)``; reward in [-10.3, 1]. ``progress = clip(progress_gain (|e|_1 before the step -
+    |e|_1 after), -1, 1)`` rewards turning towards the target at any error; its weight is 0 by default (paper 000's
+    reward as we read it), set ``weights={"progress": w}`` to use it (``docs/results/paper000.md``: the attitude
+    term's slope, 0.053 per rad, is too weak a signal for DDPG's critic).
     """
 
     TERMS = {"attitude": (0.5, 0.0, 1.0), "precision": (0.5, 0.0, 1.0), "speed": (0.1, -1.0, 0.0),
-             **ECATask.TERMS}
+             "progress": (0.0, -1.0, 1.0), **ECATask.TERMS}
     OBS_BOUNDS = {"error_sin": (-1.0, 1.0), "error_cos": (-1.0, 1.0), **ECATask.OBS_BOUNDS}
 
-    def __init__(self, roll_range=0.3, pitch_range=0.3, cruise_speed=2.0, precision_scale=0.1, **kwargs):
+    def __init__(self, roll_range=0.3, pitch_range=0.3, cruise_speed=2.0, precision_scale=0.1, progress_gain=10.0,
+                 **kwargs):
         super().__init__(**kwargs)
         self.roll_range, self.pitch_range, self.cruise_speed = roll_range, pitch_range, cruise_speed
-        self.precision_scale = precision_scale
+        self.precision_scale, self.progress_gain = precision_scale, progress_gain  # progress_gain: 1/rad
+        self._last_error_l1 = None
 
     def initialize_episode(self, physics):
         r = self.random
@@ -109,6 +114,7 @@ class Posture(ECATask):
                                 r.uniform(-self.pitch_range, self.pitch_range), r.uniform(-math.pi, math.pi)])
         self._start(physics, START, r.uniform(-math.pi, math.pi))
         super().initialize_episode(physics)
+        self._last_error_l1 = float(np.abs(self.error(physics)).sum())
 
     def error(self, physics):
         """``wrap(target - (roll, pitch, yaw))`` (rad)."""
@@ -127,9 +133,12 @@ class Posture(ECATask):
     def _shaping(self, physics):
         e = self.error(physics)
         u = physics.body_velocity()[0]
+        l1 = float(np.abs(e).sum())
+        last, self._last_error_l1 = (l1 if self._last_error_l1 is None else self._last_error_l1), l1
         return {"attitude": 1.0 - float(np.mean(np.abs(e))) / math.pi,
                 "precision": math.exp(-float(e @ e) / self.precision_scale ** 2),
-                "speed": -min(abs(u - self.cruise_speed) / self.cruise_speed, 1.0)}
+                "speed": -min(abs(u - self.cruise_speed) / self.cruise_speed, 1.0),
+                "progress": float(np.clip(self.progress_gain * (last - l1), -1.0, 1.0))}
 
 
 class Position(ECATask):

@@ -71,10 +71,10 @@ target distance + 100 m) or the time limit, 400 s (the paper's 4000-step limit, 
 ## Arguments
 ``tasks.load("obstacle_course", variant, task_kwargs)``: ``time_limit`` (s), ``random`` (seed), ``n_obstacles``,
 ``sonar`` (a :class:`~auv_mujoco.sensors.Multibeam` or a mapping of its fields) and the :class:`ObstacleCourse`
-keyword arguments named above (``target_distance``, ``target_elevation``, ``heading_offset``, ``radius``, ``spread``, ``gap``,
-``start_clearance``, ``target_radius``, ``target_clearance``, ``max_distance``, ``min_reward``, ``r1``, ``r2``,
-``r3``, ``v_cruise``, ``v_max``, ``dt`` (control step, 0.1 s), ``thrust_max``, ``fin_max``, ``current_speed``,
-``current_speed_std``, ``current_sigma``, ``current_mu``, ``max_attempts``).
+keyword arguments named above (``target_distance``, ``target_elevation``, ``heading_offset``, ``radius``,
+``spread``, ``gap``, ``start_clearance``, ``target_radius``, ``target_clearance``, ``max_distance``, ``min_reward``,
+``r1``, ``r2``, ``r3``, ``v_cruise``, ``v_max``, ``dt`` (control step, 0.1 s), ``thrust_max``, ``fin_max``,
+``current_speed``, ``current_speed_std``, ``current_sigma``, ``current_mu``, ``max_attempts``).
 
 ## Version history
 - v0 (``auv_mujoco/ObstacleCourse-v0``, ``ObstacleCourseDense-v0``, ``ObstacleCourseCurrent-v0``): initial release.

@@ -21,3 +21,27 @@ def test_paper001_table2_matches_its_record_and_the_releases():
                 for p in POLICIES.iterdir() if p.name.startswith("paper001-ddpg-") and "-fast-" not in p.name}
     assert len(releases) == 12
     check_paper001_table2((DOCS / "paper001.md").read_text(), data, releases)
+
+
+def test_paper000_diagnosis_quoted_in_the_page_is_the_stored_one():
+    """The figures the paper-000 page quotes for why DDPG fails are those of ``benchmarks/paper000_diagnosis.json``."""
+    page = (DOCS / "paper000.md").read_text()
+    d = json.loads((ROOT / "benchmarks" / "paper000_diagnosis.json").read_text())
+    sat = d["saturation"]
+    assert sat["posture"]["ddpg"]["state_independent"] and sat["posture"]["ddpg"]["fins_saturated_fraction"] == 1.0
+    assert "(+1, +1, -1, -1, -1) (fins at ±0.35 rad, rotor 0) on 100 % of steps" in page
+    assert all(sat[t]["pid"]["fins_saturated_fraction"] == 0.0 for t in sat)
+    assert f"{sat['position']['ddpg']['fins_saturated_fraction']:.0%} of position" in page.replace(" %", "%")
+    assert f"{sat['trajectory']['ddpg']['fins_saturated_fraction']:.0%} of trajectory" in page.replace(" %", "%")
+    before, after = d["collapse"][0], d["collapse"][1]
+    assert (before["n_updates"], before["fins_saturated_fraction"]) == (0, 0.0)
+    assert (after["n_updates"], after["fins_saturated_fraction"]) == (1000, 1.0)
+    rewards = {r["yaw_error"]: r["reward"] for r in d["reward_vs_yaw_error"]["rows"]}
+    assert f"{rewards['pi']:.3f} at a yaw error of pi, {rewards['pi/2']:.3f} at pi/2" in page
+    pos = d["position_returns"]
+    assert f"the 15 that\n  reach the target return {pos['ddpg']['reached']['return_mean']:.0f}" in page
+    assert f"the 5 that miss {pos['ddpg']['missed']['return_mean']:.0f}" in page
+    assert f"returns {pos['pid']['reached']['return_mean']:.0f}" in page
+    zero = d["baselines"]["zero_output"]
+    assert f"zero output ({zero['return_mean']:.0f}, mean\n  attitude error " \
+        f"{zero['attitude_error_mean_deg']:.0f} deg" in page

@@ -235,3 +235,33 @@ def test_carrot_guidance_follows_each_path_kind(kind):
     assert max(errors) < 4.0 and np.mean(errors[-100:]) < 2.0, (max(errors), np.mean(errors[-100:]))
     assert tk.terms["tracking"] > 0.2
     ph.free()
+
+
+def test_posture_progress_term_rewards_closing_the_error_and_is_off_by_default():
+    """``progress`` = clip(gain (|e|_1 before - after), -1, 1): weight 0 by default (the reward as released); with a
+    weight it sums, under PID, to the gain times the error closed (no step is clipped)."""
+    import gymnasium
+    import numpy as np
+
+    from auv_mujoco.train.envs import gym_id
+    from auv_mujoco.train.policy import load_policy
+
+    for weights in ({}, {"progress": 1.0}):
+        env = gymnasium.make(gym_id("eca_a9/posture"), task_kwargs=dict(weights=weights, time_limit=20))
+        base = env.unwrapped
+        pid = load_policy("pid", env, seed=400_000)
+        flat, _ = env.reset(seed=400_000)
+        pid.reset()
+        e0 = float(np.abs(base.env.task.error(base.physics)).sum())
+        progress, done = [], False
+        while not done:
+            flat, _, term, trunc, info = env.step(pid(flat))
+            progress.append(info["reward/progress"])
+            done = term or trunc
+        e1 = float(np.abs(base.env.task.error(base.physics)).sum())
+        env.close()
+        if not weights:
+            assert not any(progress)
+        else:
+            assert e0 - e1 > 0.5 and max(np.abs(progress)) < 1.0
+            assert sum(progress) == pytest.approx(10.0 * (e0 - e1), rel=1e-9)
