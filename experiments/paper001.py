@@ -1,7 +1,7 @@
 """Paper 001 reproduction: the DDPG architecture study on seafloor following (Table 2, Figures 7 and 8).
 
 Runs the sweep ``experiments/sweeps/paper001-architectures.yaml`` (four architectures x seeds, configuration
-``paper001-ddpg``, each trial trained until its evaluations meet the paper's criterion or its budget ends, then
+``paper001-ddpg``, each trial trained until its evaluations meet our criterion or its budget ends, then
 evaluated on held-out seeds), evaluates the PID baseline on the same seeds, and writes the results page with
 the paper's numbers beside ours. Every figure and number on the page comes from the run directories.
 """

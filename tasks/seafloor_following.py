@@ -56,8 +56,8 @@ uniform ``+-pitch_offset`` (5 deg), moving ahead at 1.2566 m/s with the propelle
 
 ## Episode end
 A crash (the hull, radius 0.644 m, touches the seafloor or breaks the surface) or the time limit, 600 s.
-Success criterion (:func:`paper001_criterion`, :meth:`SeafloorFollowing.criterion`): within 0.1 m and 4 deg of the
-reference for at least 90 % of the last 300 s; a crashed episode scores 0.
+Success criterion (ours, :func:`paper001_criterion`, :meth:`SeafloorFollowing.criterion`): within 0.1 m and 4 deg
+of the reference (the paper's bonus bands) for at least 90 % of the last 300 s; a crashed episode scores 0.
 
 ## Arguments
 ``tasks.load("seafloor_following", variant, task_kwargs)``: ``time_limit`` (s), ``random`` (seed), ``c`` (c1..c4),
@@ -94,7 +94,8 @@ def paper_seafloor(x):
 
 
 def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.1, pitch_tol=0.06981317):
-    """Paper 001's criterion: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <= 4 deg (rad)."""
+    """Our criterion from paper 001's bands: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <=
+    4 deg (rad)."""
     t = np.asarray(t, dtype=float)
     last = t >= t[-1] - window_s
     ok = (np.abs(np.asarray(altitude_error)[last]) <= dz_tol) & (np.abs(np.asarray(pitch_error)[last]) <= pitch_tol)
@@ -103,7 +104,8 @@ def seafloor_criterion(t, altitude_error, pitch_error, window_s=300.0, dz_tol=0.
 
 def paper001_criterion(t, signals) -> dict:
     """``paper001_criterion_fraction`` (:func:`seafloor_criterion` of the ``altitude_error`` and ``pitch_error``
-    signals) and ``success`` (fraction >= 0.9), as paper 001 judges a trained agent; an episode ended by a crash
+    signals) and ``success`` (fraction >= 0.9): our criterion, built on paper 001's bonus bands (the paper's stop
+    rule, a 10-episode average reward of 5950, exceeds its own maximum return of 1200); an episode ended by a crash
     scores 0. ``{}`` for an empty episode or one without those signals."""
     if "altitude_error" in signals and "pitch_error" in signals and len(t):
         crashed = bool(np.any(np.asarray(signals.get("crash", [0.0])) > 0))

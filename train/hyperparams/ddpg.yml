@@ -51,7 +51,8 @@ paper001-ddpg:
   # gives no floor for the decayed sigma: 0.02 of the range keeps a little exploration.
   noise: {type: decaying_ou, sigma: 0.3, theta: 0.15, decay: 1.0e-6, sigma_min: 0.02}
   # Ours, not the paper's: evaluate every 6000 steps on 3 held-out episodes, keep the model that best meets the
-  # paper's criterion (then return) and stop once all 3 meet it (the paper stops at its reward threshold).
+  # criterion (ours, from the paper's bonus bands; then return) and stop once all 3 meet it (the paper stops at its
+  # reward threshold, which its own reward cannot reach: docs/results/paper001.md).
   eval_freq: 6000
   eval_episodes: 3
   stop_on_success: true
