@@ -71,6 +71,21 @@ def run_config(name: str, minutes: float, runs: Path) -> dict:
                 pid=_summary(_stored(task, "pid"), task))
 
 
+def table(data: dict) -> list[str]:
+    """The results page's ablation table (markdown lines) from this script's JSON."""
+    md = ["| task | change | steps in 20 min | error: this run | released DDPG | PID | success: this run | "
+          "released | PID |", "|---|---|---|---|---|---|---|---|---|"]
+    for c in data["configs"].values():
+        err, unit = ERRORS[c["task"]], "deg" if c["task"].endswith("posture") else "m"
+        key = f"{err}_mean_abs"
+        cells = [f"`{c['task']}`", c["change"], f"{c['steps']:,}"]
+        cells += [f"{c[w][key]:.3g} ± {c[w][key + '_std']:.2g} {unit}" for w in ("ablation", "released", "pid")]
+        cells += ["–" if c[w]["success_rate"] is None else f"{c[w]['success_rate']:.0%}"
+                  for w in ("ablation", "released", "pid")]
+        md.append("| " + " | ".join(cells) + " |")
+    return md
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--only", nargs="+", choices=sorted(CONFIGS), help="these configurations (default: all)")
@@ -87,6 +102,7 @@ def main(argv=None) -> int:
                                     wall_s=round(time.perf_counter() - t0, 1))
         args.out.write_text(json.dumps(out, indent=1))
         print(name, json.dumps(out["configs"][name]["ablation"]), flush=True)
+    print("\n".join(table(out)))
     return 0
 
 

@@ -136,20 +136,11 @@ def markdown(rows, plan, wall, quick, run_dir, figures, releases, validation) ->
     return "\n".join(md)
 
 
-def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None,
-              max_minutes: float | None = None) -> dict:
-    """Train, evaluate and write ``out/paper002.md`` with its figures (re-running continues the training)."""
-    from auv_mujoco.train import plots
-
-    out, plan = common.start(out, QUICK if quick else FULL, "paper002", quick, max_minutes)
-    if workers is not None and not quick:
-        plan["n_envs"] = workers
-        plan["command"] += f" --workers {workers}"
-    run_dir = out / "ppo"
-    wall = common.train_to_budget(TASK, "ppo", "paper002-ppo", run_dir, plan)
+def evaluation_jobs(out: Path, run_dir: Path, plan: dict) -> dict:
+    """``{(label, cone rays, courses, first seed): evaluate() arguments}``: the selected and final models with one
+    ray per beam and the cone, PID, on the test and held-out courses; each written to ``out/<stem>.json``."""
     n20, n100 = plan["episodes"]
-    final = RunDir(run_dir).latest_checkpoint()
-    sources = {"best": str(run_dir), "final": str(final)}
+    sources = {"best": str(run_dir), "final": str(RunDir(run_dir).latest_checkpoint())}
     base_kwargs = dict(plan.get("eval_task_kwargs") or {})
     jobs = {}
     for (label, which), rays in [(m, r) for m in MODELS for r in (1, CONE_RAYS)] + [(("PID", "pid"), 1)]:
@@ -160,18 +151,17 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
             jobs[(label, rays, n, start)] = dict(policy=sources.get(which, "pid"), task=TASK, episodes=n,
                                                  seed_start=start, json_path=str(out / f"{stem}.json"),
                                                  task_kwargs=kwargs or None)
-    results = common.evaluate_all(jobs, workers=1 if quick else EVAL_WORKERS)
+    return jobs
+
+
+def publish(out: Path, run_dir: Path, plan: dict, jobs: dict, results: dict) -> tuple[list[dict], list[Path]]:
+    """Release the selected and the final model with their evaluations (``out/policies``); the page's rows, each
+    naming the release and file that hold its numbers."""
+    n20, n100 = plan["episodes"]
     names = {"PPO": "PPO (selected on validation)", "PPO final": "PPO (final model)",
              "PID": "PID (line of sight + sonar avoidance)"}
     rows = {k: dict(_row(names[k[0]], r["summary"]), sonar=_sonar_label(k[1]), courses=k[2], seed_start=k[3])
             for k, r in results.items()}
-    validation = _validation(run_dir)
-    figures = [out / "paper002_training.png", out / "paper002_fig8.png", out / "paper002_fig9.png"]
-    shutil.copy(plots.training_curves(run_dir, out / "plots"), figures[0])
-    _figure8(results[("PPO", 1, n20, SEEDS_20)]["per_episode"], figures[1])
-    plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20))],
-                                          plan.get("eval_task_kwargs")), figures[2],
-                    "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")
     metrics = [("success_rate", "success rate"), ("collision_rate", "collision rate"), ("return", "return"),
                ("length", "steps"), ("duration_s", "time (s)")]
     releases = []
@@ -195,6 +185,31 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
         for k in extra_keys:
             rows[k].update(release=rel.name, file=Path(jobs[k]["json_path"]).name)
     rows = list(rows.values())
+    return rows, releases
+
+
+def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None,
+              max_minutes: float | None = None) -> dict:
+    """Train, evaluate and write ``out/paper002.md`` with its figures (re-running continues the training)."""
+    from auv_mujoco.train import plots
+
+    out, plan = common.start(out, QUICK if quick else FULL, "paper002", quick, max_minutes)
+    if workers is not None and not quick:
+        plan["n_envs"] = workers
+        plan["command"] += f" --workers {workers}"
+    run_dir = out / "ppo"
+    wall = common.train_to_budget(TASK, "ppo", "paper002-ppo", run_dir, plan)
+    n20, n100 = plan["episodes"]
+    jobs = evaluation_jobs(out, run_dir, plan)
+    results = common.evaluate_all(jobs, workers=1 if quick else EVAL_WORKERS)
+    validation = _validation(run_dir)
+    figures = [out / "paper002_training.png", out / "paper002_fig8.png", out / "paper002_fig9.png"]
+    shutil.copy(plots.training_curves(run_dir, out / "plots"), figures[0])
+    _figure8(results[("PPO", 1, n20, SEEDS_20)]["per_episode"], figures[1])
+    plots.path_plot(_episodes_for_figure9(run_dir, [SEEDS_20 + k for k in range(min(3, n20))],
+                                          plan.get("eval_task_kwargs")), figures[2],
+                    "Fig. 9 (ours): paths on test courses (top: plan view, bottom: side view)")
+    rows, releases = publish(out, run_dir, plan, jobs, results)
     (out / "paper002.md").write_text(markdown(rows, plan, wall, quick, run_dir, figures, releases, validation))
     (out / "paper002.json").write_text(json.dumps(dict(rows=rows, validation=validation), indent=1))
     common.copy_to(docs, [out / "paper002.md", out / "paper002.json", *figures])

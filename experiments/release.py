@@ -70,10 +70,16 @@ def upgrade(folder, *, trust: bool = False) -> Path:
     return folder
 
 
-def _sonar_note(result: dict) -> str:
-    sonar = (result.get("task_kwargs") or {}).get("sonar")
-    rays = sonar.get("cone_rays", 1) if isinstance(sonar, dict) else getattr(sonar, "cone_rays", 1)
-    return f", sonar cone of {rays} rays per beam" if rays != 1 else ""
+def _command(dest: Path, result: dict) -> str:
+    """The ``auv-mujoco evaluate`` command of a stored evaluation of the policy released in ``dest`` (a baseline's
+    with ``--policy``), with its task arguments beyond the trained ones."""
+    import yaml
+
+    who = f"--policy {result['policy']} --task {result['task']}" if result["policy"] in ("pid", "zero", "random") \
+        else f"{PUBLISHED}/{dest.name}"
+    args = "".join(f" --task-kwarg '{k}={yaml.safe_dump(v, default_flow_style=True).strip()}'"
+                   for k, v in (result.get("task_kwargs") or {}).items())
+    return f"auv-mujoco evaluate {who} --episodes {result['episodes']} --seed-start {result['seed_start']}{args}"
 
 
 def _fmt(s) -> str:
@@ -149,9 +155,8 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
            "`meta.json`, `command.txt`, `evaluations.json` and `training_curves.png` (the evaluation curve of the "
            "run), " + ", ".join(f"`{f}` ({label}, every metric per episode)" for label, f in files.items()) + "."]
     if extra_files:
-        md += ["", "Further evaluations, every metric per episode: " + ", ".join(
-            f"`{f}` ({extra[stem]['episodes']} episodes of seeds {extra[stem]['seed_start']}.."
-            f"{_sonar_note(extra[stem])})" for stem, f in extra_files.items()) + "."]
+        md += ["", "Further evaluations, every metric per episode, each from the command beside it:", ""]
+        md += [f"- `{f}`: `{_command(dest, extra[stem])}`" for stem, f in extra_files.items()]
     if notes:
         md += ["", notes]
     (dest / "README.md").write_text("\n".join(md) + "\n")

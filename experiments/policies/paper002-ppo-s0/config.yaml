@@ -9,7 +9,8 @@ gae_lambda: 0.95
 net_arch: 128-128-64
 activation: tanh
 eval_freq: 100000
-eval_episodes: 5
+eval_episodes: 20
+eval_seed_start: 400000
 checkpoint_freq: 50000
 algo: ppo
 task: obstacle_course/paper
