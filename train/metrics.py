@@ -38,24 +38,24 @@ def fit_sinusoid(t, u, frequencies=None, band=None):
     if len(t) < 4 or span <= 0:
         return np.full_like(u, u.mean() if len(u) else 0.0), 0.0
     dt = float(np.median(np.diff(t)))
-    nyquist, step = 0.5 / dt, 1.0 / (20 * span)
     if band is not None:
         lo, hi = float(band[0]), float(band[1])
         if not 0.0 <= lo < hi:
             raise ValueError(f"band must be (lo, hi) with 0 <= lo < hi (Hz), got {band!r}")
-        candidates, step = list(np.linspace(lo, hi, 201)), (hi - lo) / 200
-        nyquist = hi
+        step = (hi - lo) / 200
+        candidates = list(np.linspace(lo, hi, 201))
     else:
-        lo = 0.0
-        candidates = list(np.arange(0.0, min(3.0 / span, nyquist), step))
+        lo, hi, step = 0.0, 0.5 / dt, 1.0 / (20 * span)
+        candidates = list(np.arange(0.0, min(3.0 / span, hi), step))
         power = np.abs(np.fft.rfft(u - u.mean(), 8 * len(u))) ** 2
         freqs = np.fft.rfftfreq(8 * len(u), dt)
         for k in np.argsort(power)[-3:]:
-            candidates += list(np.clip(freqs[k] + np.linspace(-1.0, 1.0, 21) / span, 0.0, nyquist))
-    f0 = min(candidates, key=lambda f: _sinusoid_fit(t, u, f)[1])
-    res = minimize_scalar(lambda f: _sinusoid_fit(t, u, f)[1], method="bounded",
-                          bounds=(max(f0 - step, lo), min(f0 + step, nyquist)), options=dict(xatol=1e-4 * step))
-    f = float(res.x) if _sinusoid_fit(t, u, res.x)[1] < _sinusoid_fit(t, u, f0)[1] else float(f0)
+            candidates += list(np.clip(freqs[k] + np.linspace(-1.0, 1.0, 21) / span, 0.0, hi))
+    mse = lambda f: _sinusoid_fit(t, u, f)[1]  # noqa: E731
+    f0 = min(candidates, key=mse)
+    res = minimize_scalar(mse, method="bounded", bounds=(max(f0 - step, lo), min(f0 + step, hi)),
+                          options=dict(xatol=1e-4 * step))
+    f = float(res.x) if res.fun < mse(f0) else float(f0)
     return _sinusoid_fit(t, u, f)[0], f
 
 
