@@ -45,3 +45,23 @@ def test_paper000_diagnosis_quoted_in_the_page_is_the_stored_one():
     zero = d["baselines"]["zero_output"]
     assert f"zero output ({zero['return_mean']:.0f}, mean\n  attitude error " \
         f"{zero['attitude_error_mean_deg']:.0f} deg" in page
+
+
+def test_paper000_ablation_table_is_the_stored_one():
+    """The page's ablation table is ``benchmarks/paper000_ablation.py``'s table of its stored JSON, and each
+    configuration's comparison rows are the released policy's and PID's stored evaluations."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("paper000_ablation", ROOT / "benchmarks" / "paper000_ablation.py")
+    ablation = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ablation)
+    data = json.loads((ROOT / "benchmarks" / "paper000_ablation.json").read_text())
+    page = (DOCS / "paper000.md").read_text()
+    assert "\n".join(ablation.table(data)) in page
+    for c in data["configs"].values():
+        assert c["released"] == ablation._summary(ablation._stored(c["task"], "ddpg"), c["task"])
+        assert c["pid"] == ablation._summary(ablation._stored(c["task"], "pid"), c["task"])
+    pos = data["configs"]["position-success300"]["ablation"]
+    assert f"{round(pos['success_rate'] * 20)} of 20 reached" in page
+    traj = data["configs"]["trajectory-fin015"]["ablation"]
+    assert f"{round(traj['failure_rate'] * 20)} of 20 episodes leaving" in page
