@@ -35,18 +35,18 @@ COLUMNS = (("control_mse", "control MSE (deg²)"), ("pitch_mse", "pitch MSE (deg
            ("control_high_freq_settled", f"control power above {HIGH_HZ:g} Hz, last 300 s"))
 
 
-def _replay(env, seed: int, stern_planes_rad) -> dict:
-    """Fly ``stern_planes_rad`` (one per control step) open loop from the start of episode ``seed``."""
+def _replay_pitch(env, seed: int, stern_planes_rad) -> np.ndarray:
+    """The pitch (rad) flown by ``stern_planes_rad`` (one per control step), open loop from the start of episode
+    ``seed``, up to its end (a crash ends it early)."""
     env.reset(seed=seed)
     base = env.unwrapped
-    pitch, altitude = [], []
+    pitch = []
     for u in stern_planes_rad:
-        _, _, terminated, truncated, info = env.step(base.to_normalised([u]))
+        _, _, terminated, truncated, _ = env.step(base.to_normalised([u]))
         pitch.append(base.physics.euler()[1])
-        altitude.append(info["altitude_error"])
         if terminated or truncated:
             break
-    return dict(pitch=np.asarray(pitch), altitude_error=np.asarray(altitude))
+    return np.asarray(pitch)
 
 
 def episode(env, policy, seed: int) -> dict:
@@ -59,12 +59,11 @@ def episode(env, policy, seed: int) -> dict:
     # The smooth signal a perfect follower flies is at the seafloor's passing frequency: the fit is held to half to
     # twice it, so a bang-bang signal is not "explained" by a sinusoid at its own switching frequency.
     x = np.asarray(hist["position"], dtype=float)[:, 0]
-    forcing_hz = SEAFLOOR_K * abs(x[-1] - x[0]) / max(t[-1] - t[0], 1e-9) / (2 * np.pi)
-    forcing_hz = float(forcing_hz)
+    forcing_hz = float(SEAFLOOR_K * abs(x[-1] - x[0]) / max(t[-1] - t[0], 1e-9) / (2 * np.pi))
     band = (0.5 * forcing_hz, 2.0 * forcing_hz)
     smooth, f = metrics.fit_sinusoid(t, u, band=band)
-    smooth_run = _replay(env, seed, np.radians(smooth))
-    n = len(smooth_run["pitch"])
+    smooth_pitch = np.degrees(_replay_pitch(env, seed, np.radians(smooth)))
+    n = len(smooth_pitch)
     pitch = np.degrees(np.asarray(hist["euler"], dtype=float)[:n, 1])
     settled = t >= t[-1] - SETTLED_S
     shape = metrics.smoothness(t[settled], u[settled], cutoff_hz=HIGH_HZ)
@@ -73,7 +72,7 @@ def episode(env, policy, seed: int) -> dict:
                 forcing_hz=forcing_hz, smooth_frequency_hz=f, smooth_mean_deg=float(smooth.mean()),
                 smooth_amplitude_deg=float(np.sqrt(2.0) * np.std(smooth)),
                 smooth_replay_steps=n, control_mse=float(np.mean((u - smooth) ** 2)),
-                pitch_mse=float(np.mean((pitch - np.degrees(smooth_run["pitch"])) ** 2)),
+                pitch_mse=float(np.mean((pitch - smooth_pitch) ** 2)),
                 altitude_mse=float(np.mean(np.asarray(hist["signals"]["altitude_error"]) ** 2)),
                 control_mse_settled=float(np.mean((u[settled] - settled_fit) ** 2)),
                 control_tv_settled=shape["total_variation"],
@@ -99,8 +98,7 @@ def measure(source: str, task: str, seed_start: int, episodes: int, json_path=No
     summary = {key: dict(mean=float(np.mean([r[key] for r in rows])), std=float(np.std([r[key] for r in rows])))
                for key, _ in COLUMNS}
     out = dict(policy=str(source), task=task, task_kwargs=task_kwargs, seed_start=seed_start, episodes=episodes,
-               settled_s=SETTLED_S,
-               high_freq_hz=HIGH_HZ, summary=summary, per_episode=rows)
+               settled_s=SETTLED_S, high_freq_hz=HIGH_HZ, summary=summary, per_episode=rows)
     if json_path is not None:
         Path(json_path).write_text(json.dumps(out, indent=1))
     return out
