@@ -72,10 +72,12 @@ def upgrade(folder, *, trust: bool = False) -> Path:
 
 def _command(dest: Path, result: dict) -> str:
     """The ``auv-mujoco evaluate`` command of a stored evaluation of the policy released in ``dest`` (a baseline's
-    with ``--policy``), with its task arguments beyond the trained ones."""
+    with ``--policy``), with the task arguments it recorded."""
     import yaml
 
-    who = f"--policy {result['policy']} --task {result['task']}" if result["policy"] in ("pid", "zero", "random") \
+    from auv_mujoco.train.policy import BASELINES
+
+    who = f"--policy {result['policy']} --task {result['task']}" if result["policy"] in BASELINES \
         else f"{PUBLISHED}/{dest.name}"
     args = "".join(f" --task-kwarg '{k}={yaml.safe_dump(v, default_flow_style=True).strip()}'"
                    for k, v in (result.get("task_kwargs") or {}).items())
@@ -136,9 +138,8 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     for label, res in evaluations.items():
         files[label] = f"eval_{label.split()[0].lower()}_{start}_{n}.json"
         (dest / files[label]).write_text(json.dumps(res, indent=1, default=float))
-    extra_files = {}
+    extra_files = {stem: f"{stem}.json" for stem in extra or {}}
     for stem, res in (extra or {}).items():
-        extra_files[stem] = f"{stem}.json"
         (dest / extra_files[stem]).write_text(json.dumps(res, indent=1, default=float))
     evals = json.loads((run_dir / "evaluations.json").read_text()) if (run_dir / "evaluations.json").exists() else []
     steps = max((e["timesteps"] for e in evals), default=0)
