@@ -256,13 +256,13 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
 def remeasure(out: Path, workers: int | None = None, docs: Path | None = None) -> dict:
     """Table 2 measured again on the published releases (no training): ``out/paper001_table2.json`` and, with
     ``docs``, that file and the Table 2 section of ``docs/paper001.md`` rewritten in place."""
+    page = None if docs is None else Path(docs) / "paper001.md"
+    if page is not None and not page.is_file():  # before the measurement, not after it
+        raise ValueError(f"--docs {docs}: no paper001.md there to update")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     data = paper001_table2.measure_releases(out / "paper001_table2.json", workers=workers or 1)
-    if docs is not None:
-        page = Path(docs) / "paper001.md"
-        if not page.is_file():
-            raise ValueError(f"--docs {docs}: no paper001.md there to update")
+    if page is not None:
         common.copy_to(docs, [out / "paper001_table2.json"])
         paper001_table2.update_page(page, data, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
     return dict(dir=out, data=data, failed=[], page=out / "paper001_table2.json", figures=[])

@@ -177,11 +177,15 @@ def test_released_paper001_policy_still_meets_the_criterion():
     assert ep["paper001_criterion_fraction"] == 1.0 and ep["altitude_error_mse"] < 0.05
 
 
-def test_reproduce_max_minutes_is_checked(capsys):
+def test_reproduce_max_minutes_is_checked(capsys, tmp_path):
     """Bad usage: exit status 2 and one line naming the problem, as every command."""
     cases = ((["paper001", "--max-minutes", "10"], "budget.max_minutes in experiments/sweeps"),
              (["paper000", "--max-minutes", "0"], "--max-minutes must be positive, got 0"),
-             (["paper002", "--workers", "0"], "--workers must be at least 1, got 0"))
+             (["paper002", "--workers", "0"], "--workers must be at least 1, got 0"),
+             (["paper002", "--from-releases"], "--from-releases is an option of paper001 alone"),
+             (["paper001", "--from-releases", "--quick"], "--from-releases is an option of paper001 alone"),
+             (["paper001", "--from-releases", "--docs", str(tmp_path), "--out", str(tmp_path / "o")],
+              "no paper001.md there to update"))
     for argv, message in cases:
         argv = ["reproduce", *argv]
         assert cli.main(argv) == 2
