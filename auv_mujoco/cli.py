@@ -87,7 +87,7 @@ def _cmd_evaluate(args) -> int:
     outputs.check_dir(args.plots, "--plots")
     from auv_mujoco.train.config import parse_override
 
-    task_kwargs = dict(parse_override(item) for item in args.task_kwarg or ()) or None
+    task_kwargs = dict(parse_override(item, "--task-kwarg") for item in args.task_kwarg or ()) or None
     result = evaluate(policy, args.task, args.episodes, args.seed_start, args.json, args.plots,
                       task_kwargs=task_kwargs, trust=args.trust)
     t = Table(title=f"{result['policy']} on {result['task']}: {args.episodes} episodes from seed {args.seed_start}")

@@ -310,7 +310,7 @@ def test_the_demo_films_the_released_policy_and_shows_its_training():
     assert "--no-progress" not in train_line
 
 
-def test_evaluate_runs_the_task_the_policy_was_trained_on(tmp_path):
+def test_evaluate_runs_the_task_the_policy_was_trained_on(tmp_path, capsys):
     """A run trained with task arguments is evaluated with them unless told otherwise; ``--task-kwarg`` overrides
     one (a YAML value), and a malformed one is refused before anything runs."""
     out = tmp_path / "run"
@@ -325,3 +325,4 @@ def test_evaluate_runs_the_task_the_policy_was_trained_on(tmp_path):
     saved = json.loads(longer.read_text())
     assert saved["task_kwargs"] == {"time_limit": 5} and saved["per_episode"][0]["length"] == 50
     assert cli.main(["evaluate", str(out), "--task-kwarg", "time_limit"]) == 2
+    assert "--task-kwarg expects key=value, got 'time_limit'" in capsys.readouterr().err

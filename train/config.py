@@ -53,15 +53,15 @@ def named_configs(algo: str) -> list[str]:
     return sorted(k for k in _file(algo) if "/" not in k and k != "default")
 
 
-def parse_override(item: str) -> tuple[str, object]:
-    """``key=value`` -> (key, value parsed as YAML: ``1e-3`` is a number)."""
+def parse_override(item: str, option: str = "--set") -> tuple[str, object]:
+    """``key=value`` -> (key, value parsed as YAML: ``1e-3`` is a number); errors name ``option``."""
     if not isinstance(item, str) or "=" not in item:
-        raise ValueError(f"--set expects key=value, got {item!r}")
+        raise ValueError(f"{option} expects key=value, got {item!r}")
     key, text = item.split("=", 1)
     key = key.strip()
     if not key or any(not part for part in key.split(".")):
-        raise ValueError(f"--set expects key=value, got {item!r}")
-    return key, yamlio.loads(text, f"--set {key}")
+        raise ValueError(f"{option} expects key=value, got {item!r}")
+    return key, yamlio.loads(text, f"{option} {key}")
 
 
 def _base(algo: str, task: str, config: str | None) -> tuple[dict, str]:
