@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco import cli
+from auv_mujoco.tasks.seafloor_following import SEAFLOOR_K
 from auv_mujoco.train import config, evaluate, metrics
 from auv_mujoco.train.noise import DecayingOUNoise
 from auv_mujoco.train.rundir import RunDir
@@ -108,7 +109,7 @@ def test_validation_episodes_are_the_same_at_every_evaluation(seed_start, tmp_pa
         assert len(set(returns)) == 1
 
 
-SEAFLOOR_HZ = 0.0209 * 1.26 / (2 * np.pi)  # paper 001's seafloor (0.0209 rad/m) passed at the cruise speed: 0.0042 Hz
+SEAFLOOR_HZ = SEAFLOOR_K * 1.2566 / (2 * np.pi)  # paper 001's seafloor passed at the 1.2566 m/s cruise: 0.0042 Hz
 
 
 @pytest.mark.parametrize("window_s, dt", [(600.0, 0.1), (300.0, 0.1), (600.0, 1.0), (300.0, 1.0)])
@@ -137,6 +138,10 @@ def test_fit_sinusoid_bang_bang_and_short_records():
     assert np.mean((smooth - metrics.fit_sinusoid(t, smooth)[0]) ** 2) < 1e-8
     fit, f = metrics.fit_sinusoid([0.0, 1.0], [1.0, 3.0])
     assert list(fit) == [2.0, 2.0] and f == 0.0
+    assert metrics.fit_sinusoid(t, smooth, band=(0.5 * SEAFLOOR_HZ, 2 * SEAFLOOR_HZ))[1] == pytest.approx(
+        SEAFLOOR_HZ, rel=1e-4)
+    with pytest.raises(ValueError, match=r"band must be \(lo, hi\) with 0 <= lo < hi \(Hz\)"):
+        metrics.fit_sinusoid(t, smooth, band=(0.01, 0.001))
 
 
 @pytest.mark.parametrize("algo", ["ddpg", "td3", "sac", "ppo"])
