@@ -32,7 +32,7 @@ from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.fossen import T6, body_velocity
 from auv_mujoco.hydro.mass_block import HullBlock
-from auv_mujoco.hydro.params import ParameterError, build_plant, hull, vehicle_prefix
+from auv_mujoco.hydro.params import ParameterError, build_plant, hull, subtree, vehicle_prefix
 from auv_mujoco.hydro.plant import IMPLICIT_FROM, implicit_weight
 from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 
@@ -117,10 +117,7 @@ class Hydrodynamics:
         self._t_current = data.time
         self._watch = WarningWatch(data)
         self._steps = 0
-        # bodies are numbered depth first: the hull's subtree runs up to the next body whose parent precedes the hull
-        end = next((b for b in range(self.body_id + 1, model.nbody) if model.body_parentid[b] < self.body_id),
-                   model.nbody)
-        self._subtree = list(range(self.body_id, end))
+        self._subtree = subtree(model, self.body_id)
         self._finalizer = None
         self.attached = False
 

@@ -125,6 +125,13 @@ def hull(model: mujoco.MjModel, prefix: str = "") -> Hull:
     return Hull(body_id, free, int(model.jnt_dofadr[jnt]))
 
 
+def subtree(model: mujoco.MjModel, body_id: int) -> list[int]:
+    """The body ids of ``body_id``'s subtree: bodies are numbered depth first, so it runs up to the next body whose
+    parent precedes it."""
+    end = next((b for b in range(body_id + 1, model.nbody) if model.body_parentid[b] < body_id), model.nbody)
+    return list(range(body_id, end))
+
+
 def _ranged(model, name, low=0.0, high=math.inf, low_open=True, integer=False):
     """Scalar ``name`` in ``(low, high]`` (``[low, high]`` when not ``low_open``), an integer if asked; the error
     names the parameter, its value and the allowed range."""
