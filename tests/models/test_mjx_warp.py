@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import auv_mujoco
-from auv_mujoco import hydro, tasks
+from auv_mujoco import tasks
 from auv_mujoco.vehicles import MODELS_DIR
 
 VEHICLES = sorted(auv_mujoco.VEHICLES)
@@ -136,24 +136,13 @@ def test_the_mjx_variant_steps_in_mjx_as_in_c_mujoco(vehicle):
 
 def _task_scenes():
     """(name, plain model, data at the task's start) of every task: the scene as compiled before the plugin."""
+    from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model
+
     out = []
-    compile_spec = hydro.compile_spec
     for domain, task in tasks.ALL_TASKS:
-        plain = []
-        hydro.compile_spec = lambda spec, plain=plain: (plain.append(spec.copy().compile()), compile_spec(spec))[1]
-        try:
-            env = tasks.load(domain, task, {"random": 0})
-        finally:
-            hydro.compile_spec = compile_spec
-        env.reset()
-        m, live = plain[-1], env.physics.model.ptr
-        for field in ("geom_pos", "geom_size", "geom_rbound", "geom_aabb", "site_pos", "site_size", "hfield_data"):
-            getattr(m, field)[:] = getattr(live, field)  # this episode's obstacles, target and terrain
-        d = mujoco.MjData(m)
-        for field in ("qpos", "qvel", "act", "ctrl"):
-            getattr(d, field)[:] = getattr(env.physics.data, field)
+        env, m = load_with_plain_model(domain, task, {"random": 0})
+        out.append((f"{domain}/{task}", m, data_of(env, m)))
         env.close()
-        out.append((f"{domain}/{task}", m, d))
     return out
 
 
