@@ -72,7 +72,8 @@ def equivalence(domain: str, task: str, seconds: float = 10.0, seed: int = 0) ->
         if step.last():
             break
     diverged = bool(w.diverged.numpy().any())
-    row = dict(task=f"{domain}/{task}", vehicle=VEHICLE[type(w.plants[0]).__name__], integrator=int(plain.opt.integrator),
+    row = dict(task=f"{domain}/{task}", vehicle=VEHICLE[type(w.plants[0]).__name__],
+               integrator=int(plain.opt.integrator),
                timestep=float(plain.opt.timestep), seconds=round(steps * env.control_timestep(), 6),
                stochastic_current=bool(current.stochastic), beams=len(adr), diverged=diverged, **worst)
     env.close()
