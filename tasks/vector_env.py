@@ -156,13 +156,29 @@ class AUVVectorEnv(VectorEnv):
 
 
 def make_vector_env(num_envs: int, domain: str, task: str, nthread: int | None = None,
-                    autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, **env_kwargs) -> AUVVectorEnv:
+                    autoreset_mode: str | AutoresetMode | None = None, backend: str = "cpu",
+                    **env_kwargs) -> VectorEnv:
     """The ``vector_entry_point`` of every ``auv_mujoco/*`` id: ``num_envs`` :class:`AUVEnv` ``(domain, task,
-    **env_kwargs)`` (``task_kwargs``, ``environment_kwargs``, ``render_mode``, ...) in an :class:`AUVVectorEnv`."""
+    **env_kwargs)`` (``task_kwargs``, ``environment_kwargs``, ``render_mode``, ...) in an :class:`AUVVectorEnv`.
+    ``backend="warp"``: a :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` instead (torch tensors on ``device``,
+    ``SAME_STEP`` autoreset; ``task_kwargs`` and ``device`` only). ``autoreset_mode`` None: NEXT_STEP on the CPU,
+    SAME_STEP on Warp."""
     if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    if backend == "warp":
+        from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+        other = sorted(set(env_kwargs) - {"task_kwargs", "device"}) + (["nthread"] if nthread is not None else [])
+        if other:
+            raise ValueError(f"the warp backend takes task_kwargs and device only; got {', '.join(other)}")
+        if autoreset_mode is not None and AutoresetMode(autoreset_mode) != AutoresetMode.SAME_STEP:
+            raise ValueError(f"the warp backend autoresets in the same step (SAME_STEP), not {autoreset_mode}")
+        return WarpVectorEnv(int(num_envs), domain, task, device=env_kwargs.get("device", "cpu"),
+                             task_kwargs=env_kwargs.get("task_kwargs"))
+    if backend != "cpu":
+        raise ValueError(f"unknown backend {backend!r}; valid: 'cpu', 'warp'")
     thread_count(nthread, int(num_envs))  # a bad nthread fails before any environment is built
-    AutoresetMode(autoreset_mode)
+    autoreset_mode = AutoresetMode(autoreset_mode or AutoresetMode.NEXT_STEP)
     envs = [AUVEnv(domain, task, **env_kwargs) for _ in range(int(num_envs))]
     spec = _spec(domain, task, env_kwargs)
     for env in envs:

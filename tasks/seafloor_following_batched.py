@@ -1,0 +1,101 @@
+"""Paper 001's seafloor following on batched torch tensors, for the MuJoCo Warp backend: the observation, reward
+terms, crash and start state of :class:`auv_mujoco.tasks.seafloor_following.SeafloorFollowing`, with its constants,
+written once more on ``(nworld,)`` tensors (``tests/test_warp_env.py`` holds the two to each other on the same
+states). The fixed seafloor only: the random terrain is one heightfield per world, and MuJoCo Warp shares a
+heightfield between worlds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from auv_mujoco.tasks.seafloor_following import (
+    ALTITUDE,
+    CRUISE_RPM,
+    HULL_RADIUS,
+    SEAFLOOR_K,
+    SeafloorFollowing,
+    paper_seafloor,
+)
+
+START_SPEED = 1.2566  # m/s, as SeafloorFollowing.initialize_episode
+#: the seafloor function the batched terms use, checked equal to ``paper_seafloor`` by the tests
+SEAFLOOR = paper_seafloor
+
+
+def seafloor(x: torch.Tensor):
+    """``(S(x), dS/dx)`` of paper 001's seafloor, batched."""
+    phase = SEAFLOOR_K * x + math.pi / 2
+    return 2.0 * torch.sin(phase) - 40.0, 2.0 * SEAFLOOR_K * torch.cos(phase)
+
+
+def wrap_angle(a: torch.Tensor) -> torch.Tensor:
+    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
+
+
+def rotation(quat: torch.Tensor) -> torch.Tensor:
+    """Body-to-world rotation matrices (N, 3, 3) of MuJoCo quaternions (N, 4) = (w, x, y, z), unit."""
+    w, x, y, z = quat.unbind(-1)
+    return torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1).reshape(-1, 3, 3)
+
+
+class BatchedSeafloorFollowing:
+    """The task on the hull's state: ``pos`` (N, 3), ``quat`` (N, 4), ``vel`` (N, 3, world), ``omega`` (N, 3, body)."""
+
+    ACTUATED = SeafloorFollowing.ACTUATED
+    OBS_NAMES = ("dz", "sin_dtheta", "cos_dtheta", "dtheta_rate", "sin_theta_ref", "cos_theta_ref", "w", "q",
+                 "sin_theta", "cos_theta")
+    OBS_BOUNDS = SeafloorFollowing.OBS_BOUNDS
+    FIXED_CONTROLS = {"propeller": CRUISE_RPM, "rudder": 0.0, "bow_plane_port": 0.0, "bow_plane_starboard": 0.0}
+    START_ACT = {"propeller": CRUISE_RPM}
+
+    def __init__(self, c=(1.0, 10.0, 10.0, 10.0), depth_offset=2.0, pitch_offset=0.0872665):
+        self.c = tuple(float(v) for v in c)
+        self.depth_offset, self.pitch_offset = float(depth_offset), float(pitch_offset)
+
+    def _errors(self, pos, quat):
+        R = rotation(quat)
+        theta = torch.asin(R[:, 2, 0].clamp(-1.0, 1.0))
+        s, slope = seafloor(pos[:, 0])
+        theta_ref = torch.atan(slope)
+        return R, s + ALTITUDE - pos[:, 2], wrap_angle(theta_ref - theta), theta, theta_ref
+
+    def observation(self, pos, quat, vel, omega) -> torch.Tensor:
+        """(N, 10) in :attr:`OBS_NAMES` order, as ``SeafloorFollowing.features`` (unclipped)."""
+        R, dz, dtheta, theta, theta_ref = self._errors(pos, quat)
+        w_body = (R[:, :, 2] * vel).sum(-1)  # (R^T v)_z
+        q_up = -omega[:, 1]
+        x = pos[:, 0]
+        dref = (torch.atan(seafloor(x + 0.5)[1]) - torch.atan(seafloor(x - 0.5)[1])) * vel[:, 0]
+        return torch.stack([dz, torch.sin(dtheta), torch.cos(dtheta), dref - q_up, torch.sin(theta_ref),
+                            torch.cos(theta_ref), -w_body, q_up, torch.sin(theta), torch.cos(theta)], -1)
+
+    def crashed(self, pos) -> torch.Tensor:
+        return (pos[:, 2] - seafloor(pos[:, 0])[0] <= HULL_RADIUS) | (pos[:, 2] >= -HULL_RADIUS)
+
+    def reward_terms(self, pos, quat, omega, action, previous_action) -> dict:
+        """Per-world terms of ``SeafloorFollowing.reward_terms`` (``action``: physical stern planes, (N, 1))."""
+        _, dz, dtheta, _, _ = self._errors(pos, quat)
+        q = omega[:, 1]
+        c1, c2, c3, c4 = self.c
+        dn = action[:, 0] - previous_action[:, 0]
+        return {"altitude": -c1 * dz * dz, "pitch": -c2 * dtheta * dtheta, "pitch_rate": -c3 * q * q,
+                "control_change": -c4 * dn * dn, "altitude_bonus": (dz * dz <= 0.01).to(dz.dtype),
+                "pitch_bonus": (dtheta * dtheta <= 0.00524).to(dz.dtype),
+                "crash": -10000.0 * self.crashed(pos).to(dz.dtype)}
+
+    def start(self, uniform: torch.Tensor):
+        """Start states ``(pos, quat, vel)`` from uniform draws (N, 2) in [-1, 1]: depth and pitch offsets."""
+        s, slope = seafloor(torch.zeros_like(uniform[:, 0]))
+        z0 = s + ALTITUDE + self.depth_offset * uniform[:, 0]
+        pitch = torch.atan(slope) + self.pitch_offset * uniform[:, 1]
+        half = -pitch / 2  # FLU: bow-up pitch is a negative rotation about +y
+        zero = torch.zeros_like(z0)
+        quat = torch.stack([torch.cos(half), zero, torch.sin(half), zero], -1)
+        pos = torch.stack([zero, zero, z0], -1)
+        vel = START_SPEED * rotation(quat)[:, :, 0]
+        return pos, quat, vel

@@ -1,0 +1,128 @@
+"""The MuJoCo Warp vector env (Warp's CPU device) against the CPU env: the same starts and actions give the same
+observations, rewards and ends to float32; autoreset, divergence and bad input per world."""
+
+import importlib.util
+
+import gymnasium
+import numpy as np
+import pytest
+import torch
+
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco_warp") is None,
+                                reason="MuJoCo Warp is not installed: pip install -e '.[warp]'")
+#: float32 against float64 over 10 s: observations within OBS_ATOL, rewards within REWARD_ATOL + 1e-4 relative.
+OBS_ATOL, REWARD_ATOL = 2e-4, 2e-3
+
+
+@pytest.fixture(scope="module")
+def make():
+    import warp
+
+    warp.config.quiet = True
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+    return lambda n, task="fast", **kw: WarpVectorEnv(n, "seafloor_following", task, device="cpu", **kw)
+
+
+def test_the_batched_terms_are_the_tasks_terms(make):
+    """Same seafloor; three CPU episodes' starts copied into three worlds: 10 s of the same random actions give the
+    CPU env's observations, rewards, reward terms and (no) ends."""
+    from auv_mujoco.tasks import seafloor_following_batched as batched
+    from auv_mujoco.tasks.gym_env import AUVEnv
+
+    x = np.linspace(-500, 500, 101)
+    s, ds = batched.seafloor(torch.tensor(x, dtype=torch.float64))
+    assert np.allclose(s.numpy(), [batched.SEAFLOOR(v)[0] for v in x], atol=1e-12)
+    assert np.allclose(ds.numpy(), [batched.SEAFLOOR(v)[1] for v in x], atol=1e-12)
+    cpu = [AUVEnv("seafloor_following", "fast") for _ in range(3)]
+    warp = make(3)
+    obs_c = np.stack([e.reset(seed=10 + i)[0] for i, e in enumerate(cpu)])
+    warp.reset(seed=0)
+    d = [e.physics.data for e in cpu]
+    warp.set_state([x.qpos for x in d], [x.qvel for x in d], [x.act for x in d])
+    assert np.abs(warp._obs.numpy() - obs_c).max() < OBS_ATOL
+    rng = np.random.default_rng(0)
+    worst_obs = worst_reward = 0.0
+    for _ in range(100):
+        a = rng.uniform(-1, 1, (3, 1)).astype(np.float32)
+        out = [e.step(a[i]) for i, e in enumerate(cpu)]
+        obs, reward, terminated, truncated, info = warp.step(torch.from_numpy(a))
+        ref = np.array([o[1] for o in out])
+        worst_obs = max(worst_obs, float(np.abs(obs.numpy() - np.stack([o[0] for o in out])).max()))
+        worst_reward = max(worst_reward, float((np.abs(reward.numpy() - ref) / (1 + 1e-4 * np.abs(ref))).max()))
+        for term in ("altitude", "pitch", "pitch_rate", "control_change"):
+            assert np.allclose(info[f"reward/{term}"].numpy(), [o[4][f"reward/{term}"] for o in out],
+                               atol=REWARD_ATOL, rtol=1e-4), term
+        assert terminated.tolist() == [o[2] for o in out] and truncated.tolist() == [o[3] for o in out]
+    assert worst_obs < OBS_ATOL and worst_reward < REWARD_ATOL, (worst_obs, worst_reward)
+    for e in cpu:
+        e.close()
+
+
+def test_a_crash_ends_one_world_which_restarts_in_the_same_step(make):
+    env = make(3)
+    obs0, _ = env.reset(seed=1)
+    qpos, qvel, act = env._qpos.numpy().copy(), env._qvel.numpy().copy(), env._act.numpy().copy()
+    qpos[1, 2] = -0.3  # breaking the surface
+    env.set_state(qpos, qvel, act)
+    obs, reward, terminated, truncated, info = env.step(torch.zeros(3, 1))
+    assert terminated.tolist() == [False, True, False] and not truncated.any()
+    assert reward[1] < -9000 and info["final_obs"][1, 0] < -27  # dz of the crash: 27.7 m above the reference
+    assert abs(float(obs[1, 0])) <= 2.5  # a new start within the depth offset
+    assert torch.equal(obs[[0, 2]], info["final_obs"][[0, 2]])
+    assert int(env._steps[1]) == 0 and int(env._steps[0]) == 1
+
+
+def test_a_diverging_world_is_flagged_and_never_poisons_the_others(make):
+    clean, bad = make(3), make(3)
+    clean.reset(seed=2)
+    bad.reset(seed=2)
+    a = torch.full((3, 1), 0.3)
+    poisoned = a.clone()
+    poisoned[1, 0] = float("nan")
+    _, _, _, _, _ = clean.step(a)
+    obs, reward, terminated, _, info = bad.step(poisoned)
+    assert info["diverged"].tolist() == [False, True, False] and terminated.tolist() == [False, True, False]
+    assert torch.isfinite(obs).all() and torch.isfinite(reward).all() and reward[1] == 0
+    for _ in range(3):
+        o_c, r_c, _, _, _ = clean.step(a)
+        o_b, r_b, _, _, _ = bad.step(a)
+    assert torch.equal(o_c[[0, 2]], o_b[[0, 2]]) and torch.equal(r_c[[0, 2]], r_b[[0, 2]])
+    qvel = bad._qvel.numpy().copy()
+    qvel[2, 0] = np.nan  # a state gone non-finite: the check after the step flags it
+    bad.set_state(bad._qpos.numpy(), qvel, bad._act.numpy())
+    _, _, terminated, _, info = bad.step(a)
+    assert info["diverged"].tolist() == [False, False, True]
+    assert torch.isfinite(bad._qvel).all()  # restarted
+
+
+def test_time_limit_seeds_and_bad_input(make):
+    env = make(2, task_kwargs={"time_limit": 0.5})
+    first, _ = env.reset(seed=3)
+    again, _ = env.reset(seed=3)
+    assert torch.equal(first, again) and not torch.equal(first[0], first[1])
+    for k in range(5):
+        _, _, terminated, truncated, _ = env.step(torch.zeros(2, 1))
+        assert truncated.all() == (k == 4) and not terminated.any()
+    with pytest.raises(ValueError, match=r"shape \(2,\), expected \(2, 1\)"):
+        env.step(torch.zeros(2))
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        make(1).step(torch.zeros(1, 1))
+    with pytest.raises(ValueError, match="no Warp backend for seafloor_following/terrain"):
+        make(1, task="terrain")
+    with pytest.raises(ValueError, match="unknown task_kwargs for the Warp backend: sonar"):
+        make(1, task_kwargs={"sonar": 1})
+
+
+def test_backend_warp_through_gymnasium(make):
+    from auv_mujoco.tasks.vector_env import make_vector_env
+
+    envs = gymnasium.make_vec("auv_mujoco/SeafloorFollowingFast-v0", num_envs=2, backend="warp")
+    obs, _ = envs.reset(seed=0)
+    assert tuple(obs.shape) == (2, 10) and envs.metadata["backend"] == "warp"
+    with pytest.raises(ValueError, match="takes task_kwargs and device only; got nthread"):
+        make_vector_env(2, "seafloor_following", "fast", nthread=1, backend="warp")
+    with pytest.raises(ValueError, match="SAME_STEP"):
+        make_vector_env(2, "seafloor_following", "fast", autoreset_mode="NextStep", backend="warp")
+    with pytest.raises(ValueError, match="unknown backend 'gpu'"):
+        make_vector_env(2, "seafloor_following", "fast", backend="gpu")
