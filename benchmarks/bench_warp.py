@@ -1,0 +1,112 @@
+"""MuJoCo Warp backend: env steps per second against the number of worlds, on Warp's CPU device or a GPU.
+
+    python benchmarks/bench_warp.py [--device cpu|cuda:0] [--worlds 1,16,256,4096,65536] [--seconds 20]
+                                    [--json FILE]
+
+1. ``seafloor_following/fast`` (NPS AUV, 5 physics steps of 20 ms per 0.1 s control step): whole steps of
+   :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` (the captured graph, then the batched torch task terms and the
+   autoreset), with uniform random actions. ``seafloor_following/paper`` (50 physics steps per 1 s step) likewise.
+2. ``obstacle_course/paper`` (ECA A9, 10 physics steps of 10 ms per 0.1 s control step, 225-beam sonar computed once
+   per control step by MuJoCo Warp's ray casts against the 10 spheres): the physics and sonar graph of
+   :meth:`WarpHydrodynamics.control_step`, the task terms not yet ported (so this is an upper bound of the env).
+
+Each point is timed over at least ``--seconds / len(worlds)`` and 3 steps after a warm-up step (graph capture and
+kernel compilation excluded), and also reported as physics steps per second. On the CPU device Warp runs one thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+WORLDS = (1, 16, 256, 4096, 65536)
+
+
+def _timed(step, budget_s: float, min_steps: int = 3) -> tuple[float, int]:
+    step()  # warm-up
+    n, t0 = 0, time.perf_counter()
+    while n < min_steps or time.perf_counter() - t0 < budget_s:
+        step()
+        n += 1
+    return (time.perf_counter() - t0) / n, n
+
+
+def seafloor(task: str, nworld: int, device: str, budget_s: float) -> dict:
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+    env = WarpVectorEnv(nworld, "seafloor_following", task, device=device)
+    env.reset(seed=0)
+    gen = torch.Generator(device=env.device).manual_seed(0)
+
+    def step():
+        env.step(torch.rand((nworld, 1), generator=gen, device=env.device) * 2 - 1)
+        if env.device.type == "cuda":
+            torch.cuda.synchronize(env.device)
+
+    dt, n = _timed(step, budget_s)
+    return dict(task=f"seafloor_following/{task}", worlds=nworld, env_steps_per_s=nworld / dt,
+                physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n)
+
+
+def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
+    import warp as wp
+
+    from auv_mujoco.hydro.warp_hydro import WarpHydrodynamics
+    from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model
+
+    env, plain = load_with_plain_model("obstacle_course", "paper", {"random": 0})
+    n_sub, start = env._n_sub_steps, data_of(env, plain)
+    env.close()
+    w = WarpHydrodynamics(plain, nworld, start, device=device, seed=0)
+    w.set_current(mean=(0.2, 0.0, 0.0), sigma=(0.05, 0.05, 0.0), mu=0.05)
+    with wp.ScopedCapture(device=w.device) as capture:
+        w.control_step(n_sub)
+
+    def step():
+        wp.capture_launch(capture.graph)
+        wp.synchronize_device(w.device)
+
+    dt, n = _timed(step, budget_s)
+    beams = int((plain.sensor_type == 7).sum())  # mjSENS_RANGEFINDER
+    return dict(task="obstacle_course/paper (physics + sonar)", worlds=nworld, env_steps_per_s=nworld / dt,
+                physics_steps_per_s=nworld * n_sub / dt, timed_steps=n, beams=beams)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--worlds", default=",".join(map(str, WORLDS)))
+    parser.add_argument("--seconds", type=float, default=20.0, help="timing budget per benchmark (all worlds)")
+    parser.add_argument("--tasks", default="fast,paper,obstacle_course")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args(argv)
+    import warp as wp
+
+    wp.config.quiet = True
+    worlds = [int(x) for x in args.worlds.split(",")]
+    budget = args.seconds / len(worlds)
+    rows = []
+    for task in args.tasks.split(","):
+        for n in worlds:
+            row = obstacle_course(n, args.device, budget) if task == "obstacle_course" \
+                else seafloor(task, n, args.device, budget)
+            rows.append(row)
+            print(f"{row['task']:<42} {n:>6} worlds  {row['env_steps_per_s']:>12,.0f} env steps/s  "
+                  f"{row['physics_steps_per_s']:>13,.0f} physics steps/s", flush=True)
+    device = wp.get_device(args.device)
+    meta = dict(device=str(device), device_name=getattr(device, "name", str(device)), machine=platform.processor()
+                or platform.machine(), cpu_count=__import__("os").cpu_count(), warp=wp.__version__)
+    if args.json:
+        args.json.write_text(json.dumps(dict(meta=meta, rows=rows), indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
