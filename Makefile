@@ -41,8 +41,11 @@ demo: $(STAMP)
 	$(VENV)/bin/auv-mujoco validate nps_auv --json demo/validate_nps_auv.json --plot demo/validate_nps_auv.png
 	@echo "demo/ holds: run/ (the $(DEMO_MINUTES)-minute run), eval_*.json, plots_*/, seafloor_ddpg.mp4 (the released policy), validate_nps_auv.*"
 
+# make bench BACKEND=warp [DEVICE=cuda:0]: the MuJoCo Warp backend's steps/s against the number of worlds
+BACKEND ?= cpu
+DEVICE ?= cpu
 bench: $(STAMP)
-	MUJOCO_GL=egl $(PY) benchmarks/run_all.py
+	MUJOCO_GL=egl $(PY) benchmarks/run_all.py --backend $(BACKEND) --device $(DEVICE)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

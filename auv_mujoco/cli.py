@@ -56,6 +56,8 @@ def _cmd_meshes(args) -> int:
 def _cmd_train(args) -> int:
     from auv_mujoco.train.runner import train
 
+    if args.backend == "warp":
+        return _train_warp(args)
     if args.no_progress:
         progress = "none"
     else:
@@ -68,12 +70,64 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _train_warp(args) -> int:
+    """``train --backend warp``: PPO on MuJoCo Warp (:mod:`auv_mujoco.train.warp_ppo`)."""
+    from auv_mujoco.train import warp_ppo
+    from auv_mujoco.train.config import parse_override
+
+    refused = [flag for flag, value in (("--algo", args.algo not in (None, "ppo") and args.algo),
+                                        ("--config", args.config), ("--trust", args.trust)) if value]
+    if refused:
+        raise ValueError(f"--backend warp trains rsl_rl's PPO with its own configuration; drop {', '.join(refused)}")
+    options = dict(parse_override(item) for item in args.set or ())
+    unknown = sorted(set(options) - set(warp_ppo.SET_KEYS))
+    if unknown:
+        raise ValueError(f"--set {unknown[0]}: --backend warp takes {', '.join(warp_ppo.SET_KEYS)}")
+    task_kwargs = {k: v for k, v in options.items() if k in warp_ppo.TASK_KEYS}
+    if args.resume and args.out:
+        raise ValueError("give --resume DIR or --out DIR, not both")
+    if args.task is None:
+        raise ValueError("--backend warp needs a task (e.g. seafloor_following/fast)")
+    seed = 0 if args.seed is None else args.seed
+    out = args.resume or args.out or f"runs/{args.task.replace('/', '-')}-warp-ppo-s{seed}"
+    hidden = [int(h) for h in args.arch.split("-")] if args.arch else None
+    result = warp_ppo.train(args.task, out, num_envs=args.n_envs or 4096, timesteps=args.timesteps or 50_000_000,
+                            seed=seed, device=args.device, max_minutes=args.max_minutes, resume=bool(args.resume),
+                            hidden=hidden, task_kwargs=task_kwargs or None,
+                            **{k: int(v) for k, v in options.items() if k not in warp_ppo.TASK_KEYS})
+    print(json.dumps(result, indent=1))
+    print(f"run directory: {out}")
+    return 0
+
+
+def _evaluate_warp(args) -> int:
+    from auv_mujoco.train import warp_ppo
+
+    if args.run_dir is None or args.policy or args.task_kwarg or args.plots:
+        raise ValueError("--backend warp evaluates a warp run directory (train --backend warp); --policy, "
+                         "--task-kwarg and --plots are for the CPU backend")
+    outputs.check_file(args.json, "--json")
+    result = warp_ppo.evaluate_run(args.run_dir, args.episodes, args.seed_start, args.device)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result, indent=1))
+    return 0
+
+
+def _backend_arguments(p) -> None:
+    p.add_argument("--backend", choices=["cpu", "warp"], default="cpu",
+                   help="warp: MuJoCo Warp worlds batched on --device, PPO by rsl_rl (seafloor following)")
+    p.add_argument("--device", default="cpu", help="the Warp device of --backend warp: cpu, cuda:0, ...")
+
+
 def _cmd_evaluate(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
     from auv_mujoco.train.evaluate import evaluate
 
+    if args.backend == "warp":
+        return _evaluate_warp(args)
     policy = args.run_dir if args.run_dir else args.policy
     if policy is None:
         raise ValueError("give a RUN_DIR or --policy {pid,zero,random}")
@@ -180,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trust", action="store_true",
                    help="with --resume: load pickled checkpoint files that this machine did not write")
     p.add_argument("--no-progress", action="store_true", help="no progress bar or progress lines")
+    _backend_arguments(p)
     p.set_defaults(func=_cmd_train)
     p = sub.add_parser("evaluate", help="evaluate a run directory or a baseline policy on held-out seeds")
     p.add_argument("run_dir", nargs="?", help="run directory (from auv-mujoco train)")
@@ -194,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "or time_limit=120; repeatable")
     p.add_argument("--trust", action="store_true",
                    help="load a pickled model (SB3 zip, .pkl) that this machine did not write (it can run code)")
+    _backend_arguments(p)
     p.set_defaults(func=_cmd_evaluate)
     p = sub.add_parser("compare", help="evaluations side by side (auv-mujoco evaluate --json files)")
     p.add_argument("files", nargs="+", metavar="EVAL.json")

@@ -127,8 +127,16 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", default=str(HERE / "results.json"))
+    p.add_argument("--backend", choices=["cpu", "warp"], default="cpu",
+                   help="warp: the MuJoCo Warp benchmark (bench_warp.py) instead, on --device")
+    p.add_argument("--device", default="cpu", help="the Warp device of --backend warp (cpu, cuda:0)")
     args = p.parse_args(argv)
     q = args.quick
+    if args.backend == "warp":
+        import bench_warp
+
+        return bench_warp.main(["--device", args.device, "--json", str(HERE / f"bench_warp_{args.device}.json")]
+                               + (["--worlds", "1,16,256", "--seconds", "6"] if q else []))
     import torch
 
     torch.set_num_threads(1)

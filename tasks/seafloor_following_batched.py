@@ -21,6 +21,8 @@ from auv_mujoco.tasks.seafloor_following import (
 )
 
 START_SPEED = 1.2566  # m/s, as SeafloorFollowing.initialize_episode
+#: our criterion (seafloor_criterion's defaults): the fraction of the last 300 s within 0.1 m and 4 deg
+CRITERION_WINDOW_S, CRITERION_DZ, CRITERION_PITCH, CRITERION_FRACTION = 300.0, 0.1, 0.06981317, 0.9
 #: the seafloor function the batched terms use, checked equal to ``paper_seafloor`` by the tests
 SEAFLOOR = paper_seafloor
 
@@ -52,6 +54,7 @@ class BatchedSeafloorFollowing:
     OBS_BOUNDS = SeafloorFollowing.OBS_BOUNDS
     FIXED_CONTROLS = {"propeller": CRUISE_RPM, "rudder": 0.0, "bow_plane_port": 0.0, "bow_plane_starboard": 0.0}
     START_ACT = {"propeller": CRUISE_RPM}
+    CRITERION_WINDOW_S, CRITERION_FRACTION = CRITERION_WINDOW_S, CRITERION_FRACTION
 
     def __init__(self, c=(1.0, 10.0, 10.0, 10.0), depth_offset=2.0, pitch_offset=0.0872665):
         self.c = tuple(float(v) for v in c)
@@ -73,6 +76,11 @@ class BatchedSeafloorFollowing:
         dref = (torch.atan(seafloor(x + 0.5)[1]) - torch.atan(seafloor(x - 0.5)[1])) * vel[:, 0]
         return torch.stack([dz, torch.sin(dtheta), torch.cos(dtheta), dref - q_up, torch.sin(theta_ref),
                             torch.cos(theta_ref), -w_body, q_up, torch.sin(theta), torch.cos(theta)], -1)
+
+    def in_band(self, pos, quat) -> torch.Tensor:
+        """Within our criterion's bands (:func:`seafloor_criterion`: 0.1 m and 4 deg of the reference)."""
+        _, dz, dtheta, _, _ = self._errors(pos, quat)
+        return (dz.abs() <= CRITERION_DZ) & (dtheta.abs() <= CRITERION_PITCH)
 
     def crashed(self, pos) -> torch.Tensor:
         return (pos[:, 2] - seafloor(pos[:, 0])[0] <= HULL_RADIUS) | (pos[:, 2] >= -HULL_RADIUS)

@@ -5,7 +5,9 @@ with sensors off, a forward, the divergence check: :meth:`WarpHydrodynamics.cont
 MuJoCo Warp's step. Actions, observations, rewards and flags are torch tensors on the env's device (zero-copy views
 of MuJoCo Warp's arrays through ``wp.to_torch``), computed by :mod:`auv_mujoco.tasks.seafloor_following_batched`;
 nothing goes back to the host in :meth:`step`. Episodes autoreset in the same step (``SAME_STEP``): the ended
-worlds' last observations are in ``info["final_obs"]``. A world whose state turns non-finite, or that is given a
+worlds' last observations are in ``info["final_obs"]``, and ``info["criterion_fraction"]`` / ``info["success"]``
+hold our seafloor criterion of the episodes that ended (the fraction of the last 300 s within the bands; 0 for a
+crash, meaningful where ``terminated | truncated``). A world whose state turns non-finite, or that is given a
 non-finite action, ends its episode (terminated, ``info["diverged"]``) and is reset; the other worlds never see it.
 Start states come from a torch generator on the device seeded by ``reset(seed=...)``: reproducible for one seed
 and number of worlds (not the CPU envs' episodes, which draw from the task's ``RandomState``).
@@ -87,6 +89,9 @@ class WarpVectorEnv(VectorEnv):
         self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "backend": "warp"}
         n = self.num_envs
         self._steps = torch.zeros(n, dtype=torch.int64, device=self.device)
+        # our criterion's window: the steps whose time is within the last 300 s of a full episode
+        self._window = min(self.max_steps, int(round(self.task.CRITERION_WINDOW_S / self.control_dt)) + 1)
+        self._in_band = torch.zeros(n, dtype=torch.int64, device=self.device)
         self._previous = torch.zeros((n, len(self._actuated)), dtype=torch.float32, device=self.device)
         self._first = torch.ones(n, dtype=torch.bool, device=self.device)
         self._obs = torch.zeros((n, len(self.task.OBS_NAMES)), dtype=torch.float32, device=self.device)
@@ -128,6 +133,7 @@ class WarpVectorEnv(VectorEnv):
         self._time[:] = torch.where(mask, 0.0, self._time)
         self._diverged[:] = torch.where(mask, 0, self._diverged)
         self._steps[:] = torch.where(mask, 0, self._steps)
+        self._in_band[:] = torch.where(mask, 0, self._in_band)
         self._first |= mask
 
     # -- the Gymnasium API ------------------------------------------------------------------------------------
@@ -168,8 +174,12 @@ class WarpVectorEnv(VectorEnv):
         obs = torch.where(diverged[:, None], self._obs, self._observe())
         terminated = diverged | self.task.crashed(pos)
         truncated = ~terminated & (self._steps >= self.max_steps)
+        counted = self._steps > self.max_steps - self._window
+        self._in_band += (counted & self.task.in_band(pos, quat)).to(self._in_band.dtype)
+        fraction = torch.where(truncated, self._in_band / self._window, 0.0)  # a crash scores 0
         info = {f"reward/{k}": v for k, v in terms.items()}
-        info.update(diverged=diverged, final_obs=obs, episode_steps=self._steps.clone())
+        info.update(diverged=diverged, final_obs=obs, episode_steps=self._steps.clone(),
+                    criterion_fraction=fraction, success=fraction >= self.task.CRITERION_FRACTION)
         self._previous, self._first = physical, torch.zeros_like(self._first)
         done = terminated | truncated
         self._restart(done)

@@ -27,9 +27,15 @@ def make():
 def test_the_batched_terms_are_the_tasks_terms(make):
     """Same seafloor; three CPU episodes' starts copied into three worlds: 10 s of the same random actions give the
     CPU env's observations, rewards, reward terms and (no) ends."""
+    import inspect
+
     from auv_mujoco.tasks import seafloor_following_batched as batched
     from auv_mujoco.tasks.gym_env import AUVEnv
+    from auv_mujoco.tasks.seafloor_following import seafloor_criterion
 
+    defaults = {k: v.default for k, v in inspect.signature(seafloor_criterion).parameters.items()}
+    assert (defaults["window_s"], defaults["dz_tol"], defaults["pitch_tol"]) == (
+        batched.CRITERION_WINDOW_S, batched.CRITERION_DZ, batched.CRITERION_PITCH)
     x = np.linspace(-500, 500, 101)
     s, ds = batched.seafloor(torch.tensor(x, dtype=torch.float64))
     assert np.allclose(s.numpy(), [batched.SEAFLOOR(v)[0] for v in x], atol=1e-12)
@@ -96,14 +102,29 @@ def test_a_diverging_world_is_flagged_and_never_poisons_the_others(make):
     assert torch.isfinite(bad._qvel).all()  # restarted
 
 
+def _on_reference(env):
+    """Every world on the reference at x = 0 (10 m over the crest, level), at the start speed."""
+    qpos, qvel, act = env._qpos.numpy().copy(), env._qvel.numpy().copy(), env._act.numpy().copy()
+    qpos[:, :3] = [0.0, 0.0, -28.0]
+    qpos[:, 3:7] = [1.0, 0.0, 0.0, 0.0]
+    qvel[:, :6] = [1.2566, 0, 0, 0, 0, 0]
+    return qpos, qvel, act
+
+
 def test_time_limit_seeds_and_bad_input(make):
     env = make(2, task_kwargs={"time_limit": 0.5})
     first, _ = env.reset(seed=3)
     again, _ = env.reset(seed=3)
     assert torch.equal(first, again) and not torch.equal(first[0], first[1])
     for k in range(5):
-        _, _, terminated, truncated, _ = env.step(torch.zeros(2, 1))
+        _, _, terminated, truncated, info = env.step(torch.zeros(2, 1))
         assert truncated.all() == (k == 4) and not terminated.any()
+    # a 0.5 s episode: the criterion's window is the whole episode; a start 1-2 m off is never within 0.1 m
+    assert info["criterion_fraction"].tolist() == [0.0, 0.0] and not info["success"].any()
+    env.set_state(*_on_reference(env))
+    for _ in range(5):
+        _, _, _, truncated, info = env.step(torch.zeros(2, 1))
+    assert truncated.all() and info["success"].all() and info["criterion_fraction"].min() > 0.9
     with pytest.raises(ValueError, match=r"shape \(2,\), expected \(2, 1\)"):
         env.step(torch.zeros(2))
     with pytest.raises(gymnasium.error.ResetNeeded):

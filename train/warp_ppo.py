@@ -1,0 +1,213 @@
+"""PPO on the MuJoCo Warp backend, with rsl_rl (ETH Zurich / NVIDIA's PPO on batched torch tensors, Isaac Lab's).
+
+    auv-mujoco train seafloor_following/fast --backend warp --n-envs 4096 --device cuda:0 --timesteps 50000000
+
+:class:`RslRlEnv` presents a :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` as rsl_rl's ``VecEnv`` (observations
+in a TensorDict, ``dones``, ``time_outs`` for bootstrapping truncated episodes); :func:`train` runs rsl_rl's
+``OnPolicyRunner`` in a run directory: ``config.json``, rsl_rl's checkpoints ``model_<iteration>.pt`` every
+``save_interval`` iterations and on an interrupt, a wall-clock limit, ``--resume`` from the latest checkpoint, and
+the validation of the final policy on fixed seeds (our criterion, :func:`evaluate`) in ``evaluation.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from pathlib import Path
+
+import torch
+
+#: rsl_rl's runner configuration; PPO's hyperparameters are rsl_rl's defaults except where a comment says why.
+DEFAULTS = {
+    "num_steps_per_env": 32,
+    "save_interval": 50,
+    "obs_groups": {"actor": ["policy"], "critic": ["policy"]},
+    "actor": {"class_name": "MLPModel", "hidden_dims": [64, 64], "activation": "elu",
+              "obs_normalization": True,  # dz spans +-50 m, the sines +-1
+              "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5}},  # actions in [-1, 1]
+    "critic": {"class_name": "MLPModel", "hidden_dims": [64, 64], "activation": "elu", "obs_normalization": True},
+    "algorithm": {"class_name": "PPO", "num_learning_epochs": 5, "num_mini_batches": 4, "learning_rate": 1e-3,
+                  "schedule": "adaptive", "desired_kl": 0.01, "gamma": 0.99, "lam": 0.95, "entropy_coef": 0.005,
+                  "clip_param": 0.2, "value_loss_coef": 1.0, "max_grad_norm": 1.0},
+    "multi_gpu": None,
+    "logger": "tensorboard",
+}
+_CHECKPOINT = re.compile(r"model_(\d+)\.pt$")
+#: ``train --backend warp --set KEY=VALUE``: the task's constants, and the final validation's size and first seed
+TASK_KEYS = ("time_limit", "c", "depth_offset", "pitch_offset")
+SET_KEYS = (*TASK_KEYS, "validation_envs", "validation_seed")
+
+
+class RslRlEnv:
+    """rsl_rl's ``VecEnv`` interface over a :class:`WarpVectorEnv` (duck-typed: rsl_rl checks no base class)."""
+
+    def __init__(self, env):
+        self.env = env
+        self.num_envs = env.num_envs
+        self.num_actions = int(env.single_action_space.shape[0])
+        self.max_episode_length = env.max_steps
+        self.device = env.device
+        self.cfg = {"domain": env.domain, "task": env.task_name, "num_envs": env.num_envs}
+        self._obs = None
+
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        return self.env._steps
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value) -> None:
+        self.env._steps[:] = value
+
+    def _dict(self, obs):
+        from tensordict import TensorDict
+
+        return TensorDict({"policy": obs}, batch_size=[self.num_envs], device=self.device)
+
+    def get_observations(self):
+        if self._obs is None:
+            self._obs = self.env.reset()[0]
+        return self._dict(self._obs)
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.env.step(actions)
+        self._obs = obs
+        done = terminated | truncated
+        n = done.sum().clamp(min=1)
+        log = {"success_rate": (info["success"] & truncated).sum() / n, "crash_rate": terminated.sum() / n}
+        return self._dict(obs), reward, done.to(torch.long), {"time_outs": truncated, "log": log}
+
+
+def _latest_checkpoint(out: Path) -> Path | None:
+    found = [(int(m.group(1)), p) for p in out.glob("model_*.pt") if (m := _CHECKPOINT.search(p.name))]
+    return max(found)[1] if found else None
+
+
+def train(task: str, out: str | Path, *, num_envs: int = 4096, timesteps: int = 10_000_000, seed: int = 0,
+          device: str = "cpu", max_minutes: float | None = None, resume: bool = False, hidden=None,
+          task_kwargs: dict | None = None, validation_seed: int = 400_000, validation_envs: int = 64) -> dict:
+    """Train PPO on ``task`` (a Warp-backed ``domain/task``, with ``task_kwargs``) into ``out``; returns the final
+    evaluation on ``validation_envs`` worlds from ``validation_seed``."""
+    from rsl_rl.runners import OnPolicyRunner
+
+    from auv_mujoco.tasks import resolve
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+    domain, name = resolve(task)
+    out = Path(out)
+    if resume:
+        record = json.loads((out / "config.json").read_text())
+        cfg, num_envs, seed = record["runner"], record["num_envs"], record["seed"]
+        task_kwargs = record.get("task_kwargs") or {}
+        if (record["domain"], record["task"]) != (domain, name):
+            raise ValueError(f"{out} is a run of {record['domain']}/{record['task']}, not {domain}/{name}")
+    else:
+        if out.exists() and any(out.iterdir()):
+            raise FileExistsError(f"{out} exists and is not empty; pass resume=True (--resume) to continue it")
+        cfg = json.loads(json.dumps(DEFAULTS))
+        if hidden is not None:
+            cfg["actor"]["hidden_dims"] = cfg["critic"]["hidden_dims"] = [int(h) for h in hidden]
+    if not isinstance(num_envs, int) or num_envs < 1:
+        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    torch.manual_seed(seed)
+    task_kwargs = dict(task_kwargs or {})
+    env = RslRlEnv(WarpVectorEnv(num_envs, domain, name, device=device, task_kwargs=task_kwargs))
+    env.env.reset(seed=seed)
+    env._obs = env.env._obs.clone()
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(dict(domain=domain, task=name, num_envs=num_envs, seed=seed,
+                                                     device=device, task_kwargs=task_kwargs, runner=cfg),
+                                                indent=1) + "\n")
+    runner = OnPolicyRunner(env, json.loads(json.dumps(cfg)), log_dir=str(out), device=str(env.device))
+    latest = _latest_checkpoint(out) if resume else None
+    if latest is not None:
+        runner.load(str(latest))
+    done_it = 0 if runner.current_learning_iteration is None else runner.current_learning_iteration + 1
+    iterations = max(0, math.ceil(timesteps / (num_envs * cfg["num_steps_per_env"])) - done_it)
+    deadline = None if max_minutes is None else time.monotonic() + 60.0 * max_minutes
+
+    class _Stop(Exception):
+        pass
+
+    def stop_at_deadline(r, it, loss, stats):
+        if deadline is not None and time.monotonic() > deadline:
+            raise _Stop
+
+    runner.iteration_callbacks.append(stop_at_deadline)
+    try:
+        runner.learn(iterations)
+    except (_Stop, KeyboardInterrupt):
+        pass  # a stop by time or Ctrl-C: the last finished iteration is saved below
+    finally:
+        if runner.current_learning_iteration is not None:
+            runner.save(str(out / f"model_{runner.current_learning_iteration}.pt"))
+    policy = runner.get_inference_policy(device=str(env.device))
+    result = evaluate(policy, domain, name, validation_envs, validation_seed, device, task_kwargs)
+    result.update(iterations=runner.current_learning_iteration, env_steps=(
+        (runner.current_learning_iteration or 0) + 1) * num_envs * cfg["num_steps_per_env"])
+    (out / "evaluation.json").write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+@torch.inference_mode()
+def evaluate(policy, domain: str, task: str, num_envs: int = 64, seed: int = 400_000, device: str = "cpu",
+             task_kwargs: dict | None = None) -> dict:
+    """One episode per world from ``reset(seed)``, the policy's mean action: our criterion's success rate, the mean
+    criterion fraction, crashes and the mean return (``policy``: obs tensor -> action tensor)."""
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+    env = WarpVectorEnv(num_envs, domain, task, device=device, task_kwargs=task_kwargs)
+    obs, _ = env.reset(seed=seed)
+    from tensordict import TensorDict
+
+    finished = torch.zeros(num_envs, dtype=torch.bool, device=env.device)
+    ret = torch.zeros(num_envs, device=env.device)
+    success = torch.zeros_like(finished)
+    fraction = torch.zeros(num_envs, device=env.device)
+    crashed = torch.zeros_like(finished)
+    for _ in range(env.max_steps):
+        action = policy(TensorDict({"policy": obs}, batch_size=[num_envs], device=env.device))
+        obs, reward, terminated, truncated, info = env.step(action)
+        live = ~finished
+        ret += torch.where(live, reward, 0.0)
+        ended = live & (terminated | truncated)
+        success |= ended & info["success"]
+        fraction = torch.where(ended, info["criterion_fraction"].float(), fraction)
+        crashed |= ended & terminated
+        finished |= ended
+    env.close()
+    return dict(task=f"{domain}/{task}", episodes=num_envs, seed=seed, success_rate=float(success.float().mean()),
+                mean_criterion_fraction=float(fraction.mean()), crashes=int(crashed.sum()),
+                mean_return=float(ret.mean()))
+
+
+def load_policy(run_dir: str | Path, device: str = "cpu"):
+    """The latest checkpoint's policy of a ``train --backend warp`` run (obs TensorDict -> mean action)."""
+    from rsl_rl.runners import OnPolicyRunner
+
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+    run_dir = Path(run_dir)
+    config = run_dir / "config.json"
+    if not config.is_file():
+        raise FileNotFoundError(f"{run_dir} is not a --backend warp run directory: no config.json")
+    record = json.loads(config.read_text())
+    latest = _latest_checkpoint(run_dir)
+    if latest is None:
+        raise FileNotFoundError(f"{run_dir} holds no checkpoint (model_<iteration>.pt)")
+    env = RslRlEnv(WarpVectorEnv(1, record["domain"], record["task"], device=device,
+                                 task_kwargs=record.get("task_kwargs")))
+    runner = OnPolicyRunner(env, json.loads(json.dumps(record["runner"])), log_dir=None, device=str(env.device))
+    runner.load(str(latest), map_location=str(env.device))
+    return runner.get_inference_policy(device=str(env.device)), record, latest
+
+
+def evaluate_run(run_dir: str | Path, episodes: int = 64, seed: int = 100_000, device: str = "cpu") -> dict:
+    """:func:`evaluate` of a run's latest checkpoint, ``episodes`` worlds from ``seed``."""
+    if not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    policy, record, latest = load_policy(run_dir, device)
+    result = evaluate(policy, record["domain"], record["task"], episodes, seed, device, record.get("task_kwargs"))
+    result["checkpoint"] = str(latest)
+    return result
