@@ -6,9 +6,9 @@
 1. ``seafloor_following/fast`` (NPS AUV, 5 physics steps of 20 ms per 0.1 s control step): whole steps of
    :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` (the captured graph, then the batched torch task terms and the
    autoreset), with uniform random actions. ``seafloor_following/paper`` (50 physics steps per 1 s step) likewise.
-2. ``obstacle_course/paper`` (ECA A9, 10 physics steps of 10 ms per 0.1 s control step, 225-beam sonar computed once
-   per control step by MuJoCo Warp's ray casts against the 10 spheres): the physics and sonar graph of
-   :meth:`WarpHydrodynamics.control_step`, the task terms not yet ported (so this is an upper bound of the env).
+2. ``obstacle_course/paper`` (ECA A9, 10 physics steps of 10 ms per 0.1 s control step, the 225-beam sonar cast
+   once per control step by MuJoCo Warp against the 10 spheres of each world): whole env steps, the episodes' host
+   refills (every 16 steps) included; ``setup_s`` is the construction and first draw of every world's episodes.
 
 Each point is timed over at least ``--seconds / len(worlds)`` and 3 steps after a warm-up step (graph capture and
 kernel compilation excluded), and also reported as physics steps per second. On the CPU device Warp runs one thread.
@@ -56,27 +56,23 @@ def seafloor(task: str, nworld: int, device: str, budget_s: float) -> dict:
 
 
 def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
-    import warp as wp
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
-    from auv_mujoco.hydro.warp_hydro import WarpHydrodynamics
-    from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model
-
-    env, plain = load_with_plain_model("obstacle_course", "paper", {"random": 0})
-    n_sub, start = env._n_sub_steps, data_of(env, plain)
-    env.close()
-    w = WarpHydrodynamics(plain, nworld, start, device=device, seed=0)
-    w.set_current(mean=(0.2, 0.0, 0.0), sigma=(0.05, 0.05, 0.0), mu=0.05)
-    with wp.ScopedCapture(device=w.device) as capture:
-        w.control_step(n_sub)
+    t0 = time.perf_counter()
+    env = WarpVectorEnv(nworld, "obstacle_course", "paper", device=device)
+    env.reset(seed=0)
+    setup = time.perf_counter() - t0  # mostly the host drawing every world's first two episodes
+    gen = torch.Generator(device=env.device).manual_seed(0)
 
     def step():
-        wp.capture_launch(capture.graph)
-        wp.synchronize_device(w.device)
+        env.step(torch.rand((nworld, 3), generator=gen, device=env.device) * 2 - 1)
+        if env.device.type == "cuda":
+            torch.cuda.synchronize(env.device)
 
     dt, n = _timed(step, budget_s)
-    beams = int((plain.sensor_type == 7).sum())  # mjSENS_RANGEFINDER
-    return dict(task="obstacle_course/paper (physics + sonar)", worlds=nworld, env_steps_per_s=nworld / dt,
-                physics_steps_per_s=nworld * n_sub / dt, timed_steps=n, beams=beams)
+    return dict(task="obstacle_course/paper", worlds=nworld, env_steps_per_s=nworld / dt,
+                physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n, beams=int(env.task.ray_adr.numel()),
+                setup_s=setup, starved=int(env.task.starved.sum()))
 
 
 def main(argv=None) -> int:

@@ -14,6 +14,7 @@ import torch
 from auv_mujoco.tasks.seafloor_following import (
     ALTITUDE,
     CRUISE_RPM,
+    EPISODE_S,
     HULL_RADIUS,
     SEAFLOOR_K,
     SeafloorFollowing,
@@ -46,7 +47,7 @@ def rotation(quat: torch.Tensor) -> torch.Tensor:
 
 
 class BatchedSeafloorFollowing:
-    """The task on the hull's state: ``pos`` (N, 3), ``quat`` (N, 4), ``vel`` (N, 3, world), ``omega`` (N, 3, body)."""
+    """The task on the hulls' state (see :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` for the interface)."""
 
     ACTUATED = SeafloorFollowing.ACTUATED
     OBS_NAMES = ("dz", "sin_dtheta", "cos_dtheta", "dtheta_rate", "sin_theta_ref", "cos_theta_ref", "w", "q",
@@ -54,12 +55,71 @@ class BatchedSeafloorFollowing:
     OBS_BOUNDS = SeafloorFollowing.OBS_BOUNDS
     FIXED_CONTROLS = {"propeller": CRUISE_RPM, "rudder": 0.0, "bow_plane_port": 0.0, "bow_plane_starboard": 0.0}
     START_ACT = {"propeller": CRUISE_RPM}
+    EPISODE_S = EPISODE_S
+    BATCHED_FIELDS = ()  # one seafloor for every world
     CRITERION_WINDOW_S, CRITERION_FRACTION = CRITERION_WINDOW_S, CRITERION_FRACTION
 
-    def __init__(self, c=(1.0, 10.0, 10.0, 10.0), depth_offset=2.0, pitch_offset=0.0872665):
+    def __init__(self, num_envs: int, c=(1.0, 10.0, 10.0, 10.0), depth_offset=2.0, pitch_offset=0.0872665):
         self.c = tuple(float(v) for v in c)
         self.depth_offset, self.pitch_offset = float(depth_offset), float(pitch_offset)
+        self.cpu_kwargs = dict(c=self.c, depth_offset=self.depth_offset, pitch_offset=self.pitch_offset)
 
+    # -- the env's interface ----------------------------------------------------------------------------------
+    def prepare(self, env, plain) -> None:
+        """Read what the batch needs from the CPU environment and its plain model (nothing here)."""
+
+    def bind(self, venv) -> None:
+        self.env = venv
+        n = venv.num_envs
+        self._start_act = [(int(venv.hydro.mjm.actuator_actadr[a]), v)
+                           for a, v in zip(venv.actuator_ids(self.START_ACT), self.START_ACT.values())]
+        self._window = min(venv.max_steps, int(round(CRITERION_WINDOW_S / venv.control_dt)) + 1)
+        self._in_band = torch.zeros(n, dtype=torch.int64, device=venv.device)
+
+    def obs_bounds(self):
+        return tuple(zip(*(self.OBS_BOUNDS[n] for n in self.OBS_NAMES)))
+
+    def seed(self, seed) -> None:
+        """Start states come from the env's torch generator (seeded by the env)."""
+
+    def restart(self, mask: torch.Tensor) -> None:
+        env = self.env
+        uniform = torch.rand((env.num_envs, 2), generator=env.generator, device=env.device) * 2 - 1
+        pos, quat, vel = self.start(uniform)
+        m = mask[:, None]
+        env.qpos[:, env.pos_slice] = torch.where(m, pos, env.qpos[:, env.pos_slice])
+        env.qpos[:, env.quat_slice] = torch.where(m, quat, env.qpos[:, env.quat_slice])
+        env.qvel[:, env.vel_slice] = torch.where(m, vel, env.qvel[:, env.vel_slice])
+        for adr, value in self._start_act:
+            env.act[:, adr] = torch.where(mask, value, env.act[:, adr])
+        self._in_band[:] = torch.where(mask, 0, self._in_band)
+
+    def after_set_state(self) -> None:
+        pass
+
+    def map_action(self, physical: torch.Tensor) -> torch.Tensor:
+        return physical
+
+    def before_step(self) -> None:
+        pass
+
+    def observation(self) -> torch.Tensor:
+        return self.features(*self.env.hull())
+
+    def after_step(self, physical, previous, steps, max_steps, diverged):
+        """``(terms, crashed, signals)`` after a control step; ``signals(truncated, terminated)``: our criterion of
+        the episodes that ended (the fraction of the last 300 s within the bands; 0 for a crash)."""
+        pos, quat, _, omega = self.env.hull()
+        counted = steps > max_steps - self._window
+        self._in_band += (counted & self.in_band(pos, quat)).to(self._in_band.dtype)
+
+        def signals(truncated, terminated):
+            fraction = torch.where(truncated, self._in_band / self._window, 0.0)
+            return {"criterion_fraction": fraction, "success": fraction >= CRITERION_FRACTION}
+
+        return self.reward_terms(pos, quat, omega, physical, previous), self.crashed(pos), signals
+
+    # -- the task's terms -------------------------------------------------------------------------------------
     def _errors(self, pos, quat):
         R = rotation(quat)
         theta = torch.asin(R[:, 2, 0].clamp(-1.0, 1.0))
@@ -67,7 +127,7 @@ class BatchedSeafloorFollowing:
         theta_ref = torch.atan(slope)
         return R, s + ALTITUDE - pos[:, 2], wrap_angle(theta_ref - theta), theta, theta_ref
 
-    def observation(self, pos, quat, vel, omega) -> torch.Tensor:
+    def features(self, pos, quat, vel, omega) -> torch.Tensor:
         """(N, 10) in :attr:`OBS_NAMES` order, as ``SeafloorFollowing.features`` (unclipped)."""
         R, dz, dtheta, theta, theta_ref = self._errors(pos, quat)
         w_body = (R[:, :, 2] * vel).sum(-1)  # (R^T v)_z

@@ -68,7 +68,7 @@ def test_the_batched_terms_are_the_tasks_terms(make):
 def test_a_crash_ends_one_world_which_restarts_in_the_same_step(make):
     env = make(3)
     obs0, _ = env.reset(seed=1)
-    qpos, qvel, act = env._qpos.numpy().copy(), env._qvel.numpy().copy(), env._act.numpy().copy()
+    qpos, qvel, act = env.qpos.numpy().copy(), env.qvel.numpy().copy(), env.act.numpy().copy()
     qpos[1, 2] = -0.3  # breaking the surface
     env.set_state(qpos, qvel, act)
     obs, reward, terminated, truncated, info = env.step(torch.zeros(3, 1))
@@ -94,17 +94,17 @@ def test_a_diverging_world_is_flagged_and_never_poisons_the_others(make):
         o_c, r_c, _, _, _ = clean.step(a)
         o_b, r_b, _, _, _ = bad.step(a)
     assert torch.equal(o_c[[0, 2]], o_b[[0, 2]]) and torch.equal(r_c[[0, 2]], r_b[[0, 2]])
-    qvel = bad._qvel.numpy().copy()
+    qvel = bad.qvel.numpy().copy()
     qvel[2, 0] = np.nan  # a state gone non-finite: the check after the step flags it
-    bad.set_state(bad._qpos.numpy(), qvel, bad._act.numpy())
+    bad.set_state(bad.qpos.numpy(), qvel, bad.act.numpy())
     _, _, terminated, _, info = bad.step(a)
     assert info["diverged"].tolist() == [False, False, True]
-    assert torch.isfinite(bad._qvel).all()  # restarted
+    assert torch.isfinite(bad.qvel).all()  # restarted
 
 
 def _on_reference(env):
     """Every world on the reference at x = 0 (10 m over the crest, level), at the start speed."""
-    qpos, qvel, act = env._qpos.numpy().copy(), env._qvel.numpy().copy(), env._act.numpy().copy()
+    qpos, qvel, act = env.qpos.numpy().copy(), env.qvel.numpy().copy(), env.act.numpy().copy()
     qpos[:, :3] = [0.0, 0.0, -28.0]
     qpos[:, 3:7] = [1.0, 0.0, 0.0, 0.0]
     qvel[:, :6] = [1.2566, 0, 0, 0, 0, 0]
@@ -147,3 +147,69 @@ def test_backend_warp_through_gymnasium(make):
         make_vector_env(2, "seafloor_following", "fast", autoreset_mode="NextStep", backend="warp")
     with pytest.raises(ValueError, match="unknown backend 'gpu'"):
         make_vector_env(2, "seafloor_following", "fast", backend="gpu")
+
+
+def _course(n, **kw):
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
+
+    return WarpVectorEnv(n, "obstacle_course", "paper", device="cpu", task_kwargs=kw)
+
+
+def test_the_obstacle_course_is_the_cpu_course(make):
+    """World i's episodes are the CPU env's of seed + i (layout, target, current, first scan); with the
+    Gauss-Markov part off, 10 s of the same random actions give the CPU env's observations (the 225-beam sonar
+    included) and rewards. Measured: 1.1e-5 and 4e-4 (the progress term differences positions ~400 m out in
+    float32)."""
+    from auv_mujoco.tasks.gym_env import AUVEnv
+
+    kw = {"current_sigma": 0.0}
+    cpu = [AUVEnv("obstacle_course", "paper", task_kwargs=kw) for _ in range(3)]
+    warp = _course(3, **kw)
+    obs, _ = warp.reset(seed=5)
+    ref = np.stack([e.reset(seed=5 + i)[0] for i, e in enumerate(cpu)])
+    assert np.abs(obs.numpy() - ref).max() < 1e-5 and (ref[:, 8:] > 0).any()  # some sphere in view
+    rng = np.random.default_rng(0)
+    worst_obs = worst_reward = 0.0
+    for _ in range(100):
+        a = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+        out = [e.step(a[i]) for i, e in enumerate(cpu)]
+        obs, reward, terminated, truncated, _ = warp.step(torch.from_numpy(a))
+        worst_obs = max(worst_obs, float(np.abs(obs.numpy() - np.stack([o[0] for o in out])).max()))
+        worst_reward = max(worst_reward, float(np.abs(reward.numpy() - [o[1] for o in out]).max()))
+        assert terminated.tolist() == [o[2] for o in out] and truncated.tolist() == [o[3] for o in out]
+    assert worst_obs < 1e-4 and worst_reward < REWARD_ATOL, (worst_obs, worst_reward)
+    for e in cpu:
+        e.close()
+
+
+def test_a_collision_restarts_a_world_on_its_next_cpu_episode(make):
+    from auv_mujoco.tasks.gym_env import AUVEnv
+
+    warp = _course(2)
+    warp.reset(seed=7)
+    for _ in range(warp.task.REFILL_EVERY):  # the host draws every world's next episode by now
+        warp.step(torch.zeros(2, 3))
+    qpos, qvel, act = warp.qpos.numpy().copy(), warp.qvel.numpy().copy(), warp.act.numpy().copy()
+    qpos[1, :3] = warp.task.live["centres"][1, 0].numpy()  # inside a sphere
+    warp.set_state(qpos, qvel, act)
+    obs, reward, terminated, _, info = warp.step(torch.zeros(2, 3))
+    assert terminated.tolist() == [False, True] and info["collision"].tolist() == [False, True]
+    assert reward[1] < -99
+    cpu = AUVEnv("obstacle_course", "paper")
+    cpu.reset(seed=8)
+    second, _ = cpu.reset()  # the CPU env's next episode of the same generator
+    assert np.abs(obs[1].numpy() - second).max() < 1e-5
+    assert int(warp.task.starved.sum()) == 0
+    qpos = warp.qpos.numpy().copy()
+    qpos[1, :3] = warp.task.live["centres"][1, 0].numpy()
+    warp.set_state(qpos, warp.qvel.numpy(), warp.act.numpy())
+    warp.step(torch.zeros(2, 3))  # a second end before the next refill: counted, the episode replayed
+    assert warp.task.starved.tolist() == [0, 1]
+    cpu.close()
+
+
+def test_the_obstacle_course_refuses_a_noisy_sonar(make):
+    with pytest.raises(ValueError, match="sonar has no noise yet"):
+        _course(1, sonar={"range_noise": 0.01})
+    with pytest.raises(ValueError, match="bad task_kwargs for obstacle_course/paper: .*'speed_of_light'"):
+        _course(1, speed_of_light=1.0)

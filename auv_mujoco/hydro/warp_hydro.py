@@ -70,11 +70,13 @@ class WarpHydrodynamics:
 
     noise: ``"device"`` (seeded per world from ``seed``) or ``"host"`` (:meth:`supply_noise` before each control
     step). ``nconmax``, ``njmax``: MuJoCo Warp's contact and constraint capacities (its defaults when None).
+    ``batch_sizes``: model fields given one row per world (``{"geom_pos": nworld}``: per-world obstacles), as
+    ``mjw.put_model`` takes them.
     """
 
     def __init__(self, model: mujoco.MjModel, nworld: int = 1, data: mujoco.MjData | None = None, *,
                  noise: str = "device", seed: int = 0, device=None, nconmax: int | None = None,
-                 njmax: int | None = None):
+                 njmax: int | None = None, batch_sizes: dict | None = None):
         if noise not in ("device", "host"):
             raise ValueError(f"noise must be 'device' or 'host', got {noise!r}")
         if int(nworld) < 1:
@@ -95,7 +97,7 @@ class WarpHydrodynamics:
             raise ParameterError(f"a plant reads at most {MAX_ACT} controls")
         with wp.ScopedDevice(device):
             self.device = wp.get_device()
-            self.m = mjw.put_model(self.mjm)
+            self.m = mjw.put_model(self.mjm, batch_sizes=batch_sizes)
             start = data if data is not None else mujoco.MjData(self.mjm)
             self.d = mjw.put_data(self.mjm, start, nworld=self.nworld, nconmax=nconmax, njmax=njmax)
             width = max(len(p) for p in packed)

@@ -1,0 +1,234 @@
+"""Paper 002's obstacle course on batched torch tensors, for the MuJoCo Warp backend: the observation (72 values,
+the 225-beam sonar max-pooled), reward terms and ends of :class:`auv_mujoco.tasks.obstacle_course.ObstacleCourse`,
+written once more on ``(nworld,)`` tensors; the sonar is MuJoCo Warp's rangefinders, cast once per control step.
+
+Episodes are drawn on the host by the CPU task itself (its ``initialize_episode`` on a CPU physics, world ``i``'s
+generator seeded ``seed + i`` as ``SyncVectorEnv`` seeds env ``i``): layout, target, heading, current and the first
+scan, so world ``i``'s episodes are the CPU env's. Each world holds its next episode on the device; a world that
+ends takes it at once (no host synchronisation), and every :attr:`REFILL_EVERY` control steps the host draws new
+ones for the worlds that used theirs (one synchronisation per refill). The current's Gauss-Markov part then runs on
+the device's draws (its start is the CPU's).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import torch
+
+from auv_mujoco import tasks
+from auv_mujoco.tasks.obstacle_course import EPISODE_S, ObstacleCourse
+from auv_mujoco.tasks.obstacle_course_scene import HULL_HALF_AXIS, HULL_RADIUS, beam_weights
+from auv_mujoco.tasks.seafloor_following_batched import rotation, wrap_angle
+from auv_mujoco.vehicles import eca_fins
+
+_OBS = (("velocity", 3), ("angular_velocity", 3), ("angle_errors", 2))
+
+
+class BatchedObstacleCourse:
+    """The task on the worlds' state (see :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` for the interface)."""
+
+    ACTUATED = ObstacleCourse.ACTUATED
+    OBS_BOUNDS = ObstacleCourse.OBS_BOUNDS
+    FIXED_CONTROLS: dict = {}
+    EPISODE_S = EPISODE_S
+    BATCHED_FIELDS = ("geom_pos", "geom_size", "geom_rbound", "geom_aabb")  # per-world spheres
+    REFILL_EVERY = 16  # control steps between host refills: an episode is far longer (>= 20 m to any sphere)
+
+    def __init__(self, num_envs: int, **task_kwargs):
+        self.cpu_kwargs = dict(task_kwargs)
+
+    # -- the env's interface ----------------------------------------------------------------------------------
+    def prepare(self, env, plain) -> None:
+        sonar = env.physics.sonar.sonar
+        if sonar.range_noise > 0 or sonar.dropout > 0:
+            raise ValueError("the warp backend's sonar has no noise yet: range_noise and dropout must be 0")
+        task = env.task
+        self.const = task
+        self.shape = sonar.shape
+        self.max_range = float(sonar.max_range)
+        self.ray_adr = torch.as_tensor(env.physics.sonar.ray_adr, dtype=torch.long)
+        self.obstacle_ids = torch.as_tensor(env.physics.obstacle_ids, dtype=torch.long)
+        self.weights = torch.as_tensor(beam_weights(env.physics), dtype=torch.float32)
+        self.k_rotor = float(env.physics.hydro.plant.rotor_constant)
+        self.mix = torch.tensor([eca_fins(0.0, 1.0, 0.0), eca_fins(0.0, 0.0, 1.0)], dtype=torch.float32)  # pitch, yaw
+
+    def bind(self, venv) -> None:
+        self.env = venv
+        dev, n = venv.device, venv.num_envs
+        for name in ("ray_adr", "obstacle_ids", "weights", "mix"):
+            setattr(self, name, getattr(self, name).to(dev))
+        self._cpu = tasks.load(venv.domain, venv.task_name, {"random": 0, **self.cpu_kwargs})
+        import warp as wp
+
+        m = venv.hydro.m
+        self.geom_pos, self.geom_size = wp.to_torch(m.geom_pos), wp.to_torch(m.geom_size)
+        self.geom_rbound, self.geom_aabb = wp.to_torch(m.geom_rbound), wp.to_torch(m.geom_aabb)
+        self.geom_xpos = wp.to_torch(venv.hydro.d.geom_xpos)
+        h = venv.hydro
+        self.cur_mean, self.cur_sigma, self.cur_gm = (wp.to_torch(a)[:, 0] for a in (h.mean, h.sigma, h.gm))
+        self.cur_mu = wp.to_torch(h.mu)[:, 0]
+        nq, nv, na, k = venv.qpos.shape[1], venv.qvel.shape[1], venv.act.shape[1], len(self.obstacle_ids)
+        f = dict(dtype=torch.float32, device=dev)
+        self.fields = {"qpos": (nq,), "qvel": (nv,), "act": (na,), "centres": (k, 3), "radii": (k,), "target": (3,),
+                       "mean": (3,), "sigma": (3,), "mu": (), "gm": (3,), "normalised": self.shape, "d": ()}
+        self.live = {name: torch.zeros((n, *s), **f) for name, s in self.fields.items()}
+        self.next = {name: torch.zeros((n, *s), **f) for name, s in self.fields.items()}
+        self.full = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.starved = torch.zeros(n, dtype=torch.int64, device=dev)
+        self.d_last = torch.zeros(n, **f)
+        self.episode_return = torch.zeros(n, **f)
+        self.clearance = torch.zeros(n, **f)
+        self._since_refill = 0
+        self._generators: list = []
+
+    def obs_bounds(self):
+        lo, hi = [], []
+        for name, size in (*_OBS, ("sonar", self.pooled_cells())):
+            lo += [self.OBS_BOUNDS[name][0]] * size
+            hi += [self.OBS_BOUNDS[name][1]] * size
+        return lo, hi
+
+    def pooled_cells(self) -> int:
+        return math.prod((n + 1) // 2 for n in self.shape)
+
+    def seed(self, seed) -> None:
+        """World ``i``'s episodes from ``RandomState(seed + i)``, as the CPU vector env seeds its env ``i``."""
+        base = np.random.SeedSequence().generate_state(1)[0] % 2**31 if seed is None else int(seed)
+        self._generators = [np.random.RandomState(base + i) for i in range(self.env.num_envs)]
+        self.full[:] = False
+        self.refill()
+
+    def refill(self) -> None:
+        """Draw the next episode of every world that has none (a host synchronisation)."""
+        worlds = torch.nonzero(~self.full).flatten().tolist()
+        if not worlds:
+            return
+        rows = {name: np.zeros((len(worlds), *s)) for name, s in self.fields.items()}
+        cpu = self._cpu
+        for j, w in enumerate(worlds):
+            cpu.task._random = self._generators[w]
+            cpu.reset()
+            p = cpu.physics
+            c = p.hydro.current
+            centres, radii = p.obstacles()
+            for name, value in (("qpos", p.data.qpos), ("qvel", p.data.qvel), ("act", p.data.act),
+                                ("centres", centres), ("radii", radii), ("target", p.target()), ("mean", c.mean),
+                                ("sigma", c.sigma), ("mu", c.mu), ("gm", c.gm), ("normalised", cpu.task._normalised),
+                                ("d", cpu.task._d_now)):
+                rows[name][j] = value
+        index = torch.as_tensor(worlds, device=self.env.device)
+        for name, value in rows.items():
+            self.next[name][index] = torch.as_tensor(value, dtype=torch.float32, device=self.env.device)
+        self.full[index] = True
+
+    def restart(self, mask: torch.Tensor) -> None:
+        env = self.env
+        self.starved += (mask & ~self.full).to(self.starved.dtype)  # such a world replays its last episode
+        for name in self.fields:
+            shape = (-1,) + (1,) * (self.live[name].dim() - 1)
+            self.live[name] = torch.where(mask.view(shape), self.next[name], self.live[name])
+        self.full &= ~mask
+        live, m = self.live, mask[:, None]
+        env.qpos[:] = torch.where(m, live["qpos"], env.qpos)
+        env.qvel[:] = torch.where(m, live["qvel"], env.qvel)
+        env.act[:] = torch.where(m, live["act"], env.act)
+        g = self.obstacle_ids
+        self.geom_pos[:, g] = torch.where(mask[:, None, None], live["centres"], self.geom_pos[:, g])
+        # MuJoCo Warp computes the world's (static) geoms' poses once, in make_data: move them there too
+        self.geom_xpos[:, g] = torch.where(mask[:, None, None], live["centres"], self.geom_xpos[:, g])
+        radii = live["radii"]
+        self.geom_size[:, g, 0] = torch.where(m, radii, self.geom_size[:, g, 0])
+        self.geom_rbound[:, g] = torch.where(m, radii, self.geom_rbound[:, g])
+        self.geom_aabb[:, g, 0] = torch.where(mask[:, None, None], 0.0, self.geom_aabb[:, g, 0])
+        self.geom_aabb[:, g, 1] = torch.where(mask[:, None, None], radii[..., None], self.geom_aabb[:, g, 1])
+        for view, name in ((self.cur_mean, "mean"), (self.cur_sigma, "sigma"), (self.cur_gm, "gm")):
+            view[:] = torch.where(m, live[name].double(), view)
+        self.cur_mu[:] = torch.where(mask, live["mu"].double(), self.cur_mu)
+        self.d_last = torch.where(mask, live["d"], self.d_last)
+        self.episode_return = torch.where(mask, 0.0, self.episode_return)
+        self.clearance = torch.where(mask, self._clearance(), self.clearance)
+
+    def after_set_state(self) -> None:
+        self.live["d"] = self._distance()
+        self.clearance = self._clearance()
+
+    def map_action(self, physical: torch.Tensor) -> torch.Tensor:
+        thrust, rudder, elevator = physical.unbind(-1)
+        fins = (-elevator[:, None] * self.mix[0] + rudder[:, None] * self.mix[1]).clamp(-self.const.fin_max,
+                                                                                        self.const.fin_max)
+        return torch.cat([fins, torch.sqrt(thrust.clamp(min=0.0) / self.k_rotor)[:, None]], -1)
+
+    def before_step(self) -> None:
+        self._since_refill += 1
+        if self._since_refill >= self.REFILL_EVERY:
+            self._since_refill = 0
+            self.refill()
+
+    # -- the task's terms -------------------------------------------------------------------------------------
+    def _current(self) -> torch.Tensor:
+        return (self.cur_mean + self.cur_gm).float()
+
+    def _distance(self) -> torch.Tensor:
+        return torch.linalg.norm(self.live["target"] - self.env.hull()[0], dim=-1)
+
+    def _clearance(self) -> torch.Tensor:
+        """Hull capsule to the nearest sphere surface (m), as :meth:`Physics.clearance`."""
+        pos, quat, _, _ = self.env.hull()
+        axis = rotation(quat)[:, :, 0]
+        rel = self.live["centres"] - pos[:, None]
+        s = (rel * axis[:, None]).sum(-1).clamp(-HULL_HALF_AXIS, HULL_HALF_AXIS)
+        gap = torch.linalg.norm(rel - s[..., None] * axis[:, None], dim=-1) - self.live["radii"]
+        return gap.min(-1).values - HULL_RADIUS
+
+    def _scan(self) -> torch.Tensor:
+        raw = self.env.sensordata[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
+        nearest = torch.where(raw < 0, torch.inf, raw).min(-1).values.clamp(max=self.max_range)
+        return (1.0 - nearest / self.max_range).reshape(-1, *self.shape)
+
+    def observation(self) -> torch.Tensor:
+        pos, quat, vel, omega = self.env.hull()
+        R = rotation(quat)
+        nu = torch.einsum("nji,nj->ni", R, vel - self._current())
+        pitch = torch.asin(R[:, 2, 0].clamp(-1.0, 1.0))
+        yaw = torch.atan2(R[:, 1, 0], R[:, 0, 0])
+        d = self.live["target"] - pos
+        e_h = wrap_angle(torch.atan2(d[:, 1], d[:, 0]) - yaw)
+        e_v = torch.atan2(d[:, 2], torch.hypot(d[:, 0], d[:, 1])) - pitch
+        img = self.live["normalised"][:, None]
+        pooled = torch.nn.functional.max_pool2d(img, 2, 2, ceil_mode=True).flatten(1)
+        return torch.cat([nu, omega, e_h[:, None], e_v[:, None], pooled], -1)
+
+    def after_step(self, physical, previous, steps, max_steps, diverged):
+        c = self.const
+        ok = ~diverged  # a diverged world keeps its last readings, as the CPU task does
+        d_now = torch.where(ok, self._distance(), self.live["d"])
+        self.d_last, self.live["d"] = torch.where(ok, self.live["d"], self.d_last), d_now
+        self.clearance = torch.where(ok, self._clearance(), self.clearance)
+        self.live["normalised"] = torch.where(ok[:, None, None], self._scan(), self.live["normalised"])
+        _, quat, vel, _ = self.env.hull()
+        speed = torch.linalg.norm(vel - self._current(), dim=-1)
+        progress = (self.d_last - d_now) / (c.v_cruise * c.dt)
+        zero = torch.zeros_like(d_now)
+        terms = {"obstacle": c.r1 * (self.weights * self.live["normalised"]).sum((-1, -2)),
+                 "speed": c.r2 * ((speed - c.v_cruise).abs() / c.v_max).clamp(max=1.0),
+                 "distance": c.r3 * progress.clamp(-1.0, 1.0),
+                 "target": torch.where(d_now <= c.target_radius, 100.0, zero),
+                 "collision": torch.where(self.clearance <= 0.0, -100.0, zero)}
+        terms = {k: torch.where(ok, v, zero) for k, v in terms.items()}
+        self.episode_return = self.episode_return + sum(terms.values())
+        reached = d_now <= c.target_radius
+        ended = (reached | (self.clearance <= 0.0) | (self.episode_return < c.min_reward)
+                 | (d_now > c.max_distance))
+
+        def signals(truncated, terminated):
+            return {"success": reached & terminated, "collision": (self.clearance <= 0.0) & terminated}
+
+        return terms, ended, signals
+
+
+def obstacle_names(model: mujoco.MjModel) -> list[str]:
+    """The sphere geoms' names, in the order the batch holds them."""
+    return [model.geom(g).name for g in range(model.ngeom) if model.geom(g).name.startswith("obstacle_")]
