@@ -11,7 +11,9 @@
    refills (every 16 steps) included; ``setup_s`` is the construction and first draw of every world's episodes.
 
 Each point is timed over at least ``--seconds / len(worlds)`` and 3 steps after a warm-up step (graph capture and
-kernel compilation excluded), and also reported as physics steps per second. On the CPU device Warp runs one thread.
+kernel compilation excluded), and also reported as physics steps per second; ``graph_only`` times the captured
+physics graph alone, so the rest of a step (the torch task terms, autoreset, refills) is what separates the two.
+On the CPU device Warp runs one thread.
 """
 
 from __future__ import annotations
@@ -38,6 +40,17 @@ def _timed(step, budget_s: float, min_steps: int = 3) -> tuple[float, int]:
     return (time.perf_counter() - t0) / n, n
 
 
+def _graph_only(env, budget_s: float) -> float:
+    """Env steps/s of the captured physics graph alone (the physics steps and the sensor forward)."""
+    import warp as wp
+
+    def step():
+        wp.capture_launch(env._graph)
+        wp.synchronize_device(env.hydro.device)
+
+    return env.num_envs / _timed(step, budget_s)[0]
+
+
 def seafloor(task: str, nworld: int, device: str, budget_s: float) -> dict:
     from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
@@ -50,9 +63,10 @@ def seafloor(task: str, nworld: int, device: str, budget_s: float) -> dict:
         if env.device.type == "cuda":
             torch.cuda.synchronize(env.device)
 
-    dt, n = _timed(step, budget_s)
+    dt, n = _timed(step, budget_s / 2)
     return dict(task=f"seafloor_following/{task}", worlds=nworld, env_steps_per_s=nworld / dt,
-                physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n)
+                physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n,
+                graph_only_env_steps_per_s=_graph_only(env, budget_s / 2))
 
 
 def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
@@ -69,10 +83,11 @@ def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
         if env.device.type == "cuda":
             torch.cuda.synchronize(env.device)
 
-    dt, n = _timed(step, budget_s)
+    dt, n = _timed(step, budget_s / 2)
     return dict(task="obstacle_course/paper", worlds=nworld, env_steps_per_s=nworld / dt,
                 physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n, beams=int(env.task.ray_adr.numel()),
-                setup_s=setup, starved=int(env.task.starved.sum()))
+                setup_s=setup, starved=int(env.task.starved.sum()),
+                graph_only_env_steps_per_s=_graph_only(env, budget_s / 2))
 
 
 def main(argv=None) -> int:
@@ -94,8 +109,9 @@ def main(argv=None) -> int:
             row = obstacle_course(n, args.device, budget) if task == "obstacle_course" \
                 else seafloor(task, n, args.device, budget)
             rows.append(row)
-            print(f"{row['task']:<42} {n:>6} worlds  {row['env_steps_per_s']:>12,.0f} env steps/s  "
-                  f"{row['physics_steps_per_s']:>13,.0f} physics steps/s", flush=True)
+            print(f"{row['task']:<28} {n:>6} worlds  {row['env_steps_per_s']:>12,.0f} env steps/s  "
+                  f"{row['physics_steps_per_s']:>13,.0f} physics steps/s  (graph alone "
+                  f"{row['graph_only_env_steps_per_s']:>10,.0f} env steps/s)", flush=True)
     device = wp.get_device(args.device)
     meta = dict(device=str(device), device_name=getattr(device, "name", str(device)), machine=platform.processor()
                 or platform.machine(), cpu_count=__import__("os").cpu_count(), warp=wp.__version__)
