@@ -2,32 +2,27 @@
 the 225-beam sonar max-pooled), reward terms and ends of :class:`auv_mujoco.tasks.obstacle_course.ObstacleCourse`,
 written once more on ``(nworld,)`` tensors; the sonar is MuJoCo Warp's rangefinders, cast once per control step.
 
-Episodes are drawn on the host by the CPU task itself (its ``initialize_episode`` on a CPU physics, world ``i``'s
-generator seeded ``seed + i`` as ``SyncVectorEnv`` seeds env ``i``): layout, target, heading, current and the first
-scan, so world ``i``'s episodes are the CPU env's. Each world holds its next episode on the device; a world that
-ends takes it at once (no host synchronisation), and every :attr:`REFILL_EVERY` control steps the host draws new
-ones for the worlds that used theirs (one synchronisation per refill). The current's Gauss-Markov part then runs on
-the device's draws (its start is the CPU's).
+Episodes are drawn on the host by the CPU task itself (:class:`~auv_mujoco.tasks.warp_episodes.HostEpisodes`):
+layout, target, heading, current and the first scan, so world ``i``'s episodes are the CPU env's of seed ``seed +
+i``. The current's Gauss-Markov part then runs on the device's draws (its start is the CPU's).
 """
 
 from __future__ import annotations
 
 import math
 
-import mujoco
-import numpy as np
 import torch
 
-from auv_mujoco import tasks
 from auv_mujoco.tasks.obstacle_course import EPISODE_S, ObstacleCourse
 from auv_mujoco.tasks.obstacle_course_scene import HULL_HALF_AXIS, HULL_RADIUS, beam_weights
 from auv_mujoco.tasks.seafloor_following_batched import rotation, wrap_angle
+from auv_mujoco.tasks.warp_episodes import HostEpisodes
 from auv_mujoco.vehicles import eca_fins
 
 _OBS = (("velocity", 3), ("angular_velocity", 3), ("angle_errors", 2))
 
 
-class BatchedObstacleCourse:
+class BatchedObstacleCourse(HostEpisodes):
     """The task on the worlds' state (see :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` for the interface)."""
 
     ACTUATED = ObstacleCourse.ACTUATED
@@ -36,9 +31,6 @@ class BatchedObstacleCourse:
     EPISODE_S = EPISODE_S
     BATCHED_FIELDS = ("geom_pos", "geom_size", "geom_rbound", "geom_aabb")  # per-world spheres
     REFILL_EVERY = 16  # control steps between host refills: an episode is far longer (>= 20 m to any sphere)
-
-    def __init__(self, num_envs: int, **task_kwargs):
-        self.cpu_kwargs = dict(task_kwargs)
 
     # -- the env's interface ----------------------------------------------------------------------------------
     def prepare(self, env, plain) -> None:
@@ -56,33 +48,25 @@ class BatchedObstacleCourse:
         self.mix = torch.tensor([eca_fins(0.0, 1.0, 0.0), eca_fins(0.0, 0.0, 1.0)], dtype=torch.float32)  # pitch, yaw
 
     def bind(self, venv) -> None:
-        self.env = venv
+        import warp as wp
+
+        k = len(self.obstacle_ids)
+        self.FIELDS = {"centres": (k, 3), "radii": (k,), "target": (3,), "mean": (3,), "sigma": (3,), "mu": (),
+                       "gm": (3,), "normalised": self.shape, "d": ()}
+        super().bind(venv)
         dev, n = venv.device, venv.num_envs
         for name in ("ray_adr", "obstacle_ids", "weights", "mix"):
             setattr(self, name, getattr(self, name).to(dev))
-        self._cpu = tasks.load(venv.domain, venv.task_name, {"random": 0, **self.cpu_kwargs})
-        import warp as wp
-
-        m = venv.hydro.m
+        m, h = venv.hydro.m, venv.hydro
         self.geom_pos, self.geom_size = wp.to_torch(m.geom_pos), wp.to_torch(m.geom_size)
         self.geom_rbound, self.geom_aabb = wp.to_torch(m.geom_rbound), wp.to_torch(m.geom_aabb)
-        self.geom_xpos = wp.to_torch(venv.hydro.d.geom_xpos)
-        h = venv.hydro
+        self.geom_xpos = wp.to_torch(h.d.geom_xpos)
         self.cur_mean, self.cur_sigma, self.cur_gm = (wp.to_torch(a)[:, 0] for a in (h.mean, h.sigma, h.gm))
         self.cur_mu = wp.to_torch(h.mu)[:, 0]
-        nq, nv, na, k = venv.qpos.shape[1], venv.qvel.shape[1], venv.act.shape[1], len(self.obstacle_ids)
         f = dict(dtype=torch.float32, device=dev)
-        self.fields = {"qpos": (nq,), "qvel": (nv,), "act": (na,), "centres": (k, 3), "radii": (k,), "target": (3,),
-                       "mean": (3,), "sigma": (3,), "mu": (), "gm": (3,), "normalised": self.shape, "d": ()}
-        self.live = {name: torch.zeros((n, *s), **f) for name, s in self.fields.items()}
-        self.next = {name: torch.zeros((n, *s), **f) for name, s in self.fields.items()}
-        self.full = torch.zeros(n, dtype=torch.bool, device=dev)
-        self.starved = torch.zeros(n, dtype=torch.int64, device=dev)
         self.d_last = torch.zeros(n, **f)
         self.episode_return = torch.zeros(n, **f)
         self.clearance = torch.zeros(n, **f)
-        self._since_refill = 0
-        self._generators: list = []
 
     def obs_bounds(self):
         lo, hi = [], []
@@ -94,47 +78,15 @@ class BatchedObstacleCourse:
     def pooled_cells(self) -> int:
         return math.prod((n + 1) // 2 for n in self.shape)
 
-    def seed(self, seed) -> None:
-        """World ``i``'s episodes from ``RandomState(seed + i)``, as the CPU vector env seeds its env ``i``."""
-        base = np.random.SeedSequence().generate_state(1)[0] % 2**31 if seed is None else int(seed)
-        self._generators = [np.random.RandomState(base + i) for i in range(self.env.num_envs)]
-        self.full[:] = False
-        self.refill()
+    def read(self, cpu_env) -> dict:
+        p, task = cpu_env.physics, cpu_env.task
+        c = p.hydro.current
+        centres, radii = p.obstacles()
+        return {"centres": centres, "radii": radii, "target": p.target(), "mean": c.mean, "sigma": c.sigma,
+                "mu": c.mu, "gm": c.gm, "normalised": task._normalised, "d": task._d_now}
 
-    def refill(self) -> None:
-        """Draw the next episode of every world that has none (a host synchronisation)."""
-        worlds = torch.nonzero(~self.full).flatten().tolist()
-        if not worlds:
-            return
-        rows = {name: np.zeros((len(worlds), *s)) for name, s in self.fields.items()}
-        cpu = self._cpu
-        for j, w in enumerate(worlds):
-            cpu.task._random = self._generators[w]
-            cpu.reset()
-            p = cpu.physics
-            c = p.hydro.current
-            centres, radii = p.obstacles()
-            for name, value in (("qpos", p.data.qpos), ("qvel", p.data.qvel), ("act", p.data.act),
-                                ("centres", centres), ("radii", radii), ("target", p.target()), ("mean", c.mean),
-                                ("sigma", c.sigma), ("mu", c.mu), ("gm", c.gm), ("normalised", cpu.task._normalised),
-                                ("d", cpu.task._d_now)):
-                rows[name][j] = value
-        index = torch.as_tensor(worlds, device=self.env.device)
-        for name, value in rows.items():
-            self.next[name][index] = torch.as_tensor(value, dtype=torch.float32, device=self.env.device)
-        self.full[index] = True
-
-    def restart(self, mask: torch.Tensor) -> None:
-        env = self.env
-        self.starved += (mask & ~self.full).to(self.starved.dtype)  # such a world replays its last episode
-        for name in self.fields:
-            shape = (-1,) + (1,) * (self.live[name].dim() - 1)
-            self.live[name] = torch.where(mask.view(shape), self.next[name], self.live[name])
-        self.full &= ~mask
+    def started(self, mask: torch.Tensor) -> None:
         live, m = self.live, mask[:, None]
-        env.qpos[:] = torch.where(m, live["qpos"], env.qpos)
-        env.qvel[:] = torch.where(m, live["qvel"], env.qvel)
-        env.act[:] = torch.where(m, live["act"], env.act)
         g = self.obstacle_ids
         self.geom_pos[:, g] = torch.where(mask[:, None, None], live["centres"], self.geom_pos[:, g])
         # MuJoCo Warp computes the world's (static) geoms' poses once, in make_data: move them there too
@@ -160,12 +112,6 @@ class BatchedObstacleCourse:
         fins = (-elevator[:, None] * self.mix[0] + rudder[:, None] * self.mix[1]).clamp(-self.const.fin_max,
                                                                                         self.const.fin_max)
         return torch.cat([fins, torch.sqrt(thrust.clamp(min=0.0) / self.k_rotor)[:, None]], -1)
-
-    def before_step(self) -> None:
-        self._since_refill += 1
-        if self._since_refill >= self.REFILL_EVERY:
-            self._since_refill = 0
-            self.refill()
 
     # -- the task's terms -------------------------------------------------------------------------------------
     def _current(self) -> torch.Tensor:
@@ -227,8 +173,3 @@ class BatchedObstacleCourse:
             return {"success": reached & terminated, "collision": (self.clearance <= 0.0) & terminated}
 
         return terms, ended, signals
-
-
-def obstacle_names(model: mujoco.MjModel) -> list[str]:
-    """The sphere geoms' names, in the order the batch holds them."""
-    return [model.geom(g).name for g in range(model.ngeom) if model.geom(g).name.startswith("obstacle_")]

@@ -155,28 +155,41 @@ def _course(n, **kw):
     return WarpVectorEnv(n, "obstacle_course", "paper", device="cpu", task_kwargs=kw)
 
 
-def test_the_obstacle_course_is_the_cpu_course(make):
-    """World i's episodes are the CPU env's of seed + i (layout, target, current, first scan); with the
-    Gauss-Markov part off, 10 s of the same random actions give the CPU env's observations (the 225-beam sonar
-    included) and rewards. Measured: 1.1e-5 and 4e-4 (the progress term differences positions ~400 m out in
+#: tasks whose episodes the CPU task draws on the host; the obstacle courses with the Gauss-Markov part off (the
+#: Warp worlds draw it on the device), so that runs compare step for step
+HOST_DRAWN = [*(("obstacle_course", t, {"current_sigma": 0.0}) for t in ("paper", "dense", "current")),
+              ("eca_a9", "posture", {}), ("eca_a9", "position", {})]
+
+
+@pytest.mark.parametrize("domain, task, kw", HOST_DRAWN, ids=[f"{d}/{t}" for d, t, _ in HOST_DRAWN])
+def test_host_drawn_tasks_are_the_cpu_tasks(make, domain, task, kw):
+    """World i's episodes are the CPU env's of seed + i (start, target, layout, current, first scan), and 10 s of
+    the same random actions give the CPU env's observations (the obstacle course's 225-beam sonar included),
+    rewards and ends. Measured: observations within 1.1e-5 of 1 + |value| (2.4e-4 absolute on the 800 rad/s rotor
+    speed), rewards within 4e-4 (the obstacle course's progress term differences positions ~400 m out in
     float32)."""
     from auv_mujoco.tasks.gym_env import AUVEnv
+    from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
-    kw = {"current_sigma": 0.0}
-    cpu = [AUVEnv("obstacle_course", "paper", task_kwargs=kw) for _ in range(3)]
-    warp = _course(3, **kw)
+    cpu = [AUVEnv(domain, task, task_kwargs=kw) for _ in range(3)]
+    warp = WarpVectorEnv(3, domain, task, device="cpu", task_kwargs=kw)
     obs, _ = warp.reset(seed=5)
     ref = np.stack([e.reset(seed=5 + i)[0] for i, e in enumerate(cpu)])
-    assert np.abs(obs.numpy() - ref).max() < 1e-5 and (ref[:, 8:] > 0).any()  # some sphere in view
+    assert np.abs(obs.numpy() - ref).max() < 1e-5 * (1 + np.abs(ref).max())
+    if domain == "obstacle_course":
+        assert (ref[:, 8:] > 0).any()  # some sphere in view
     rng = np.random.default_rng(0)
     worst_obs = worst_reward = 0.0
     for _ in range(100):
-        a = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+        a = rng.uniform(-1, 1, (3, warp.single_action_space.shape[0])).astype(np.float32)
         out = [e.step(a[i]) for i, e in enumerate(cpu)]
         obs, reward, terminated, truncated, _ = warp.step(torch.from_numpy(a))
-        worst_obs = max(worst_obs, float(np.abs(obs.numpy() - np.stack([o[0] for o in out])).max()))
+        expected = np.stack([o[0] for o in out])
+        worst_obs = max(worst_obs, float((np.abs(obs.numpy() - expected) / (1 + np.abs(expected))).max()))
         worst_reward = max(worst_reward, float(np.abs(reward.numpy() - [o[1] for o in out]).max()))
         assert terminated.tolist() == [o[2] for o in out] and truncated.tolist() == [o[3] for o in out]
+        if any(o[2] or o[3] for o in out):
+            break  # the CPU env needs a reset now
     assert worst_obs < 1e-4 and worst_reward < REWARD_ATOL, (worst_obs, worst_reward)
     for e in cpu:
         e.close()
