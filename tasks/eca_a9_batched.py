@@ -1,7 +1,7 @@
 """Paper 000's ECA A9 posture and position tasks on batched torch tensors, for the MuJoCo Warp backend: the
 observations, reward terms and ends of :mod:`auv_mujoco.tasks.eca_a9_control` written once more on ``(nworld,)``
-tensors, the episodes (start state, target) drawn by the CPU task (:class:`~auv_mujoco.tasks.warp_episodes.
-HostEpisodes`). The trajectory task (a moving reference on four kinds of path) is not ported yet.
+tensors, the episodes (start state, target, path) drawn by the CPU task (:class:`~auv_mujoco.tasks.warp_episodes.
+HostEpisodes`).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 import torch
 
 from auv_mujoco.tasks.eca_a9_base import HALF_LENGTH, SEAFLOOR_Z, ECATask
-from auv_mujoco.tasks.eca_a9_control import Position, Posture
+from auv_mujoco.tasks.eca_a9_control import TRAJECTORY_S, Path, Position, Posture, Trajectory
 from auv_mujoco.tasks.seafloor_following_batched import rotation, wrap_angle
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 
@@ -158,3 +158,80 @@ class BatchedPosition(BatchedECATask):
                 "heading": 0.5 * (1.0 + (R[:, :, 0] * n).sum(-1)),
                 "proximity": torch.exp(-d / c.proximity_scale), "roll": -roll.abs() / math.pi,
                 "success": (d < c.success_radius).to(d.dtype)}
+
+
+_KIND = {k: i for i, k in enumerate(Path.KINDS)}
+_LEMNISCATE_T = torch.linspace(0.0, 2 * math.pi, 4001, dtype=torch.float64)  # Path's arc-length table's grid
+
+
+class BatchedTrajectory(BatchedECATask):
+    """:class:`Trajectory`: follow the reference point moving along a random :class:`Path` at ``path_speed``; each
+    world holds its path's parameters (and the figure eight's arc-length table, 4001 numbers)."""
+
+    CPU_TASK = Trajectory
+    OWN = (("reference", 3), ("tangent", 3), ("tangent_ahead", 3))
+    EPISODE_S = TRAJECTORY_S
+    FIELDS = {"kind": (), "origin": (3,), "R": (3, 3), "turn": (), "dir": (3,), "radius": (), "climb": (), "A": (),
+              "H": (), "s_table": (4001,)}
+
+    def bind(self, venv) -> None:
+        super().bind(venv)
+        self.grid = _LEMNISCATE_T.to(device=venv.device, dtype=torch.float32)
+
+    def read(self, cpu_env) -> dict:
+        p = cpu_env.task.path
+        return {"kind": _KIND[p.kind], "origin": p.origin, "R": p.R, "turn": p.turn,
+                "dir": getattr(p, "_dir", (0.0, 0.0, 0.0)), "radius": getattr(p, "radius", 1.0),
+                "climb": getattr(p, "climb", 0.0), "A": getattr(p, "A", 0.0), "H": getattr(p, "H", 0.0),
+                "s_table": getattr(p, "_s", torch.zeros(4001).numpy())}
+
+    def frame(self, s: torch.Tensor):
+        """World point (m) and unit tangent of every world's path at arc length ``s`` (N,), as :meth:`Path.frame`."""
+        live = self.live
+        kind, turn = live["kind"].round().long(), live["turn"]
+        # line
+        p_line, d_line = s[:, None] * live["dir"], live["dir"]
+        # circle and helix
+        r, g = live["radius"], live["climb"]
+        cg, sg = torch.cos(g), torch.sin(g)
+        th = s * cg / r
+        p_circ = torch.stack([r * torch.sin(th), turn * r * (1 - torch.cos(th)), s * sg], -1)
+        d_circ = torch.stack([cg * torch.cos(th), turn * cg * torch.sin(th), sg], -1)
+        # Gerono's figure eight: t from the arc-length table, linearly interpolated as np.interp
+        table = live["s_table"]
+        x = torch.remainder(s, table[:, -1].clamp(min=1e-9))[:, None]
+        k = torch.searchsorted(table, x).clamp(1, table.shape[1] - 1)
+        s0, s1 = table.gather(1, k - 1), table.gather(1, k)
+        t0, t1 = self.grid[k - 1], self.grid[k]
+        t = (t0 + (t1 - t0) * (x - s0) / (s1 - s0).clamp(min=1e-12))[:, 0]
+        A, H = live["A"], live["H"]
+        p_lem = torch.stack([A * torch.sin(t), turn * A / 2 * torch.sin(2 * t), H * torch.sin(t)], -1)
+        d_lem = torch.stack([A * torch.cos(t), turn * A * torch.cos(2 * t), H * torch.cos(t)], -1)
+        d_lem = d_lem / torch.linalg.norm(d_lem, dim=-1, keepdim=True).clamp(min=1e-12)
+        pick = lambda a, b, c: torch.where((kind == 0)[:, None], a, torch.where((kind == 3)[:, None], c, b))  # noqa: E731
+        p, d = pick(p_line, p_circ, p_lem), pick(d_line, d_circ, d_lem)
+        R = live["R"]
+        return live["origin"] + torch.einsum("nij,nj->ni", R, p), torch.einsum("nij,nj->ni", R, d)
+
+    def _reference(self):
+        s = self.const.path_speed * self.env._steps.to(torch.float32) * self.env.control_dt
+        return s, *self.frame(s)
+
+    def own_observations(self, pos, R, vel):
+        s, p, t = self._reference()
+        ahead = self.frame(s + self.const.lookahead)[1]
+        body = lambda v: torch.einsum("nji,nj->ni", R, v)  # noqa: E731
+        return body(p - pos), body(t), body(ahead)
+
+    def _path_error(self, pos):
+        return torch.linalg.norm(self._reference()[1] - pos, dim=-1)
+
+    def failed(self, pos) -> torch.Tensor:
+        return super().failed(pos) | (self._path_error(pos) > self.const.max_path_error)
+
+    def shaping(self, pos, R, vel) -> dict:
+        c = self.const
+        _, p, t = self._reference()
+        e = torch.linalg.norm(p - pos, dim=-1)
+        return {"tracking": torch.exp(-e / c.tracking_scale), "progress": (1.0 - e / c.max_path_error).clamp(min=0.0),
+                "alignment": 0.5 * (1.0 + (R[:, :, 0] * t).sum(-1)), "roll": -euler(R)[0].abs() / math.pi}

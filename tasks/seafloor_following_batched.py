@@ -1,14 +1,18 @@
 """Paper 001's seafloor following on batched torch tensors, for the MuJoCo Warp backend: the observation, reward
 terms, crash and start state of :class:`auv_mujoco.tasks.seafloor_following.SeafloorFollowing`, with its constants,
 written once more on ``(nworld,)`` tensors (``tests/test_warp_env.py`` holds the two to each other on the same
-states). The fixed seafloor only: the random terrain is one heightfield per world, and MuJoCo Warp shares a
-heightfield between worlds.
+states). The ``terrain`` variant (:class:`BatchedSeafloorTerrain`) draws its episodes on the host with the CPU task
+and gives each world its own seafloor function; MuJoCo Warp shares one heightfield between worlds, so there the
+heightfield takes no contacts and the crash (the hull within its radius of the seafloor) is the task's own test,
+made at each control step as on the CPU. The two differ once a hull touches the seafloor between control steps:
+the CPU's heightfield pushes it back (and the episode may go on), here it passes and the episode ends.
 """
 
 from __future__ import annotations
 
 import math
 
+import mujoco
 import torch
 
 from auv_mujoco.tasks.seafloor_following import (
@@ -20,6 +24,7 @@ from auv_mujoco.tasks.seafloor_following import (
     SeafloorFollowing,
     paper_seafloor,
 )
+from auv_mujoco.tasks.warp_episodes import HostEpisodes
 
 START_SPEED = 1.2566  # m/s, as SeafloorFollowing.initialize_episode
 #: our criterion (seafloor_criterion's defaults): the fraction of the last 300 s within 0.1 m and 4 deg
@@ -120,10 +125,14 @@ class BatchedSeafloorFollowing:
         return self.reward_terms(pos, quat, omega, physical, previous), self.crashed(pos), signals
 
     # -- the task's terms -------------------------------------------------------------------------------------
+    def seafloor(self, x: torch.Tensor):
+        """``(S(x), dS/dx)`` under every world (N,): paper 001's seafloor."""
+        return seafloor(x)
+
     def _errors(self, pos, quat):
         R = rotation(quat)
         theta = torch.asin(R[:, 2, 0].clamp(-1.0, 1.0))
-        s, slope = seafloor(pos[:, 0])
+        s, slope = self.seafloor(pos[:, 0])
         theta_ref = torch.atan(slope)
         return R, s + ALTITUDE - pos[:, 2], wrap_angle(theta_ref - theta), theta, theta_ref
 
@@ -133,7 +142,7 @@ class BatchedSeafloorFollowing:
         w_body = (R[:, :, 2] * vel).sum(-1)  # (R^T v)_z
         q_up = -omega[:, 1]
         x = pos[:, 0]
-        dref = (torch.atan(seafloor(x + 0.5)[1]) - torch.atan(seafloor(x - 0.5)[1])) * vel[:, 0]
+        dref = (torch.atan(self.seafloor(x + 0.5)[1]) - torch.atan(self.seafloor(x - 0.5)[1])) * vel[:, 0]
         return torch.stack([dz, torch.sin(dtheta), torch.cos(dtheta), dref - q_up, torch.sin(theta_ref),
                             torch.cos(theta_ref), -w_body, q_up, torch.sin(theta), torch.cos(theta)], -1)
 
@@ -143,7 +152,7 @@ class BatchedSeafloorFollowing:
         return (dz.abs() <= CRITERION_DZ) & (dtheta.abs() <= CRITERION_PITCH)
 
     def crashed(self, pos) -> torch.Tensor:
-        return (pos[:, 2] - seafloor(pos[:, 0])[0] <= HULL_RADIUS) | (pos[:, 2] >= -HULL_RADIUS)
+        return (pos[:, 2] - self.seafloor(pos[:, 0])[0] <= HULL_RADIUS) | (pos[:, 2] >= -HULL_RADIUS)
 
     def reward_terms(self, pos, quat, omega, action, previous_action) -> dict:
         """Per-world terms of ``SeafloorFollowing.reward_terms`` (``action``: physical stern planes, (N, 1))."""
@@ -167,3 +176,33 @@ class BatchedSeafloorFollowing:
         pos = torch.stack([zero, zero, z0], -1)
         vel = START_SPEED * rotation(quat)[:, :, 0]
         return pos, quat, vel
+
+
+class BatchedSeafloorTerrain(HostEpisodes, BatchedSeafloorFollowing):
+    """The ``terrain`` variant: a new random seafloor per episode (three sines, :class:`RandomTerrain`), each
+    world's drawn with its start by the CPU task."""
+
+    FIELDS = {"amp": (3,), "k": (3,), "phase": (3,)}
+
+    def __init__(self, num_envs: int, **task_kwargs):
+        BatchedSeafloorFollowing.__init__(self, num_envs, **task_kwargs)
+
+    def prepare(self, env, plain) -> None:
+        hfield = plain.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD
+        plain.geom_contype[hfield] = plain.geom_conaffinity[hfield] = 0  # shared by every world: not this one's
+
+    def bind(self, venv) -> None:
+        HostEpisodes.bind(self, venv)
+        BatchedSeafloorFollowing.bind(self, venv)
+
+    def read(self, cpu_env) -> dict:
+        t = cpu_env.physics.seafloor
+        return {"amp": t.amp, "k": t.k, "phase": t.phase}
+
+    def started(self, mask) -> None:
+        self._in_band[:] = torch.where(mask, 0, self._in_band)
+
+    def seafloor(self, x: torch.Tensor):
+        amp, k, phase = self.live["amp"], self.live["k"], self.live["phase"]
+        arg = k * x[:, None] + phase
+        return -40.0 + (amp * torch.sin(arg)).sum(-1), (amp * k * torch.cos(arg)).sum(-1)

@@ -26,13 +26,15 @@ from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model
 
 
 def _warp_tasks() -> dict:
-    from auv_mujoco.tasks.eca_a9_batched import BatchedPosition, BatchedPosture
+    from auv_mujoco.tasks.eca_a9_batched import BatchedPosition, BatchedPosture, BatchedTrajectory
     from auv_mujoco.tasks.obstacle_course_batched import BatchedObstacleCourse
-    from auv_mujoco.tasks.seafloor_following_batched import BatchedSeafloorFollowing
+    from auv_mujoco.tasks.seafloor_following_batched import BatchedSeafloorFollowing, BatchedSeafloorTerrain
 
     return {**{("seafloor_following", t): BatchedSeafloorFollowing for t in ("paper", "fast", "paper_mss")},
+            ("seafloor_following", "terrain"): BatchedSeafloorTerrain,
             **{("obstacle_course", t): BatchedObstacleCourse for t in ("paper", "dense", "current")},
-            ("eca_a9", "posture"): BatchedPosture, ("eca_a9", "position"): BatchedPosition}
+            ("eca_a9", "posture"): BatchedPosture, ("eca_a9", "position"): BatchedPosition,
+            ("eca_a9", "trajectory"): BatchedTrajectory}
 
 
 #: tasks with a Warp backend: (domain, task)

@@ -129,8 +129,6 @@ def test_time_limit_seeds_and_bad_input(make):
         env.step(torch.zeros(2))
     with pytest.raises(gymnasium.error.ResetNeeded):
         make(1).step(torch.zeros(1, 1))
-    with pytest.raises(ValueError, match="no Warp backend for seafloor_following/terrain"):
-        make(1, task="terrain")
     with pytest.raises(ValueError, match="unknown task_kwargs for the Warp backend: sonar"):
         make(1, task_kwargs={"sonar": 1})
 
@@ -158,7 +156,8 @@ def _course(n, **kw):
 #: tasks whose episodes the CPU task draws on the host; the obstacle courses with the Gauss-Markov part off (the
 #: Warp worlds draw it on the device), so that runs compare step for step
 HOST_DRAWN = [*(("obstacle_course", t, {"current_sigma": 0.0}) for t in ("paper", "dense", "current")),
-              ("eca_a9", "posture", {}), ("eca_a9", "position", {})]
+              ("eca_a9", "posture", {}), ("eca_a9", "position", {}), ("eca_a9", "trajectory", {}),
+              ("seafloor_following", "terrain", {})]
 
 
 @pytest.mark.parametrize("domain, task, kw", HOST_DRAWN, ids=[f"{d}/{t}" for d, t, _ in HOST_DRAWN])
@@ -171,17 +170,22 @@ def test_host_drawn_tasks_are_the_cpu_tasks(make, domain, task, kw):
     from auv_mujoco.tasks.gym_env import AUVEnv
     from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
-    cpu = [AUVEnv(domain, task, task_kwargs=kw) for _ in range(3)]
-    warp = WarpVectorEnv(3, domain, task, device="cpu", task_kwargs=kw)
-    obs, _ = warp.reset(seed=5)
-    ref = np.stack([e.reset(seed=5 + i)[0] for i, e in enumerate(cpu)])
+    n, seed = (5, 1) if task == "trajectory" else (3, 5)  # seeds 1-5: a circle, a line, two helices, a figure eight
+    cpu = [AUVEnv(domain, task, task_kwargs=kw) for _ in range(n)]
+    warp = WarpVectorEnv(n, domain, task, device="cpu", task_kwargs=kw)
+    obs, _ = warp.reset(seed=seed)
+    ref = np.stack([e.reset(seed=seed + i)[0] for i, e in enumerate(cpu)])
+    if task == "trajectory":
+        assert {e.env.task.path.kind for e in cpu} == {"line", "circle", "helix", "lemniscate"}
     assert np.abs(obs.numpy() - ref).max() < 1e-5 * (1 + np.abs(ref).max())
     if domain == "obstacle_course":
         assert (ref[:, 8:] > 0).any()  # some sphere in view
     rng = np.random.default_rng(0)
     worst_obs = worst_reward = 0.0
-    for _ in range(100):
-        a = rng.uniform(-1, 1, (3, warp.single_action_space.shape[0])).astype(np.float32)
+    for _ in range(int(round(10.0 / warp.control_dt))):  # 10 s
+        a = rng.uniform(-1, 1, (n, warp.single_action_space.shape[0])).astype(np.float32)
+        if task == "terrain":  # gentle: the CPU's heightfield pushes a hull back that Warp's lets pass (module doc)
+            a *= 0.2
         out = [e.step(a[i]) for i, e in enumerate(cpu)]
         obs, reward, terminated, truncated, _ = warp.step(torch.from_numpy(a))
         expected = np.stack([o[0] for o in out])
