@@ -276,17 +276,31 @@ def test_bad_set_ups_are_refused_with_their_reason(wp):
         w.supply_noise(np.zeros((1, 1, 4, 3)))
 
 
-def test_every_task_runs_in_mujoco_warp_as_on_the_cpu_path(wp):
-    """The equivalence table (``benchmarks/warp_equivalence.py``): every task, 10 s of seeded actions from the
-    task's own start, the obstacle courses in their Gauss-Markov current on the CPU generator's draws. Measured:
-    positions within 1.1e-4 m, sonar ranges within 3.1e-4 m where both engines hit, no beam hit by one engine
-    only."""
-    from auv_mujoco import tasks
+#: the equivalence table's rows run here: one per vehicle, the obstacle course in its strong Gauss-Markov current with
+#: the sonar; ``benchmarks/warp_equivalence.py`` runs every task (and the slow test below)
+TABLE_HERE = (("seafloor_following", "fast"), ("obstacle_course", "current"))
+
+
+def _table_rows(wp, rows):
+    """The equivalence table (``benchmarks/warp_equivalence.py``): 10 s of seeded actions from the task's own start,
+    the obstacle courses' current on the CPU generator's draws. Measured over every task: positions within 1.1e-4 m,
+    sonar ranges within 3.1e-4 m where both engines hit, no beam hit by one engine only."""
     from benchmarks.warp_equivalence import equivalence
 
-    for domain, task in tasks.ALL_TASKS:
+    for domain, task in rows:
         row = equivalence(domain, task, seconds=10.0)
         assert row["seconds"] == 10.0 and not row["diverged"], row
         assert row["pos"] < RUN_ATOL and row["quat"] < 1e-4, row
         if row["beams"]:
             assert row["sonar_range"] < 1e-3 and row["sonar_hit_mismatch"] == 0, row
+
+
+def test_tasks_run_in_mujoco_warp_as_on_the_cpu_path(wp):
+    _table_rows(wp, TABLE_HERE)
+
+
+@pytest.mark.slow
+def test_every_task_runs_in_mujoco_warp_as_on_the_cpu_path(wp):
+    from auv_mujoco import tasks
+
+    _table_rows(wp, tasks.ALL_TASKS)
