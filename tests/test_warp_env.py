@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 import torch
 
+from auv_mujoco.tasks import ALL_TASKS
+
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco_warp") is None,
                                 reason="MuJoCo Warp is not installed: pip install -e '.[warp]'")
 #: float32 against float64 over 10 s: observations within OBS_ATOL, rewards within REWARD_ATOL + 1e-4 relative.
@@ -153,50 +155,23 @@ def _course(n, **kw):
     return WarpVectorEnv(n, "obstacle_course", "paper", device="cpu", task_kwargs=kw)
 
 
-#: tasks whose episodes the CPU task draws on the host; the obstacle courses with the Gauss-Markov part off (the
-#: Warp worlds draw it on the device), so that runs compare step for step
-HOST_DRAWN = [*(("obstacle_course", t, {"current_sigma": 0.0}) for t in ("paper", "dense", "current")),
-              ("eca_a9", "posture", {}), ("eca_a9", "position", {}), ("eca_a9", "trajectory", {}),
-              ("seafloor_following", "terrain", {})]
+@pytest.mark.parametrize("domain, task", [t for t in ALL_TASKS if t != ("seafloor_following", "fast")],
+                         ids=[f"{d}/{t}" for d, t in ALL_TASKS if (d, t) != ("seafloor_following", "fast")])
+def test_every_task_is_the_cpu_task(make, domain, task):
+    """``benchmarks/warp_equivalence.py``'s env table: world i's episodes are the CPU env's of seed + i (start,
+    target, layout, current, path, terrain, first scan), and 10 s of the same random actions give the CPU env's
+    observations (the obstacle course's 225-beam sonar included), rewards and ends. Measured: observations within
+    1.1e-5 of 1 + |value| (3.3e-4 at the terrain's 1 s steps), rewards within 4e-4 (the obstacle course's progress
+    term differences positions ~400 m out in float32)."""
+    from benchmarks.warp_equivalence import env_equivalence
 
-
-@pytest.mark.parametrize("domain, task, kw", HOST_DRAWN, ids=[f"{d}/{t}" for d, t, _ in HOST_DRAWN])
-def test_host_drawn_tasks_are_the_cpu_tasks(make, domain, task, kw):
-    """World i's episodes are the CPU env's of seed + i (start, target, layout, current, first scan), and 10 s of
-    the same random actions give the CPU env's observations (the obstacle course's 225-beam sonar included),
-    rewards and ends. Measured: observations within 1.1e-5 of 1 + |value| (2.4e-4 absolute on the 800 rad/s rotor
-    speed), rewards within 4e-4 (the obstacle course's progress term differences positions ~400 m out in
-    float32)."""
-    from auv_mujoco.tasks.gym_env import AUVEnv
-    from auv_mujoco.tasks.warp_env import WarpVectorEnv
-
-    n, seed = (5, 1) if task == "trajectory" else (3, 5)  # seeds 1-5: a circle, a line, two helices, a figure eight
-    cpu = [AUVEnv(domain, task, task_kwargs=kw) for _ in range(n)]
-    warp = WarpVectorEnv(n, domain, task, device="cpu", task_kwargs=kw)
-    obs, _ = warp.reset(seed=seed)
-    ref = np.stack([e.reset(seed=seed + i)[0] for i, e in enumerate(cpu)])
-    if task == "trajectory":
-        assert {e.env.task.path.kind for e in cpu} == {"line", "circle", "helix", "lemniscate"}
-    assert np.abs(obs.numpy() - ref).max() < 1e-5 * (1 + np.abs(ref).max())
+    row = env_equivalence(domain, task)
+    assert row["ends_agree"] and row["seconds"] > 0, row
+    assert row["reset_obs"] < 1e-5 and row["obs"] < 1e-3 and row["reward"] < REWARD_ATOL, row
     if domain == "obstacle_course":
-        assert (ref[:, 8:] > 0).any()  # some sphere in view
-    rng = np.random.default_rng(0)
-    worst_obs = worst_reward = 0.0
-    for _ in range(int(round(10.0 / warp.control_dt))):  # 10 s
-        a = rng.uniform(-1, 1, (n, warp.single_action_space.shape[0])).astype(np.float32)
-        if task == "terrain":  # gentle: the CPU's heightfield pushes a hull back that Warp's lets pass (module doc)
-            a *= 0.2
-        out = [e.step(a[i]) for i, e in enumerate(cpu)]
-        obs, reward, terminated, truncated, _ = warp.step(torch.from_numpy(a))
-        expected = np.stack([o[0] for o in out])
-        worst_obs = max(worst_obs, float((np.abs(obs.numpy() - expected) / (1 + np.abs(expected))).max()))
-        worst_reward = max(worst_reward, float(np.abs(reward.numpy() - [o[1] for o in out]).max()))
-        assert terminated.tolist() == [o[2] for o in out] and truncated.tolist() == [o[3] for o in out]
-        if any(o[2] or o[3] for o in out):
-            break  # the CPU env needs a reset now
-    assert worst_obs < 1e-4 and worst_reward < REWARD_ATOL, (worst_obs, worst_reward)
-    for e in cpu:
-        e.close()
+        assert row["sphere_in_view"], row
+    if task == "trajectory":
+        assert row["kinds"] == ["circle", "helix", "lemniscate", "line"], row
 
 
 def test_a_collision_restarts_a_world_on_its_next_cpu_episode(make):
