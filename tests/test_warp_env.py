@@ -161,8 +161,8 @@ def test_every_task_is_the_cpu_task(make, domain, task):
     """``benchmarks/warp_equivalence.py``'s env table: world i's episodes are the CPU env's of seed + i (start,
     target, layout, current, path, terrain, first scan), and 10 s of the same random actions give the CPU env's
     observations (the obstacle course's 225-beam sonar included), rewards and ends. Measured: observations within
-    1.1e-5 of 1 + |value| (3.3e-4 at the terrain's 1 s steps), rewards within 4e-4 (the obstacle course's progress
-    term differences positions ~400 m out in float32)."""
+    4.3e-5 of 1 + |value|, rewards within 4.4e-4 (the obstacle course's progress term differences positions ~400 m
+    out in float32)."""
     from benchmarks.warp_equivalence import env_equivalence
 
     row = env_equivalence(domain, task)
