@@ -13,7 +13,8 @@
 Each point is timed over at least ``--seconds / len(worlds)`` and 3 steps after a warm-up step (graph capture and
 kernel compilation excluded), and also reported as physics steps per second; ``graph_only`` times the captured
 physics graph alone, so the rest of a step (the torch task terms, autoreset, refills) is what separates the two.
-On the CPU device Warp runs one thread.
+On the CPU device Warp runs one thread. Last, the same tasks' CPU envs (C MuJoCo and the compiled plugin, one
+world) on this core, for the ratio.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -90,6 +92,24 @@ def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
                 graph_only_env_steps_per_s=_graph_only(env, budget_s / 2))
 
 
+def c_engine(domain: str, task: str, budget_s: float) -> dict:
+    """The same task's CPU env (C MuJoCo with the compiled plugin, one world, this process's core), for the ratio."""
+    from auv_mujoco.tasks.gym_env import AUVEnv
+
+    env = AUVEnv(domain, task)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+
+    def step():
+        out = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        if out[2] or out[3]:
+            env.reset()
+
+    dt, n = _timed(step, budget_s)
+    env.close()
+    return dict(task=f"{domain}/{task} (C engine, one env)", worlds=1, env_steps_per_s=1 / dt, timed_steps=n)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
@@ -112,6 +132,10 @@ def main(argv=None) -> int:
             print(f"{row['task']:<28} {n:>6} worlds  {row['env_steps_per_s']:>12,.0f} env steps/s  "
                   f"{row['physics_steps_per_s']:>13,.0f} physics steps/s  (graph alone "
                   f"{row['graph_only_env_steps_per_s']:>10,.0f} env steps/s)", flush=True)
+    for domain, task in (("seafloor_following", "fast"), ("obstacle_course", "paper")):
+        row = c_engine(domain, task, budget)
+        rows.append(row)
+        print(f"{row['task']:<28} {1:>6} world   {row['env_steps_per_s']:>12,.0f} env steps/s", flush=True)
     device = wp.get_device(args.device)
     meta = dict(device=str(device), device_name=getattr(device, "name", str(device)), machine=platform.processor()
                 or platform.machine(), cpu_count=__import__("os").cpu_count(), warp=wp.__version__)
