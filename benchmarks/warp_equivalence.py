@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from auv_mujoco import tasks  # noqa: E402
-from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model  # noqa: E402
+from auv_mujoco.tasks.warp_scene import data_of, free, load_with_plain_model  # noqa: E402
 
 
 def equivalence(domain: str, task: str, seconds: float = 10.0, seed: int = 0) -> dict:
@@ -77,7 +77,7 @@ def equivalence(domain: str, task: str, seconds: float = 10.0, seed: int = 0) ->
                integrator=int(plain.opt.integrator),
                timestep=float(plain.opt.timestep), seconds=round(steps * env.control_timestep(), 6),
                stochastic_current=bool(current.stochastic), beams=len(adr), diverged=diverged, **worst)
-    env.close()
+    free(env)
     return row
 
 

@@ -22,7 +22,7 @@ import torch
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model
+from auv_mujoco.tasks.warp_scene import data_of, free, load_with_plain_model
 
 
 def _warp_tasks() -> dict:
@@ -78,7 +78,7 @@ class WarpVectorEnv(VectorEnv):
             start = data_of(env, plain)
             self.task.prepare(env, plain)
         finally:
-            env.close()
+            free(env)
         self.max_steps = int(round((self.task.EPISODE_S if time_limit is None else float(time_limit))
                                    / self.control_dt))
         self.hydro = WarpHydrodynamics(plain, self.num_envs, start, device=device,
@@ -91,7 +91,6 @@ class WarpVectorEnv(VectorEnv):
         qadr, dof = int(plain.jnt_qposadr[plain.body_jntadr[self.hydro.body_ids[0]]]), self.hydro.dofs[0]
         self.pos_slice, self.quat_slice = slice(qadr, qadr + 3), slice(qadr + 3, qadr + 7)
         self.vel_slice, self.omega_slice = slice(dof, dof + 3), slice(dof + 3, dof + 6)
-        self.actuator_ids = lambda names: [mujoco.mj_name2id(plain, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names]
         self._actuated = self.actuator_ids(self.task.ACTUATED)
         fixed = self.task.FIXED_CONTROLS
         if fixed:
@@ -121,6 +120,9 @@ class WarpVectorEnv(VectorEnv):
         self._started = False
 
     # -- state ------------------------------------------------------------------------------------------------
+    def actuator_ids(self, names) -> list[int]:
+        return [mujoco.mj_name2id(self.hydro.mjm, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names]
+
     def hull(self):
         """``(pos, quat, vel, omega)`` of every hull: world position, MuJoCo quaternion, world velocity, body rate."""
         q, v = self.qpos, self.qvel
@@ -165,6 +167,8 @@ class WarpVectorEnv(VectorEnv):
         info)``, tensors on the device."""
         import warp as wp
 
+        if self._graph is None:
+            raise RuntimeError("WarpVectorEnv.step() called after close()")
         if not self._started:
             raise gymnasium.error.ResetNeeded("WarpVectorEnv.step() called before reset()")
         a = torch.as_tensor(actions, dtype=torch.float32, device=self.device)
@@ -195,5 +199,8 @@ class WarpVectorEnv(VectorEnv):
         return self._obs.clone(), reward, terminated, truncated, info
 
     def close(self, **kwargs):
+        """Free the graph and the task's host side (its CPU env); the worlds' arrays go with the env."""
         self._graph = None
-        self.hydro = None
+        close = getattr(self.task, "close", None)
+        if close is not None:
+            close()

@@ -13,6 +13,7 @@ import numpy as np
 import torch
 
 from auv_mujoco import tasks
+from auv_mujoco.tasks.warp_scene import free
 
 
 class HostEpisodes:
@@ -83,6 +84,11 @@ class HostEpisodes:
         if self._since_refill >= self.REFILL_EVERY:
             self._since_refill = 0
             self.refill()
+
+    def close(self) -> None:
+        cpu, self._cpu = getattr(self, "_cpu", None), None
+        if cpu is not None:
+            free(cpu)
 
     def read(self, cpu_env) -> dict:  # pragma: no cover - every task reads its own
         raise NotImplementedError

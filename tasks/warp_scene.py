@@ -49,3 +49,8 @@ def data_of(env, plain: mujoco.MjModel) -> mujoco.MjData:
         getattr(d, field)[:] = getattr(env.physics.data, field)
     d.time = env.physics.data.time
     return d
+
+
+def free(env) -> None:
+    """Free a ``tasks.load`` environment's physics (its hydrodynamics detached): dm_env's ``close`` does nothing."""
+    env.physics.free()

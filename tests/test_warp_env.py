@@ -131,6 +131,9 @@ def test_time_limit_seeds_and_bad_input(make):
         env.step(torch.zeros(2))
     with pytest.raises(gymnasium.error.ResetNeeded):
         make(1).step(torch.zeros(1, 1))
+    env.close()
+    with pytest.raises(RuntimeError, match="after close"):
+        env.step(torch.zeros(2, 1))
     with pytest.raises(ValueError, match="unknown task_kwargs for the Warp backend: sonar"):
         make(1, task_kwargs={"sonar": 1})
 
@@ -198,6 +201,14 @@ def test_a_collision_restarts_a_world_on_its_next_cpu_episode(make):
     warp.step(torch.zeros(2, 3))  # a second end before the next refill: counted, the episode replayed
     assert warp.task.starved.tolist() == [0, 1]
     cpu.close()
+
+
+def test_closing_frees_the_host_side(make):
+    warp = _course(1)
+    warp.reset(seed=0)
+    cpu = warp.task._cpu
+    warp.close()
+    assert warp.task._cpu is None and not cpu.physics.hydro.attached
 
 
 def test_the_obstacle_course_refuses_a_noisy_sonar(make):

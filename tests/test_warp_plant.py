@@ -17,7 +17,7 @@ pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco_warp") is None,
 VEHICLES = ("nps_auv", "eca_a9")
 #: 10 s free runs, Warp against C: max |qpos| difference (m, rad). Measured on the 2-core x86 VM with warp-lang
 #: 1.20.1: 1.4e-5 (NPS AUV) and 4.5e-5 (ECA A9), the float32 floor of the plain models (1.2e-5, 6.0e-5; the design
-#: note, section 6.3). One evaluation: the hull's qacc within 1e-5 of its scale.
+#: note, section 6.3). One evaluation: the hull's qacc within 1e-5 of its scale (measured 1.5e-7 to 4.3e-7).
 RUN_ATOL, QACC_RTOL = 3e-4, 1e-5
 
 

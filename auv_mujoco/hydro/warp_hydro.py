@@ -179,20 +179,21 @@ class WarpHydrodynamics:
                 host[:, v] = value
             getattr(self, name).assign(host)
         if gm is None:
-            self.redraw_current(np.ones(self.nworld, bool))
+            self.redraw_current(np.ones(self.nworld, bool), vehicle)
         else:
             host = self.gm.numpy()
             for v in vehicles:
                 host[:, v] = np.broadcast_to(np.asarray(gm, float), (self.nworld, 3))
             self.gm.assign(host)
 
-    def redraw_current(self, reset) -> None:
+    def redraw_current(self, reset, vehicle: int | None = None) -> None:
         """A stationary Gauss-Markov state, from the device's stream, for the worlds where ``reset`` (a bool
-        ``wp.array`` or array of shape (nworld,)) is set."""
+        ``wp.array`` or array of shape (nworld,)) is set, of every vehicle or one."""
         if not isinstance(reset, wp.array):
             reset = wp.array(np.asarray(reset, bool), dtype=bool, device=self.device)
         wp.launch(_redraw_current, dim=(self.nworld, self.nvehicle),
-                  inputs=[reset, self.sigma, self.gm, self.seed, self.counter], device=self.device)
+                  inputs=[-1 if vehicle is None else int(vehicle), reset, self.sigma, self.gm, self.seed,
+                          self.counter], device=self.device)
 
     def supply_noise(self, xi) -> None:
         """Host mode: the standard-normal triples of the next physics steps, shape ``(nworld, nvehicle, n, 3)``

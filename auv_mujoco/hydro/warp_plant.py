@@ -204,11 +204,11 @@ def _advance_current(mode: int, timestep: wp.array(dtype=float), sigma: wp.array
 
 
 @wp.kernel
-def _redraw_current(reset: wp.array(dtype=bool), sigma: wp.array2d(dtype=wp.vec3d), gm: wp.array2d(dtype=wp.vec3d),
-                    seed: wp.array2d(dtype=int), counter: wp.array2d(dtype=int)):
-    """:meth:`OceanCurrent.reset` on the device's draws, for the worlds in ``reset``."""
+def _redraw_current(vehicle: int, reset: wp.array(dtype=bool), sigma: wp.array2d(dtype=wp.vec3d),
+                    gm: wp.array2d(dtype=wp.vec3d), seed: wp.array2d(dtype=int), counter: wp.array2d(dtype=int)):
+    """:meth:`OceanCurrent.reset` on the device's draws, for the worlds in ``reset`` (``vehicle`` -1: all)."""
     w, v = wp.tid()
-    if reset[w]:
+    if reset[w] and (vehicle < 0 or v == vehicle):
         state = wp.rand_init(seed[w, v], counter[w, v])
         counter[w, v] += 1
         s = sigma[w, v]

@@ -136,13 +136,13 @@ def test_the_mjx_variant_steps_in_mjx_as_in_c_mujoco(vehicle):
 
 def _task_scenes():
     """(name, plain model, data at the task's start) of every task: the scene as compiled before the plugin."""
-    from auv_mujoco.tasks.warp_scene import data_of, load_with_plain_model
+    from auv_mujoco.tasks.warp_scene import data_of, free, load_with_plain_model
 
     out = []
     for domain, task in tasks.ALL_TASKS:
         env, m = load_with_plain_model(domain, task, {"random": 0})
         out.append((f"{domain}/{task}", m, data_of(env, m)))
-        env.close()
+        free(env)
     return out
 
 
