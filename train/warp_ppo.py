@@ -74,9 +74,7 @@ class RslRlEnv:
         obs, reward, terminated, truncated, info = self.env.step(actions)
         self._obs = obs
         done = terminated | truncated
-        n = done.sum().clamp(min=1)
-        log = {"success_rate": (info["success"] & truncated).sum() / n, "crash_rate": terminated.sum() / n}
-        return self._dict(obs), reward, done.to(torch.long), {"time_outs": truncated, "log": log}
+        return self._dict(obs), reward, done.to(torch.long), {"time_outs": truncated}
 
 
 def _latest_checkpoint(out: Path) -> Path | None:
