@@ -63,7 +63,8 @@ def _warp(plain, start, nworld=1, **kw):
 def test_warp_kernels_equal_the_numba_kernels(wp, vehicle):
     """tau and the implicit damping of 500 random states (and the edge cases u = 0, u below U_MIN, reversing), in
     float64: equal to rounding (measured: bit for bit)."""
-    from auv_mujoco.hydro.warp_kernels import damping, f64, tau, vec6d, vec8d
+    from auv_mujoco.hydro.warp_damping import damping
+    from auv_mujoco.hydro.warp_kernels import f64, tau, vec6d, vec8d
 
     @wp.kernel
     def run(p: wp.array2d(dtype=f64), nu: wp.array2d(dtype=f64), down: wp.array2d(dtype=f64),

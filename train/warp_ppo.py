@@ -77,6 +77,24 @@ class RslRlEnv:
         return self._dict(obs), reward, done.to(torch.long), {"time_outs": truncated}
 
 
+def _open_run(out: Path, domain: str, name: str, resume: bool, hidden, num_envs: int, seed: int, task_kwargs):
+    """``(runner config, num_envs, seed, task_kwargs)`` of a new run (refused over a non-empty directory) or of
+    the run being resumed (its record's; refused for another task)."""
+    if resume:
+        record = json.loads((out / "config.json").read_text())
+        if (record["domain"], record["task"]) != (domain, name):
+            raise ValueError(f"{out} is a run of {record['domain']}/{record['task']}, not {domain}/{name}")
+        return record["runner"], record["num_envs"], record["seed"], dict(record.get("task_kwargs") or {})
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"{out} exists and is not empty; pass resume=True (--resume) to continue it")
+    if not isinstance(num_envs, int) or num_envs < 1:
+        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    cfg = json.loads(json.dumps(DEFAULTS))
+    if hidden is not None:
+        cfg["actor"]["hidden_dims"] = cfg["critic"]["hidden_dims"] = [int(h) for h in hidden]
+    return cfg, num_envs, seed, dict(task_kwargs or {})
+
+
 def _latest_checkpoint(out: Path) -> Path | None:
     found = [(int(m.group(1)), p) for p in out.glob("model_*.pt") if (m := _CHECKPOINT.search(p.name))]
     return max(found)[1] if found else None
@@ -94,22 +112,8 @@ def train(task: str, out: str | Path, *, num_envs: int = 4096, timesteps: int = 
 
     domain, name = resolve(task)
     out = Path(out)
-    if resume:
-        record = json.loads((out / "config.json").read_text())
-        cfg, num_envs, seed = record["runner"], record["num_envs"], record["seed"]
-        task_kwargs = record.get("task_kwargs") or {}
-        if (record["domain"], record["task"]) != (domain, name):
-            raise ValueError(f"{out} is a run of {record['domain']}/{record['task']}, not {domain}/{name}")
-    else:
-        if out.exists() and any(out.iterdir()):
-            raise FileExistsError(f"{out} exists and is not empty; pass resume=True (--resume) to continue it")
-        cfg = json.loads(json.dumps(DEFAULTS))
-        if hidden is not None:
-            cfg["actor"]["hidden_dims"] = cfg["critic"]["hidden_dims"] = [int(h) for h in hidden]
-    if not isinstance(num_envs, int) or num_envs < 1:
-        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    cfg, num_envs, seed, task_kwargs = _open_run(out, domain, name, resume, hidden, num_envs, seed, task_kwargs)
     torch.manual_seed(seed)
-    task_kwargs = dict(task_kwargs or {})
     env = RslRlEnv(WarpVectorEnv(num_envs, domain, name, device=device, task_kwargs=task_kwargs))
     env.env.reset(seed=seed)
     env._obs = env.env._obs.clone()

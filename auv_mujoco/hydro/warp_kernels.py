@@ -1,10 +1,10 @@
-"""The plants' ``tau`` and implicit damping as Warp functions, in float64, for the MuJoCo Warp backend.
+"""The plants' ``tau`` as Warp functions, in float64, for the MuJoCo Warp backend (the damping: ``warp_damping``).
 
-Ports of :mod:`auv_mujoco.hydro.kernels` and :mod:`auv_mujoco.hydro.damping_kernels`, operation for operation and in
-the same grouping, reading the same packed ``params`` (:func:`kernels.pack`, layout version 2), one row per vehicle:
-``p[v, :]``. They compute in float64 whatever the state's precision (MuJoCo Warp's ``Data`` is float32), so the
-port is held to the numba kernels to rounding (``tests/test_warp_plant.py``); only the state fed to them is float32.
-Warp literals are float32: every constant here is wrapped in ``f64`` or is a float64 ``wp.constant``.
+Ports of :mod:`auv_mujoco.hydro.kernels`, operation for operation and in the same grouping, reading the same packed
+``params`` (:func:`kernels.pack`, layout version 2), one row per vehicle: ``p[v, :]``. They compute in float64
+whatever the state's precision (MuJoCo Warp's ``Data`` is float32), so the port is held to the numba kernels to
+rounding (``tests/test_warp_plant.py``); only the state fed to them is float32. Warp literals are float32: every
+constant here is wrapped in ``f64`` or is a float64 ``wp.constant``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ import math
 
 import warp as wp
 
-from auv_mujoco.hydro.damping_kernels import HEALEY_KP, HEALEY_MUQ, HEALEY_NR, HEALEY_YV, HEALEY_ZW
 from auv_mujoco.hydro.healey import _U_MIN
 from auv_mujoco.hydro.kernels import (
     FIN_SIZE,
@@ -36,7 +35,6 @@ from auv_mujoco.hydro.kernels import (
     UUV_Q_GAIN,
     UUV_ROTOR,
     UUV_STALL,
-    UUV_TAN_STALL,
     UUV_THRUST_ARM,
     UUV_THRUST_AXIS,
     B,
@@ -289,43 +287,4 @@ def tau(p: wp.array2d(dtype=f64), v: int, nu_r: vec6d, down: wp.vec3d, act: vec8
     out[3] = out[3] + bK + _row(p, v, M_A, 3, a, 3)
     out[4] = out[4] + bM + _row(p, v, M_A, 4, a, 3)
     out[5] = out[5] + bN + _row(p, v, M_A, 5, a, 3)
-    return out
-
-
-@wp.func
-def damping(p: wp.array2d(dtype=f64), v: int, nu_r: vec6d, act: vec8d):
-    """``plant.damping_diagonal(nu_r, act)`` (FRD), as :func:`damping_kernels.damping`."""
-    u = nu_r[0]
-    out = vec6d()
-    if p[v, KIND] == KIND_HEALEY_D:
-        out[0] = wp.max(f64(0.0), f64(2.0) * p[v, HEALEY_R2CD0] * wp.abs(u))
-        out[1] = wp.max(f64(0.0), -p[v, HEALEY_YV] * u)
-        out[2] = wp.max(f64(0.0), -p[v, HEALEY_ZW] * u)
-        out[3] = wp.max(f64(0.0), -p[v, HEALEY_KP] * u)
-        out[4] = wp.max(f64(0.0), -p[v, HEALEY_MUQ] * u)
-        out[5] = wp.max(f64(0.0), -p[v, HEALEY_NR] * u)
-        return out
-    s = wp.abs(u)
-    out[0] = f64(-2.0) * s * p[v, UUV_D]
-    for i in range(1, 6):
-        out[i] = -s * p[v, UUV_D + 7 * i]
-    g = p[v, UUV_LIFT_SLOPE] * p[v, UUV_Q_GAIN]
-    for k in range(int(p[v, N_ACT]) - 1):
-        o = UUV_FINS + FIN_SIZE * k
-        px, py, pz = p[v, o], p[v, o + 1], p[v, o + 2]
-        f = fin_flow(p, v, o, act[k], nu_r)
-        n0, n1, n2, lx, ly = f[3], f[4], f[5], f[6], f[7]
-        if wp.abs(ly) > p[v, UUV_TAN_STALL] * wp.abs(lx):
-            continue
-        gk = g * wp.abs(lx)
-        w3, w4, w5 = py * n2 - pz * n1, pz * n0 - px * n2, px * n1 - py * n0
-        out[0] += gk * n0 * n0
-        out[1] += gk * n1 * n1
-        out[2] += gk * n2 * n2
-        out[3] += gk * w3 * w3
-        out[4] += gk * w4 * w4
-        out[5] += gk * w5 * w5
-    for i in range(6):
-        if not out[i] > f64(0.0):
-            out[i] = f64(0.0)
     return out

@@ -21,7 +21,8 @@ import warp as wp
 
 from auv_mujoco.hydro import kernels
 from auv_mujoco.hydro.plant import IMPLICIT_FROM, IMPLICIT_FULL, IMPLICIT_THETA
-from auv_mujoco.hydro.warp_kernels import damping, f64, tau, vec6d, vec8d
+from auv_mujoco.hydro.warp_damping import damping
+from auv_mujoco.hydro.warp_kernels import f64, tau, vec6d, vec8d
 
 vec21d = wp.types.vector(21, wp.float64)
 THETA, FROM, FULL = (wp.constant(f64(x)) for x in (IMPLICIT_THETA, IMPLICIT_FROM, IMPLICIT_FULL))
