@@ -200,7 +200,10 @@ def _kill_trial(out: Path, rng: random.Random, interval: float = 10.0) -> dict:
     """Train, SIGKILL at a random moment, resume: returns what was lost and what was kept."""
     proc = _spawn(out, "--timesteps", "1000000", "--set", f"checkpoint_seconds={interval}", "--set",
                   "checkpoint_freq=1000000", "--set", "eval_freq=1000000")
-    time.sleep(rng.uniform(5.0, 5.0 + 3 * interval))
+    # the random moment counts from the run's record, not from the process start (imports take seconds on a
+    # loaded machine: a kill before the record exists leaves nothing to resume)
+    assert _wait_for(lambda: (out / "config.yaml").exists() and (out / "meta.json").exists(), timeout=120.0)
+    time.sleep(rng.uniform(2.0, 2.0 + 3 * interval))
     killed_at = time.time()
     proc.kill()
     proc.wait(timeout=30)
