@@ -116,8 +116,12 @@ def main(argv=None) -> int:
     parser.add_argument("--worlds", default=",".join(map(str, WORLDS)))
     parser.add_argument("--seconds", type=float, default=20.0, help="timing budget per benchmark (all worlds)")
     parser.add_argument("--tasks", default="fast,paper,obstacle_course")
+    parser.add_argument("--cap", action="append", default=[], metavar="TASK=N",
+                        help="at most N worlds for TASK (e.g. obstacle_course=16384: its host draws every world's "
+                             "first two episodes, ~2.5 ms each)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
+    caps = {k: int(v) for k, v in (c.split("=", 1) for c in args.cap)}
     import warp as wp
 
     wp.config.quiet = True
@@ -126,6 +130,8 @@ def main(argv=None) -> int:
     rows = []
     for task in args.tasks.split(","):
         for n in worlds:
+            if n > caps.get(task, n):
+                continue
             row = obstacle_course(n, args.device, budget) if task == "obstacle_course" \
                 else seafloor(task, n, args.device, budget)
             rows.append(row)
