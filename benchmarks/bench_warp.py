@@ -53,22 +53,28 @@ def _graph_only(env, budget_s: float) -> float:
     return env.num_envs / _timed(step, budget_s)[0]
 
 
+def _env_row(env, budget_s: float, **extra) -> dict:
+    """Whole env steps of ``env`` under uniform random actions, then its graph alone."""
+    gen = torch.Generator(device=env.device).manual_seed(0)
+    shape = (env.num_envs, env.single_action_space.shape[0])
+
+    def step():
+        env.step(torch.rand(shape, generator=gen, device=env.device) * 2 - 1)
+        if env.device.type == "cuda":
+            torch.cuda.synchronize(env.device)
+
+    dt, n = _timed(step, budget_s / 2)
+    return dict(task=f"{env.domain}/{env.task_name}", worlds=env.num_envs, env_steps_per_s=env.num_envs / dt,
+                physics_steps_per_s=env.num_envs * env._n_sub / dt, timed_steps=n,
+                graph_only_env_steps_per_s=_graph_only(env, budget_s / 2), **extra)
+
+
 def seafloor(task: str, nworld: int, device: str, budget_s: float) -> dict:
     from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
     env = WarpVectorEnv(nworld, "seafloor_following", task, device=device)
     env.reset(seed=0)
-    gen = torch.Generator(device=env.device).manual_seed(0)
-
-    def step():
-        env.step(torch.rand((nworld, 1), generator=gen, device=env.device) * 2 - 1)
-        if env.device.type == "cuda":
-            torch.cuda.synchronize(env.device)
-
-    dt, n = _timed(step, budget_s / 2)
-    return dict(task=f"seafloor_following/{task}", worlds=nworld, env_steps_per_s=nworld / dt,
-                physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n,
-                graph_only_env_steps_per_s=_graph_only(env, budget_s / 2))
+    return _env_row(env, budget_s)
 
 
 def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
@@ -77,19 +83,10 @@ def obstacle_course(nworld: int, device: str, budget_s: float) -> dict:
     t0 = time.perf_counter()
     env = WarpVectorEnv(nworld, "obstacle_course", "paper", device=device)
     env.reset(seed=0)
-    setup = time.perf_counter() - t0  # mostly the host drawing every world's first two episodes
-    gen = torch.Generator(device=env.device).manual_seed(0)
-
-    def step():
-        env.step(torch.rand((nworld, 3), generator=gen, device=env.device) * 2 - 1)
-        if env.device.type == "cuda":
-            torch.cuda.synchronize(env.device)
-
-    dt, n = _timed(step, budget_s / 2)
-    return dict(task="obstacle_course/paper", worlds=nworld, env_steps_per_s=nworld / dt,
-                physics_steps_per_s=nworld * env._n_sub / dt, timed_steps=n, beams=int(env.task.ray_adr.numel()),
-                setup_s=setup, starved=int(env.task.starved.sum()),
-                graph_only_env_steps_per_s=_graph_only(env, budget_s / 2))
+    setup = time.perf_counter() - t0  # mostly the host drawing every world's first episodes
+    row = _env_row(env, budget_s, beams=int(env.task.ray_adr.numel()), setup_s=setup)
+    row["starved"] = int(env.task.starved.sum())
+    return row
 
 
 def c_engine(domain: str, task: str, budget_s: float) -> dict:

@@ -36,6 +36,18 @@ def _flips(i: int):
 
 
 @wp.func
+def _g(R: wp.mat33d, i: int, a: int):
+    """``G[i, a]`` of ``G = blockdiag(R, I)``."""
+    if i < 3:
+        if a < 3:
+            return R[i, a]
+        return f64(0.0)
+    if a == i:
+        return f64(1.0)
+    return f64(0.0)
+
+
+@wp.func
 def added_mass(p: wp.array2d(dtype=f64), v: int, R: wp.mat33d):
     """``J^T M_A J`` (J = blockdiag(R^T, I), M_A in FLU) in ``tril`` order, summed as :func:`engine_mass.add_mass`."""
     out = vec21d()
@@ -46,23 +58,13 @@ def added_mass(p: wp.array2d(dtype=f64), v: int, R: wp.mat33d):
             for c in range(6):
                 gm = f64(0.0)
                 for a in range(6):
-                    g = f64(0.0)
-                    if i < 3:
-                        if a < 3:
-                            g = R[i, a]
-                    elif a == i:
-                        g = f64(1.0)
+                    g = _g(R, i, a)
                     if g != f64(0.0):
                         s = f64(1.0)
                         if _flips(a) != _flips(c):
                             s = f64(-1.0)
                         gm += g * (s * p[v, kernels.M_A + 6 * a + c])
-                g = f64(0.0)
-                if j < 3:
-                    if c < 3:
-                        g = R[j, c]
-                elif c == j:
-                    g = f64(1.0)
+                g = _g(R, j, c)
                 if g != f64(0.0):
                     b += gm * g
             out[k] = b
