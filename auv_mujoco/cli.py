@@ -116,7 +116,7 @@ def _evaluate_warp(args) -> int:
 
 def _backend_arguments(p) -> None:
     p.add_argument("--backend", choices=["cpu", "warp"], default="cpu",
-                   help="warp: MuJoCo Warp worlds batched on --device, PPO by rsl_rl (seafloor following)")
+                   help="warp: MuJoCo Warp worlds batched on --device, PPO by rsl_rl")
     p.add_argument("--device", default="cpu", help="the Warp device of --backend warp: cpu, cuda:0, ...")
 
 

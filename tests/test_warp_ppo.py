@@ -68,3 +68,16 @@ def test_cli_backend_warp(tmp_path, capsys):
     assert "evaluates a warp run directory" in capsys.readouterr().err
     assert cli.main(["train", "seafloor_following/fast", "--backend", "warp", "--set", "sonar=1"]) == 2
     assert "--set sonar: --backend warp takes time_limit" in capsys.readouterr().err
+
+
+def test_evaluate_serves_every_task():
+    """The evaluation reads each task's success flag (the criterion fraction is seafloor following's only)."""
+    import torch
+
+    from auv_mujoco.train import warp_ppo
+
+    def still(obs):
+        return torch.zeros(obs["policy"].shape[0], 5)
+
+    result = warp_ppo.evaluate(still, "eca_a9", "position", num_envs=2, seed=0, task_kwargs={"time_limit": 1.0})
+    assert result["episodes"] == 2 and result["success_rate"] == 0.0 and "mean_criterion_fraction" not in result

@@ -155,8 +155,9 @@ def train(task: str, out: str | Path, *, num_envs: int = 4096, timesteps: int = 
 @torch.inference_mode()
 def evaluate(policy, domain: str, task: str, num_envs: int = 64, seed: int = 400_000, device: str = "cpu",
              task_kwargs: dict | None = None) -> dict:
-    """One episode per world from ``reset(seed)``, the policy's mean action: our criterion's success rate, the mean
-    criterion fraction, crashes and the mean return (``policy``: obs tensor -> action tensor)."""
+    """One episode per world from ``reset(seed)``, the policy's mean action: the task's success rate (seafloor
+    following: our criterion, and its mean fraction), the episodes that terminated (seafloor following: crashes) and
+    the mean return (``policy``: obs TensorDict -> action tensor)."""
     from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
     env = WarpVectorEnv(num_envs, domain, task, device=device, task_kwargs=task_kwargs)
@@ -175,13 +176,16 @@ def evaluate(policy, domain: str, task: str, num_envs: int = 64, seed: int = 400
         ret += torch.where(live, reward, 0.0)
         ended = live & (terminated | truncated)
         success |= ended & info["success"]
-        fraction = torch.where(ended, info["criterion_fraction"].float(), fraction)
+        if "criterion_fraction" in info:  # seafloor following's
+            fraction = torch.where(ended, info["criterion_fraction"].float(), fraction)
         crashed |= ended & terminated
         finished |= ended
     env.close()
-    return dict(task=f"{domain}/{task}", episodes=num_envs, seed=seed, success_rate=float(success.float().mean()),
-                mean_criterion_fraction=float(fraction.mean()), crashes=int(crashed.sum()),
-                mean_return=float(ret.mean()))
+    out = dict(task=f"{domain}/{task}", episodes=num_envs, seed=seed, success_rate=float(success.float().mean()),
+               terminated=int(crashed.sum()), mean_return=float(ret.mean()))
+    if domain == "seafloor_following":
+        out.update(mean_criterion_fraction=float(fraction.mean()), crashes=out["terminated"])
+    return out
 
 
 def load_policy(run_dir: str | Path, device: str = "cpu"):
