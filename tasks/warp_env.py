@@ -60,16 +60,18 @@ class WarpVectorEnv(VectorEnv):
         self.num_envs, self.domain, self.task_name = int(num_envs), domain, task
         kwargs = dict(task_kwargs or {})
         time_limit = kwargs.pop("time_limit", None)
+        if time_limit is not None and not (isinstance(time_limit, (int, float)) and 0 < time_limit < float("inf")):
+            raise ValueError(f"time_limit (s) must be positive and finite, got {time_limit!r}")
         cls = tasks[domain, task]
         accepted = inspect.signature(cls).parameters
         if not any(p.kind == p.VAR_KEYWORD for p in accepted.values()):
             unknown = sorted(set(kwargs) - set(accepted))
             if unknown:
                 raise ValueError(f"unknown task_kwargs for the Warp backend: {', '.join(unknown)}")
-        self.task = cls(self.num_envs, **kwargs)
         try:
+            self.task = cls(self.num_envs, **kwargs)
             env, plain = load_with_plain_model(domain, task, {"random": 0, **self.task.cpu_kwargs})
-        except TypeError as e:  # the CPU task's own refusal of an unknown argument
+        except TypeError as e:  # the task's own refusal of an unknown argument
             raise ValueError(f"bad task_kwargs for {domain}/{task}: {e}") from None
         try:
             self.control_dt = float(env.control_timestep())

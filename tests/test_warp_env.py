@@ -136,6 +136,10 @@ def test_time_limit_seeds_and_bad_input(make):
         env.step(torch.zeros(2, 1))
     with pytest.raises(ValueError, match="unknown task_kwargs for the Warp backend: sonar"):
         make(1, task_kwargs={"sonar": 1})
+    with pytest.raises(ValueError, match="bad task_kwargs for seafloor_following/terrain: .*'sonar'"):
+        make(1, task="terrain", task_kwargs={"sonar": 1})
+    with pytest.raises(ValueError, match="time_limit .* positive and finite, got 0"):
+        make(1, task_kwargs={"time_limit": 0})
 
 
 def test_backend_warp_through_gymnasium(make):
