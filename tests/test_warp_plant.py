@@ -126,13 +126,15 @@ def test_one_evaluation_matches_the_cpu_path(wp, vehicle, integrator):
         getattr(bare, f)[:] = getattr(start, f)
     mujoco.mj_forward(plain, bare)  # MuJoCo's own fluid model instead of the plant
     assert np.abs(bare.qacc[hull] - dc.qacc[hull]).max() > 1e3 * QACC_RTOL * np.abs(dc.qacc[hull]).max()
-    plugin_off = mujoco.MjData(mc)  # the same state with the implicit damping off (RK4 skips it)
+    no_damping = mujoco.MjData(mc)  # the same state with the implicit damping off (RK4 skips it)
     for f in ("qpos", "qvel", "act", "ctrl"):
-        getattr(plugin_off, f)[:] = getattr(start, f)
+        getattr(no_damping, f)[:] = getattr(start, f)
+    second = hydro.attach(mc, no_damping, hydro.OceanCurrent(mean=(0.1, -0.2, 0.0)))  # the hook serves one data
     rk4 = integrator == "RK4"
     mc.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    mujoco.mj_forward(mc, plugin_off)
-    assert rk4 == np.array_equal(plugin_off.M, dc.M)  # the damping is in M, except under RK4
+    mujoco.mj_forward(mc, no_damping)
+    assert rk4 == np.array_equal(no_damping.M, dc.M)  # the damping is in M, except under RK4
+    second.detach()
     handle.detach()
 
 
