@@ -115,14 +115,16 @@ class BatchedSeafloorFollowing:
         """``(terms, crashed, signals)`` after a control step; ``signals(truncated, terminated)``: our criterion of
         the episodes that ended (the fraction of the last 300 s within the bands; 0 for a crash)."""
         pos, quat, _, omega = self.env.hull()
+        _, dz, dtheta, _, _ = self._errors(pos, quat)  # once per step, for the terms and the criterion
         counted = steps > max_steps - self._window
-        self._in_band += (counted & self.in_band(pos, quat)).to(self._in_band.dtype)
+        self._in_band += (counted & self._in_bands(dz, dtheta)).to(self._in_band.dtype)
+        crashed = self.crashed(pos)
 
         def signals(truncated, terminated):
             fraction = torch.where(truncated, self._in_band / self._window, 0.0)
             return {"criterion_fraction": fraction, "success": fraction >= CRITERION_FRACTION}
 
-        return self.reward_terms(pos, quat, omega, physical, previous), self.crashed(pos), signals
+        return self._terms(dz, dtheta, omega, physical, previous, crashed), crashed, signals
 
     # -- the task's terms -------------------------------------------------------------------------------------
     def seafloor(self, x: torch.Tensor):
@@ -146,24 +148,23 @@ class BatchedSeafloorFollowing:
         return torch.stack([dz, torch.sin(dtheta), torch.cos(dtheta), dref - q_up, torch.sin(theta_ref),
                             torch.cos(theta_ref), -w_body, q_up, torch.sin(theta), torch.cos(theta)], -1)
 
-    def in_band(self, pos, quat) -> torch.Tensor:
+    @staticmethod
+    def _in_bands(dz, dtheta) -> torch.Tensor:
         """Within our criterion's bands (:func:`seafloor_criterion`: 0.1 m and 4 deg of the reference)."""
-        _, dz, dtheta, _, _ = self._errors(pos, quat)
         return (dz.abs() <= CRITERION_DZ) & (dtheta.abs() <= CRITERION_PITCH)
 
     def crashed(self, pos) -> torch.Tensor:
         return (pos[:, 2] - self.seafloor(pos[:, 0])[0] <= HULL_RADIUS) | (pos[:, 2] >= -HULL_RADIUS)
 
-    def reward_terms(self, pos, quat, omega, action, previous_action) -> dict:
+    def _terms(self, dz, dtheta, omega, action, previous_action, crashed) -> dict:
         """Per-world terms of ``SeafloorFollowing.reward_terms`` (``action``: physical stern planes, (N, 1))."""
-        _, dz, dtheta, _, _ = self._errors(pos, quat)
         q = omega[:, 1]
         c1, c2, c3, c4 = self.c
         dn = action[:, 0] - previous_action[:, 0]
         return {"altitude": -c1 * dz * dz, "pitch": -c2 * dtheta * dtheta, "pitch_rate": -c3 * q * q,
                 "control_change": -c4 * dn * dn, "altitude_bonus": (dz * dz <= 0.01).to(dz.dtype),
                 "pitch_bonus": (dtheta * dtheta <= 0.00524).to(dz.dtype),
-                "crash": -10000.0 * self.crashed(pos).to(dz.dtype)}
+                "crash": -10000.0 * crashed.to(dz.dtype)}
 
     def start(self, uniform: torch.Tensor):
         """Start states ``(pos, quat, vel)`` from uniform draws (N, 2) in [-1, 1]: depth and pitch offsets."""
