@@ -127,7 +127,7 @@ def main(argv=None) -> int:
     rows = []
     for task in args.tasks.split(","):
         for n in worlds:
-            if n > caps.get(task, n):
+            if n > caps.get(task, n):  # "paper" and "fast" are seafloor following's variants
                 continue
             row = obstacle_course(n, args.device, budget) if task == "obstacle_course" \
                 else seafloor(task, n, args.device, budget)

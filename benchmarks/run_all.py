@@ -135,7 +135,10 @@ def main(argv=None) -> int:
     if args.backend == "warp":
         import bench_warp
 
-        return bench_warp.main(["--device", args.device, "--json", str(HERE / f"bench_warp_{args.device}.json")]
+        name = f"bench_warp_{args.device.replace(':', '')}{'_quick' if q else ''}.json"
+        # on the CPU device (one thread) the biggest batches take minutes a step: what bench_warp_cpu.json holds
+        caps = ["--cap", "obstacle_course=16384", "--cap", "paper=4096"] if args.device == "cpu" else []
+        return bench_warp.main(["--device", args.device, "--json", str(HERE / name), "--seconds", "60", *caps]
                                + (["--worlds", "1,16,256", "--seconds", "6"] if q else []))
     import torch
 
