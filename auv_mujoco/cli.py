@@ -76,7 +76,7 @@ def _train_warp(args) -> int:
     from auv_mujoco.train.config import parse_override
 
     refused = [flag for flag, value in (("--algo", args.algo not in (None, "ppo") and args.algo),
-                                        ("--config", args.config), ("--trust", args.trust)) if value]
+                                        ("--config", args.config)) if value]
     if refused:
         raise ValueError(f"--backend warp trains rsl_rl's PPO with its own configuration; drop {', '.join(refused)}")
     options = dict(parse_override(item) for item in args.set or ())
@@ -93,7 +93,7 @@ def _train_warp(args) -> int:
     hidden = [int(h) for h in args.arch.split("-")] if args.arch else None
     result = warp_ppo.train(args.task, out, num_envs=args.n_envs or 4096, timesteps=args.timesteps or 50_000_000,
                             seed=seed, device=args.device, max_minutes=args.max_minutes, resume=bool(args.resume),
-                            hidden=hidden, task_kwargs=task_kwargs or None,
+                            hidden=hidden, task_kwargs=task_kwargs or None, trust_files=args.trust,
                             **{k: int(v) for k, v in options.items() if k not in warp_ppo.TASK_KEYS})
     print(json.dumps(result, indent=1))
     print(f"run directory: {out}")
@@ -107,7 +107,7 @@ def _evaluate_warp(args) -> int:
         raise ValueError("--backend warp evaluates a warp run directory (train --backend warp); --policy, "
                          "--task-kwarg and --plots are for the CPU backend")
     outputs.check_file(args.json, "--json")
-    result = warp_ppo.evaluate_run(args.run_dir, args.episodes, args.seed_start, args.device)
+    result = warp_ppo.evaluate_run(args.run_dir, args.episodes, args.seed_start, args.device, args.trust)
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps(result, indent=1))

@@ -81,3 +81,30 @@ def test_evaluate_serves_every_task():
 
     result = warp_ppo.evaluate(still, "eca_a9", "position", num_envs=2, seed=0, task_kwargs={"time_limit": 1.0})
     assert result["episodes"] == 2 and result["success_rate"] == 0.0 and "mean_criterion_fraction" not in result
+
+
+def test_checkpoints_are_atomic_signed_and_refused_when_foreign(tmp_path, monkeypatch, capsys):
+    """rsl_rl's checkpoints are pickles: each is written atomically and signed into the run's manifest, and one this
+    machine did not write (here: signed under another key) is refused unless trusted; a corrupt config is named."""
+    from auv_mujoco.train import trust, warp_ppo
+
+    monkeypatch.setenv("AUV_MUJOCO_KEY_DIR", str(tmp_path / "key"))
+    out = tmp_path / "run"
+    warp_ppo.train("seafloor_following/fast", out, num_envs=4, timesteps=4 * 32, task_kwargs=SHORT,
+                   validation_envs=2)
+    manifest = trust.read_manifest(out)
+    assert trust.verified(manifest) and set(manifest["files"]) == {"model_0.pt"}
+    assert not list(out.glob(".*.tmp"))
+    (out / ".model_7.pt.tmp").write_bytes(b"half a checkpoint")  # a kill mid-write: never the latest
+    assert warp_ppo.evaluate_run(out, episodes=2)["checkpoint"].endswith("model_0.pt")
+    monkeypatch.setenv("AUV_MUJOCO_KEY_DIR", str(tmp_path / "other-machine"))
+    with pytest.raises(trust.UntrustedFileError, match="did not write"):
+        warp_ppo.evaluate_run(out, episodes=2)
+    with pytest.raises(trust.UntrustedFileError):
+        warp_ppo.train("seafloor_following/fast", out, timesteps=4 * 32 * 2, resume=True, validation_envs=2)
+    assert cli.main(["evaluate", str(out), "--backend", "warp", "--episodes", "2"]) == 2
+    assert "did not write" in capsys.readouterr().err
+    assert warp_ppo.evaluate_run(out, episodes=2, trust_files=True)["episodes"] == 2
+    (out / "config.json").write_text("{not json")
+    with pytest.raises(ValueError, match="config.json cannot be read"):
+        warp_ppo.evaluate_run(out, episodes=2)

@@ -13,11 +13,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import time
 from pathlib import Path
 
 import torch
+
+from auv_mujoco.train import trust
+from auv_mujoco.train.rundir import atomic_write
 
 #: rsl_rl's runner configuration; PPO's hyperparameters are rsl_rl's defaults except where a comment says why.
 DEFAULTS = {
@@ -77,11 +81,25 @@ class RslRlEnv:
         return self._dict(obs), reward, done.to(torch.long), {"time_outs": truncated}
 
 
+class NotARunDirectory(FileNotFoundError, ValueError):
+    """A directory without a ``--backend warp`` run's files (a ValueError too: the CLI prints it in one line)."""
+
+
+def _record(run_dir: Path) -> dict:
+    path = run_dir / "config.json"
+    if not path.is_file():
+        raise NotARunDirectory(f"{run_dir} is not a --backend warp run directory: no config.json")
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{path} cannot be read: {e}") from None
+
+
 def _open_run(out: Path, domain: str, name: str, resume: bool, hidden, num_envs: int, seed: int, task_kwargs):
     """``(runner config, num_envs, seed, task_kwargs)`` of a new run (refused over a non-empty directory) or of
     the run being resumed (its record's; refused for another task)."""
     if resume:
-        record = json.loads((out / "config.json").read_text())
+        record = _record(out)
         if (record["domain"], record["task"]) != (domain, name):
             raise ValueError(f"{out} is a run of {record['domain']}/{record['task']}, not {domain}/{name}")
         return record["runner"], record["num_envs"], record["seed"], dict(record.get("task_kwargs") or {})
@@ -100,11 +118,41 @@ def _latest_checkpoint(out: Path) -> Path | None:
     return max(found)[1] if found else None
 
 
+def _signed_saves(runner, out: Path) -> None:
+    """Make ``runner.save`` (rsl_rl's, also called inside ``learn``) atomic, and sign each checkpoint into the run's
+    manifest: they are pickles (``torch.load(weights_only=False)``), loaded only when this machine wrote them."""
+    save = runner.save
+
+    def signed_save(path, infos=None):
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        save(str(tmp), infos)
+        os.replace(tmp, path)  # a kill mid-write leaves the previous checkpoint the latest
+        manifest = trust.read_manifest(out)
+        files = dict(manifest["files"]) if manifest and trust.verified(manifest) else {}
+        files[path.name] = trust.digest(path)
+        atomic_write(out / trust.MANIFEST, json.dumps(trust.signed({"kind": "warp-ppo"}, files), indent=1))
+
+    runner.save = signed_save
+
+
+def _load_latest(runner, out: Path, trust_files: bool, map_location: str | None = None) -> Path | None:
+    """Load the run's latest checkpoint into ``runner`` (UntrustedFileError unless this machine wrote it, or
+    ``trust_files``); None when it has none."""
+    latest = _latest_checkpoint(out)
+    if latest is not None:
+        trust.check_file(latest, trust.read_manifest(out), trust_files)
+        runner.load(str(latest), map_location=map_location)
+    return latest
+
+
 def train(task: str, out: str | Path, *, num_envs: int = 4096, timesteps: int = 10_000_000, seed: int = 0,
           device: str = "cpu", max_minutes: float | None = None, resume: bool = False, hidden=None,
-          task_kwargs: dict | None = None, validation_seed: int = 400_000, validation_envs: int = 64) -> dict:
+          task_kwargs: dict | None = None, validation_seed: int = 400_000, validation_envs: int = 64,
+          trust_files: bool = False) -> dict:
     """Train PPO on ``task`` (a Warp-backed ``domain/task``, with ``task_kwargs``) into ``out``; returns the final
-    evaluation on ``validation_envs`` worlds from ``validation_seed``."""
+    evaluation on ``validation_envs`` worlds from ``validation_seed``. ``trust_files``: resume from a checkpoint
+    this machine did not write."""
     from rsl_rl.runners import OnPolicyRunner
 
     from auv_mujoco.tasks import resolve
@@ -117,14 +165,13 @@ def train(task: str, out: str | Path, *, num_envs: int = 4096, timesteps: int = 
     env = RslRlEnv(WarpVectorEnv(num_envs, domain, name, device=device, task_kwargs=task_kwargs))
     env.env.reset(seed=seed)
     env._obs = env.env._obs.clone()
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps(dict(domain=domain, task=name, num_envs=num_envs, seed=seed,
-                                                     device=device, task_kwargs=task_kwargs, runner=cfg),
-                                                indent=1) + "\n")
+    atomic_write(out / "config.json", json.dumps(dict(domain=domain, task=name, num_envs=num_envs, seed=seed,
+                                                      device=device, task_kwargs=task_kwargs, runner=cfg),
+                                                 indent=1) + "\n")
     runner = OnPolicyRunner(env, json.loads(json.dumps(cfg)), log_dir=str(out), device=str(env.device))
-    latest = _latest_checkpoint(out) if resume else None
-    if latest is not None:
-        runner.load(str(latest))
+    _signed_saves(runner, out)
+    if resume:
+        _load_latest(runner, out, trust_files)
     done_it = 0 if runner.current_learning_iteration is None else runner.current_learning_iteration + 1
     iterations = max(0, math.ceil(timesteps / (num_envs * cfg["num_steps_per_env"])) - done_it)
     deadline = None if max_minutes is None else time.monotonic() + 60.0 * max_minutes
@@ -188,32 +235,30 @@ def evaluate(policy, domain: str, task: str, num_envs: int = 64, seed: int = 400
     return out
 
 
-def load_policy(run_dir: str | Path, device: str = "cpu"):
-    """The latest checkpoint's policy of a ``train --backend warp`` run (obs TensorDict -> mean action)."""
+def load_policy(run_dir: str | Path, device: str = "cpu", trust_files: bool = False):
+    """The latest checkpoint's policy of a ``train --backend warp`` run (obs TensorDict -> mean action); its
+    checkpoint must be one this machine wrote, unless ``trust_files``."""
     from rsl_rl.runners import OnPolicyRunner
 
     from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
     run_dir = Path(run_dir)
-    config = run_dir / "config.json"
-    if not config.is_file():
-        raise FileNotFoundError(f"{run_dir} is not a --backend warp run directory: no config.json")
-    record = json.loads(config.read_text())
-    latest = _latest_checkpoint(run_dir)
-    if latest is None:
-        raise FileNotFoundError(f"{run_dir} holds no checkpoint (model_<iteration>.pt)")
+    record = _record(run_dir)
+    if _latest_checkpoint(run_dir) is None:
+        raise NotARunDirectory(f"{run_dir} holds no checkpoint (model_<iteration>.pt)")
     env = RslRlEnv(WarpVectorEnv(1, record["domain"], record["task"], device=device,
                                  task_kwargs=record.get("task_kwargs")))
     runner = OnPolicyRunner(env, json.loads(json.dumps(record["runner"])), log_dir=None, device=str(env.device))
-    runner.load(str(latest), map_location=str(env.device))
+    latest = _load_latest(runner, run_dir, trust_files, map_location=str(env.device))
     return runner.get_inference_policy(device=str(env.device)), record, latest
 
 
-def evaluate_run(run_dir: str | Path, episodes: int = 64, seed: int = 100_000, device: str = "cpu") -> dict:
+def evaluate_run(run_dir: str | Path, episodes: int = 64, seed: int = 100_000, device: str = "cpu",
+                 trust_files: bool = False) -> dict:
     """:func:`evaluate` of a run's latest checkpoint, ``episodes`` worlds from ``seed``."""
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
-    policy, record, latest = load_policy(run_dir, device)
+    policy, record, latest = load_policy(run_dir, device, trust_files)
     result = evaluate(policy, record["domain"], record["task"], episodes, seed, device, record.get("task_kwargs"))
     result["checkpoint"] = str(latest)
     return result
