@@ -277,6 +277,14 @@ def test_bad_set_ups_are_refused_with_their_reason(wp):
         w.set_current(mean=(np.nan, 0, 0))
     with pytest.raises(ValueError, match=r"noise must have shape \(2, 1"):
         w.supply_noise(np.zeros((1, 1, 4, 3)))
+    with pytest.raises(ValueError, match="noise must be finite"):
+        w.supply_noise(np.full((2, 1, 4, 3), np.nan))
+    with pytest.raises(ValueError, match="gm must be finite"):
+        w.set_current(gm=(np.inf, 0.0, 0.0))
+    with pytest.raises(ValueError, match=r"vehicle must be in \[0, 1\), got 3"):
+        w.set_current(vehicle=3)
+    with pytest.raises(ValueError, match="nstep must be a positive integer, got 0"):
+        w.control_step(0)
 
 
 #: the equivalence table's rows run here: one per vehicle, the obstacle course in its strong Gauss-Markov current with

@@ -142,6 +142,8 @@ class WarpHydrodynamics:
         """``nstep`` physics steps with sensors off, then ``mjw.forward`` with sensors on, the current advanced
         before every evaluation at a new time (as the CPU tasks' :meth:`AUVPhysics.step_calls`), and the divergence
         check. Launches only: capturable in a graph, no host synchronisation."""
+        if isinstance(nstep, bool) or not isinstance(nstep, int) or nstep < 1:
+            raise ValueError(f"nstep must be a positive integer, got {nstep!r}")
         flags = self.m.opt.disableflags
         self.m.opt.disableflags = flags | _SENSOR  # a host int, read when the launches are made (or captured)
         try:
@@ -172,6 +174,10 @@ class WarpHydrodynamics:
             raise ValueError("current sigma and mu must be >= 0")
         if ((sigma > 0).any(axis=1) & (mu <= 0)).any():
             raise ValueError("a Gauss-Markov current (sigma > 0) needs mu > 0")
+        if gm is not None and not np.isfinite(np.asarray(gm, float)).all():
+            raise ValueError("the current's Gauss-Markov state gm must be finite")
+        if vehicle is not None and not 0 <= vehicle < self.nvehicle:
+            raise ValueError(f"vehicle must be in [0, {self.nvehicle}), got {vehicle}")
         vehicles = range(self.nvehicle) if vehicle is None else [vehicle]
         for name, value in (("mean", mean), ("sigma", sigma), ("mu", mu)):
             host = getattr(self, name).numpy()
@@ -203,6 +209,8 @@ class WarpHydrodynamics:
                 or xi.shape[2] > NOISE_BLOCK:
             raise ValueError(f"noise must have shape ({self.nworld}, {self.nvehicle}, n <= {NOISE_BLOCK}, 3), got "
                              f"{xi.shape}")
+        if not np.isfinite(xi).all():
+            raise ValueError("noise must be finite")
         n = xi.shape[2]
         block = np.zeros((self.nworld, self.nvehicle, NOISE_BLOCK, 3))
         block[:, :, NOISE_BLOCK - n:] = xi  # read from NOISE_BLOCK - n on; past the end the current is starved
