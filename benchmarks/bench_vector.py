@@ -49,7 +49,7 @@ def _timed_physics(venv) -> list:
 
 def threads(task: str, num_envs: int, steps: int, repeats: int) -> dict:
     """Steps/s of ``num_envs`` batched environments at 1 and 2 threads: whole steps and the physics stage alone."""
-    venvs = {n: gymnasium.make_vec(IDS[task], num_envs=num_envs, nthread=n) for n in (1, 2)}
+    venvs = {n: gymnasium.make_vec(IDS[task], num_envs=num_envs, nthread=n, batched=False) for n in (1, 2)}
     spent = {n: _timed_physics(v) for n, v in venvs.items()}
     rates = {n: {"env": [], "physics": []} for n in venvs}
     for v in venvs.values():

@@ -231,3 +231,34 @@ def check_options(options, valid: tuple[str, ...] = (), owner: str = "reset") ->
         raise ValueError(f"{owner}(options=...) has unknown key(s) {', '.join(map(repr, unknown))}; valid: "
                          f"{', '.join(map(repr, valid)) if valid else 'none'}")
     return dict(options)
+
+
+def vector_seeds(seed, num_envs: int) -> list:
+    """One seed per environment of a vector env's ``reset(seed=...)``: None (none), an integer (environment ``i`` gets
+    ``seed + i``) or one seed (or None) per environment."""
+    if seed is None:
+        return [None] * num_envs
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        base = check_base_seed(seed, num_envs)
+        return [base + i for i in range(num_envs)]
+    if not isinstance(seed, (list, tuple, np.ndarray)):
+        raise ValueError(f"reset(seed=...) takes None, an integer or one seed per environment, got {seed!r}")
+    if len(seed) != num_envs:
+        raise ValueError(f"reset(seed=...) takes one seed per environment: {len(seed)} for {num_envs}")
+    return [check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
+
+
+def reset_mask(options: dict, num_envs: int, started: bool, owner: str) -> np.ndarray:
+    """The worlds a vector env's ``reset(options={"reset_mask": mask})`` restarts (all without one), popped from the
+    checked ``options``: a bool array of ``num_envs`` with a True entry, after a full reset."""
+    from gymnasium.error import ResetNeeded
+
+    mask = options.pop("reset_mask", None)
+    if mask is None:
+        return np.ones(num_envs, dtype=np.bool_)
+    if not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (num_envs,) and mask.any()):
+        raise ValueError(f"options['reset_mask'] must be a bool array of shape ({num_envs},) with a True entry, got "
+                         f"{mask!r}")
+    if not started:
+        raise ResetNeeded(f"{owner}(options={{'reset_mask': ...}}) before a full reset()")
+    return mask

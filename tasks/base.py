@@ -20,6 +20,7 @@ from dm_env import specs
 
 from auv_mujoco import hydro
 from auv_mujoco.sensors.schedule import disable_sensors, enable_sensors
+from auv_mujoco.tasks.seafloor_terms import Hull
 from auv_mujoco.vehicles import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF
 
 
@@ -124,10 +125,6 @@ class AUVPhysics(dm_mujoco.Physics):
         yaw = math.atan2(R[1, 0], R[0, 0])
         return roll, pitch, yaw
 
-    def world_down(self) -> np.ndarray:
-        """The world's down direction in the body frame FLU (unit): roll and pitch without a singularity."""
-        return -self.data.xmat[self._hull, 6:9]
-
     def world_velocity(self) -> np.ndarray:
         """Velocity of CO over ground in the world frame (m/s)."""
         dof = self.hydro.dof
@@ -143,6 +140,12 @@ class AUVPhysics(dm_mujoco.Physics):
 
     def speed(self) -> float:
         return float(np.linalg.norm(self.relative_velocity()[:3]))
+
+    def hull(self) -> Hull:
+        """The hull's state as one world of :class:`~auv_mujoco.tasks.seafloor_terms.Hull` arrays (views)."""
+        d, b, dof = self.data, self._hull, self.hydro.dof
+        return Hull(d.xpos[b][None], d.xmat[b].reshape(1, 3, 3), d.qvel[None, dof:dof + 3],
+                    d.qvel[None, dof + 3:dof + 6])
 
     def actuator_states(self) -> np.ndarray:
         """Lagged actuator states (rad, rad/s or rpm) in the vehicle's control order."""

@@ -11,10 +11,10 @@ from dm_control.mujoco import wrapper
 import auv_mujoco
 from auv_mujoco import hydro
 from auv_mujoco.tasks import base, scenes
+from auv_mujoco.tasks import eca_a9_terms as terms
+from auv_mujoco.tasks.eca_a9_terms import HALF_LENGTH, SEAFLOOR_Z  # noqa: F401 - named here too
 
 START = (0.0, 0.0, -50.0)  # m, paper 000
-HALF_LENGTH = 0.99  # m: CO this close to the surface or the seafloor and the nose or tail touches it
-SEAFLOOR_Z = -100.0  # m, the eca_a9 scene
 STEADY_ROTOR = 404.0  # rad/s per m/s: thrust = drag gives rotor speed proportional to speed (808 at 2 m/s)
 CONTROL_DT = 0.1  # s
 
@@ -63,18 +63,16 @@ class ECATask(base.AUVTask):
         scenes.place_vehicle(physics, pos, roll, pitch + dpitch, yaw, u, act={"thruster": STEADY_ROTOR * u})
 
     def features(self, physics):
-        nu, act = physics.body_velocity(), physics.actuator_states()
-        return {**self._error_observations(physics), "gravity": physics.world_down(), "velocity": nu[:3],
-                "angular_velocity": nu[3:], "depth": physics.depth(), "fins": act[:4], "rotor_speed": act[4]}
+        common = terms.common_observation(physics.hull(), physics.actuator_states()[None], np)[0]
+        return {**self._error_observations(physics), "gravity": common[0:3], "velocity": common[3:6],
+                "angular_velocity": common[6:9], "depth": common[9], "fins": common[10:14], "rotor_speed": common[14]}
 
     def _error_observations(self, physics) -> dict:  # pragma: no cover - every task defines its own
         """The task's own observations (its errors), placed first."""
         raise NotImplementedError
 
     def failed(self, physics) -> bool:
-        x, y, z = physics.position()
-        return bool(z > -HALF_LENGTH or z < SEAFLOOR_Z + HALF_LENGTH or x * x + y * y > self.region_radius ** 2
-                    or self._lost(physics))
+        return bool(terms.failed(physics.position()[None], self.region_radius)[0] or self._lost(physics))
 
     def _lost(self, physics):
         return False
@@ -97,17 +95,22 @@ class ECATask(base.AUVTask):
 
     def reward_terms(self, physics):
         shaped = self._shaping(physics)
-        w = physics.body_velocity()[3:]
-        shaped["rates"] = -min(float(w @ w), 1.0)
-        shaped["control"] = 0.0
-        if self.last_action is not None:
-            span = self._spec.maximum - self._spec.minimum
-            shaped["control"] = -float(np.mean(((self.last_action - self.previous_action) / span) ** 2))
-        shaped["failure"] = -1.0 if self.failed(physics) else 0.0
-        return {k: self.weights[k] * shaped[k] for k in self.TERMS}
+        action = self.last_action if self.last_action is not None else np.zeros(len(self.ACTUATED))
+        previous = self.previous_action if self.last_action is not None else action
+        common = terms.common_shaping(physics.hull().omega, action[None], previous[None], self.span(physics),
+                                      np.array([self.failed(physics)]), np)
+        shaped.update((k, float(v[0])) for k, v in common.items())
+        return terms.weighted(self.weights, shaped)
+
+    def span(self, physics) -> np.ndarray:
+        """The action's range, per control (rad, rad/s)."""
+        if getattr(self, "_span", None) is None:
+            spec = self.action_spec(physics)
+            self._span = spec.maximum - spec.minimum
+        return self._span
 
     def diverged_terms(self):
-        return {**dict.fromkeys(self.TERMS, 0.0), "failure": -self.weights["failure"]}
+        return terms.diverged_terms(self.weights)
 
     def reward_bounds(self, physics=None):
         """(lowest, highest) per-step reward."""

@@ -10,19 +10,15 @@ import math
 
 import torch
 
-from auv_mujoco.tasks.eca_a9_base import HALF_LENGTH, SEAFLOOR_Z, ECATask
+from auv_mujoco.tasks import eca_a9_terms as terms
+from auv_mujoco.tasks.eca_a9_base import ECATask
 from auv_mujoco.tasks.eca_a9_control import POSITION_S, POSTURE_S, TRAJECTORY_S, Path, Position, Posture, Trajectory
-from auv_mujoco.tasks.seafloor_following_batched import rotation, wrap_angle
+from auv_mujoco.tasks.seafloor_following_batched import rotation
+from auv_mujoco.tasks.seafloor_terms import Hull
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 
 _COMMON = (("gravity", 3), ("velocity", 3), ("angular_velocity", 3), ("depth", 1), ("fins", 4),
            ("rotor_speed", 1))
-
-
-def euler(R: torch.Tensor):
-    """(roll, pitch, yaw) as :meth:`AUVPhysics.euler` (ZYX, pitch bow-up positive)."""
-    return (torch.atan2(R[:, 2, 1], R[:, 2, 2]), torch.asin(R[:, 2, 0].clamp(-1.0, 1.0)),
-            torch.atan2(R[:, 1, 0], R[:, 0, 0]))
 
 
 class BatchedECATask(HostEpisodes):
@@ -66,32 +62,29 @@ class BatchedECATask(HostEpisodes):
     def map_action(self, physical: torch.Tensor) -> torch.Tensor:
         return physical
 
-    def observation(self) -> torch.Tensor:
+    def _hull(self) -> Hull:
         pos, quat, vel, omega = self.env.hull()
-        R = rotation(quat)
-        act = self.env.act[:, self.act_adr]
-        common = [-R[:, 2, :], torch.einsum("nji,nj->ni", R, vel), omega, -pos[:, 2:3], act[:, :4], act[:, 4:5]]
-        return torch.cat([*self.own_observations(pos, R, vel), *common], -1)
+        return Hull(pos, rotation(quat), vel, omega)
+
+    def observation(self) -> torch.Tensor:
+        hull = self._hull()
+        common = terms.common_observation(hull, self.env.act[:, self.act_adr], torch)
+        return torch.cat([*self.own_observations(hull.pos, hull.R, hull.vel), common], -1)
 
     def failed(self, pos) -> torch.Tensor:
-        x, y, z = pos.unbind(-1)
-        return (z > -HALF_LENGTH) | (z < SEAFLOOR_Z + HALF_LENGTH) | (x * x + y * y > self.const.region_radius ** 2)
+        return terms.failed(pos, self.const.region_radius)
 
     def after_step(self, physical, previous, steps, max_steps, diverged):
-        pos, quat, vel, omega = self.env.hull()
-        R = rotation(quat)
-        shaped = self.shaping(pos, R, vel)
-        shaped["rates"] = -(omega * omega).sum(-1).clamp(max=1.0)
-        shaped["control"] = -(((physical - previous) / self.span) ** 2).mean(-1)
-        failed = self.failed(pos)
-        shaped["failure"] = -failed.to(pos.dtype)
-        terms = {k: self.weights[k] * shaped[k] for k in self.CPU_TASK.TERMS}
-        succeeded = self.succeeded(pos)
+        hull = self._hull()
+        shaped = self.shaping(hull.pos, hull.R, hull.vel)
+        failed = self.failed(hull.pos)
+        shaped.update(terms.common_shaping(hull.omega, physical, previous, self.span, failed, torch))
+        succeeded = self.succeeded(hull.pos)
 
         def signals(truncated, terminated):
             return {"success": succeeded & terminated, "failure": failed & terminated}
 
-        return terms, failed | succeeded, signals
+        return terms.weighted(self.weights, shaped), failed | succeeded, signals
 
     def succeeded(self, pos) -> torch.Tensor:
         return torch.zeros(pos.shape[0], dtype=torch.bool, device=pos.device)
@@ -109,26 +102,20 @@ class BatchedPosture(BatchedECATask):
         self.last_l1 = torch.zeros(venv.num_envs, device=venv.device)
 
     def _error(self, R) -> torch.Tensor:
-        return wrap_angle(self.live["target"] - torch.stack(euler(R), -1))
+        return terms.posture_error(R, self.live["target"], torch)
 
     def started(self, mask) -> None:
         _, quat, _, _ = self.env.hull()
         self.last_l1 = torch.where(mask, self._error(rotation(quat)).abs().sum(-1), self.last_l1)
 
     def own_observations(self, pos, R, vel):
-        e = self._error(R)
-        return torch.sin(e), torch.cos(e)
+        return (terms.posture_observation(self._error(R), torch),)
 
     def shaping(self, pos, R, vel) -> dict:
-        c = self.const
         e = self._error(R)
-        u = torch.einsum("nj,nj->n", R[:, :, 0], vel)
-        l1 = e.abs().sum(-1)
-        last, self.last_l1 = self.last_l1, l1
-        return {"attitude": 1.0 - e.abs().mean(-1) / math.pi,
-                "precision": torch.exp(-(e * e).sum(-1) / c.precision_scale ** 2),
-                "speed": -((u - c.cruise_speed).abs() / c.cruise_speed).clamp(max=1.0),
-                "progress": (c.progress_gain * (last - l1)).clamp(-1.0, 1.0)}
+        shaped = terms.posture_shaping(self.const, e, terms.to_body(R, vel)[:, 0], self.last_l1, torch)
+        self.last_l1 = e.abs().sum(-1)
+        return shaped
 
 
 class BatchedPosition(BatchedECATask):
@@ -139,25 +126,18 @@ class BatchedPosition(BatchedECATask):
     EPISODE_S = POSITION_S
 
     def _relative(self, pos):
-        delta = self.live["target"] - pos
-        d = torch.linalg.norm(delta, dim=-1)
-        return delta / d.clamp(min=1e-9)[:, None], d
+        return terms.relative(pos, self.live["target"], torch)
 
     def own_observations(self, pos, R, vel):
         n, d = self._relative(pos)
-        return torch.einsum("nji,nj->ni", R, n), d[:, None]
+        return (terms.position_observation(R, n, d, torch),)
 
     def succeeded(self, pos) -> torch.Tensor:
         return self._relative(pos)[1] < self.const.success_radius
 
     def shaping(self, pos, R, vel) -> dict:
-        c = self.const
         n, d = self._relative(pos)
-        roll = euler(R)[0]
-        return {"approach": ((vel * n).sum(-1) / c.approach_speed).clamp(-1.0, 1.0),
-                "heading": 0.5 * (1.0 + (R[:, :, 0] * n).sum(-1)),
-                "proximity": torch.exp(-d / c.proximity_scale), "roll": -roll.abs() / math.pi,
-                "success": (d < c.success_radius).to(d.dtype)}
+        return terms.position_shaping(self.const, Hull(pos, R, vel, None), n, d, torch)
 
 
 _LEMNISCATE_T = torch.linspace(0.0, 2 * math.pi, Path.TABLE_POINTS, dtype=torch.float64)  # Path's table's grid
@@ -230,4 +210,4 @@ class BatchedTrajectory(BatchedECATask):
         _, p, t = self._reference()
         e = torch.linalg.norm(p - pos, dim=-1)
         return {"tracking": torch.exp(-e / c.tracking_scale), "progress": (1.0 - e / c.max_path_error).clamp(min=0.0),
-                "alignment": 0.5 * (1.0 + (R[:, :, 0] * t).sum(-1)), "roll": -euler(R)[0].abs() / math.pi}
+                "alignment": 0.5 * (1.0 + (R[:, :, 0] * t).sum(-1)), "roll": -terms.euler(R, torch)[0].abs() / math.pi}

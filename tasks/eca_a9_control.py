@@ -72,7 +72,7 @@ import math
 import mujoco
 import numpy as np
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.tasks import eca_a9_terms as terms
 from auv_mujoco.tasks import environment
 from auv_mujoco.tasks.eca_a9_base import CONTROL_DT, START, STEADY_ROTOR, ECATask, Physics, make_physics
 from auv_mujoco.tasks.eca_a9_paths import Path
@@ -119,27 +119,23 @@ class Posture(ECATask):
 
     def error(self, physics):
         """``wrap(target - (roll, pitch, yaw))`` (rad)."""
-        return wrap_angle(self.target - np.array(physics.euler()))
+        return terms.posture_error(physics.rotation()[None], self.target, np)[0]
 
     def _error_observations(self, physics):
-        e = self.error(physics)
-        return {"error_sin": np.sin(e), "error_cos": np.cos(e)}
+        e = terms.posture_observation(self.error(physics)[None], np)[0]
+        return {"error_sin": e[:3], "error_cos": e[3:]}
 
     def error_signals(self, physics):
         """Roll, pitch and yaw errors and their norm (rad)."""
-        e = self.error(physics)
-        return {"roll_error": float(e[0]), "pitch_error": float(e[1]), "yaw_error": float(e[2]),
-                "attitude_error": float(np.linalg.norm(e))}
+        return {k: float(v[0]) for k, v in terms.posture_signals(self.error(physics)[None], np).items()}
 
     def _shaping(self, physics):
-        e = self.error(physics)
-        u = physics.body_velocity()[0]
+        e = self.error(physics)[None]
+        hull = physics.hull()
         l1 = float(np.abs(e).sum())
         last, self._last_error_l1 = (l1 if self._last_error_l1 is None else self._last_error_l1), l1
-        return {"attitude": 1.0 - float(np.mean(np.abs(e))) / math.pi,
-                "precision": math.exp(-float(e @ e) / self.precision_scale ** 2),
-                "speed": -min(abs(u - self.cruise_speed) / self.cruise_speed, 1.0),
-                "progress": float(np.clip(self.progress_gain * (last - l1), -1.0, 1.0))}
+        u = terms.to_body(hull.R, hull.vel)[:, 0]
+        return {k: float(v[0]) for k, v in terms.posture_shaping(self, e, u, np.array([last]), np).items()}
 
 
 class Position(ECATask):
@@ -174,13 +170,13 @@ class Position(ECATask):
         super().initialize_episode(physics)
 
     def _relative(self, physics):
-        delta = self.target - physics.position()
-        d = float(np.linalg.norm(delta))
-        return delta / max(d, 1e-9), d
+        n, d = terms.relative(physics.position()[None], self.target, np)
+        return n, float(d[0])
 
     def _error_observations(self, physics):
         n, d = self._relative(physics)
-        return {"target_direction": physics.rotation().T @ n, "target_distance": d}
+        obs = terms.position_observation(physics.rotation()[None], n, np.array([d]), np)[0]
+        return {"target_direction": obs[:3], "target_distance": obs[3]}
 
     def succeeded(self, physics):
         return self._relative(physics)[1] < self.success_radius
@@ -191,11 +187,8 @@ class Position(ECATask):
 
     def _shaping(self, physics):
         n, d = self._relative(physics)
-        v = physics.world_velocity()
-        return {"approach": float(np.clip(v @ n / self.approach_speed, -1.0, 1.0)),
-                "heading": 0.5 * (1.0 + float(physics.rotation()[:, 0] @ n)),
-                "proximity": math.exp(-d / self.proximity_scale), "roll": -abs(physics.euler()[0]) / math.pi,
-                "success": 1.0 if d < self.success_radius else 0.0}
+        shaped = terms.position_shaping(self, physics.hull(), n, np.array([d]), np)
+        return {k: float(v[0]) for k, v in shaped.items()}
 
 
 class Trajectory(ECATask):

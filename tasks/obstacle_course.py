@@ -88,19 +88,16 @@ import numpy as np
 from dm_env import specs
 
 from auv_mujoco.hydro import OceanCurrent
-from auv_mujoco.hydro.fossen import wrap_angle
-from auv_mujoco.sensors import max_pool, normalise, pooled_size
+from auv_mujoco.sensors import pooled_size
+from auv_mujoco.sensors.processing import add_range_noise
 from auv_mujoco.tasks import base, environment, scenes
+from auv_mujoco.tasks import obstacle_course_terms as terms
 from auv_mujoco.tasks.obstacle_course_scene import START, Physics, beam_weights, layout_obstacles, make_physics
+from auv_mujoco.tasks.obstacle_course_terms import COLLISION, EPISODE_S, FIN_MAX, TARGET, TERMS  # noqa: F401
 from auv_mujoco.vehicles import eca_fins
 
 __all__ = ["paper", "dense", "current", "ObstacleCourse", "Physics", "layout_obstacles", "START",
            "EPISODE_S", "FIN_MAX"]
-
-EPISODE_S = 400.0
-TARGET, COLLISION = 100.0, -100.0  # reaching the target; a hull clearance of 0 or less
-TERMS = ("obstacle", "speed", "distance", "target", "collision")
-FIN_MAX = math.radians(30.0)  # rudder, elevator and each fin (Table VI)
 
 
 class ObstacleCourse(base.AUVTask):
@@ -170,7 +167,7 @@ class ObstacleCourse(base.AUVTask):
             return
         self._d_last, self._d_now = self._d_now, physics.target_distance()
         self._clearance = physics.clearance()
-        self._normalised = normalise(physics.sonar.ranges(physics.data.ptr, self._sonar_rng), physics.sonar.max_range)
+        self._normalised = sense(physics.sonar, physics.data.sensordata[None], [self._sonar_rng])[0]
 
     def observation_spec(self, physics):
         """Known before the first reset (the sonar image is sensed in episodes only)."""
@@ -181,14 +178,19 @@ class ObstacleCourse(base.AUVTask):
     @staticmethod
     def angle_errors(physics):
         """(target azimuth - yaw, target elevation - pitch), rad: + = target to port, above the bow."""
-        _, pitch, yaw = physics.euler()
-        dx, dy, dz = physics.target() - physics.position()
-        return wrap_angle(math.atan2(dy, dx) - yaw), math.atan2(dz, math.hypot(dx, dy)) - pitch
+        e_h, e_v = terms.angle_errors(physics.position()[None], physics.rotation()[None], physics.target()[None], np)
+        return float(e_h[0]), float(e_v[0])
+
+    def _nu_r(self, physics):
+        d, dof = physics.data, physics.hydro.dof
+        current = np.asarray(physics.hydro.current.velocity)[None]
+        return terms.relative_velocity(physics.rotation()[None], d.qvel[None, dof:dof + 3], current)
 
     def features(self, physics):
-        nu = physics.relative_velocity()
-        return {"velocity": nu[:3], "angular_velocity": nu[3:], "angle_errors": self.angle_errors(physics),
-                "sonar": max_pool(self._normalised)}
+        nu_r = self._nu_r(physics)
+        omega = physics.data.qvel[physics.hydro.dof + 3:physics.hydro.dof + 6]
+        return {"velocity": nu_r[0], "angular_velocity": omega.copy(), "angle_errors": self.angle_errors(physics),
+                "sonar": terms.max_pool(self._normalised[None], np)[0]}
 
     def signals(self, physics):
         """Distance to the target and hull clearance to the nearest sphere (m), angle errors (rad), and the flags
@@ -200,15 +202,13 @@ class ObstacleCourse(base.AUVTask):
 
     # -- reward and termination -------------------------------------------------------------------------------
     def reward_terms(self, physics):
-        progress = (self._d_last - self._d_now) / (self.v_cruise * self.dt)
-        return {"obstacle": self.r1 * float(np.sum(self._w * self._normalised)),
-                "speed": self.r2 * min(abs(physics.speed() - self.v_cruise) / self.v_max, 1.0),
-                "distance": self.r3 * float(np.clip(progress, -1.0, 1.0)),
-                "target": TARGET if self._d_now <= self.target_radius else 0.0,
-                "collision": COLLISION if self._clearance <= 0.0 else 0.0}
+        speed = np.linalg.norm(self._nu_r(physics), axis=-1)
+        one = terms.reward_terms(self, self._w, self._normalised[None], speed, np.array([self._d_last]),
+                                 np.array([self._d_now]), np.array([self._clearance]), np)
+        return {k: float(v[0]) for k, v in one.items()}
 
     def diverged_terms(self):
-        return {**dict.fromkeys(TERMS, 0.0), "collision": COLLISION}
+        return terms.diverged_terms()
 
     def get_reward(self, physics):
         reward = super().get_reward(physics)
@@ -222,9 +222,20 @@ class ObstacleCourse(base.AUVTask):
         return lo, max(0.0, self.r1) * w + max(0.0, self.r2) + abs(self.r3) + TARGET
 
     def termination(self, physics):
-        done = (self._d_now <= self.target_radius or self._clearance <= 0.0
-                or self.episode_return < self.min_reward or self._d_now > self.max_distance)
+        done = terms.ended(self, np.array([self._d_now]), np.array([self._clearance]),
+                           np.array([self.episode_return]))[0]
         return 0.0 if done else None
+
+
+def sense(sonar, sensordata, rngs):
+    """The normalised range images (N, V, H) of the worlds' ``sensordata`` (N, nsensordata): each beam's nearest echo,
+    its noise drawn from the world's generator of ``rngs`` where the sonar has noise, then Eq. 5."""
+    s = sonar.sonar
+    ranges = terms.echo_ranges(sensordata[:, sonar.ray_adr], s.max_range, sonar.shape, np)
+    if s.range_noise > 0.0 or s.dropout > 0.0:
+        ranges = np.stack([add_range_noise(r, s.max_range, s.range_noise, s.dropout, rng)
+                           for r, rng in zip(ranges, rngs)])
+    return terms.normalise(ranges, s.max_range)
 
 
 # -- factories (named in tasks/registry.py) ----------------------------------------------------------------------------

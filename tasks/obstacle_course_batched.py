@@ -13,9 +13,10 @@ import math
 
 import torch
 
-from auv_mujoco.tasks.obstacle_course import COLLISION, EPISODE_S, TARGET, ObstacleCourse
-from auv_mujoco.tasks.obstacle_course_scene import HULL_HALF_AXIS, HULL_RADIUS, beam_weights
-from auv_mujoco.tasks.seafloor_following_batched import rotation, wrap_angle
+from auv_mujoco.tasks import obstacle_course_terms as terms
+from auv_mujoco.tasks.obstacle_course import EPISODE_S, ObstacleCourse
+from auv_mujoco.tasks.obstacle_course_scene import beam_weights
+from auv_mujoco.tasks.seafloor_following_batched import rotation
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 from auv_mujoco.vehicles import eca_fins
 
@@ -123,29 +124,18 @@ class BatchedObstacleCourse(HostEpisodes):
     def _clearance(self) -> torch.Tensor:
         """Hull capsule to the nearest sphere surface (m), as :meth:`Physics.clearance`."""
         pos, quat, _, _ = self.env.hull()
-        axis = rotation(quat)[:, :, 0]
-        rel = self.live["centres"] - pos[:, None]
-        s = (rel * axis[:, None]).sum(-1).clamp(-HULL_HALF_AXIS, HULL_HALF_AXIS)
-        gap = torch.linalg.norm(rel - s[..., None] * axis[:, None], dim=-1) - self.live["radii"]
-        return gap.min(-1).values - HULL_RADIUS
+        return terms.clearance(pos, rotation(quat)[:, :, 0], self.live["centres"], self.live["radii"], torch)
 
     def _scan(self) -> torch.Tensor:
         raw = self.env.sensordata[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
-        nearest = torch.where(raw < 0, torch.inf, raw).min(-1).values.clamp(max=self.max_range)
-        return (1.0 - nearest / self.max_range).reshape(-1, *self.shape)
+        return terms.normalise(terms.echo_ranges(raw, self.max_range, self.shape, torch), self.max_range)
 
     def observation(self) -> torch.Tensor:
         pos, quat, vel, omega = self.env.hull()
         R = rotation(quat)
-        nu = torch.einsum("nji,nj->ni", R, vel - self._current())
-        pitch = torch.asin(R[:, 2, 0].clamp(-1.0, 1.0))
-        yaw = torch.atan2(R[:, 1, 0], R[:, 0, 0])
-        d = self.live["target"] - pos
-        e_h = wrap_angle(torch.atan2(d[:, 1], d[:, 0]) - yaw)
-        e_v = torch.atan2(d[:, 2], torch.hypot(d[:, 0], d[:, 1])) - pitch
-        img = self.live["normalised"][:, None]
-        pooled = torch.nn.functional.max_pool2d(img, 2, 2, ceil_mode=True).flatten(1)
-        return torch.cat([nu, omega, e_h[:, None], e_v[:, None], pooled], -1)
+        nu_r = terms.relative_velocity(R, vel, self._current())
+        errors = terms.angle_errors(pos, R, self.live["target"], torch)
+        return terms.observation(nu_r, omega, errors, self.live["normalised"], torch)
 
     def after_step(self, physical, previous, steps, max_steps, diverged):
         c = self.const
@@ -156,20 +146,15 @@ class BatchedObstacleCourse(HostEpisodes):
         self.live["normalised"] = torch.where(ok[:, None, None], self._scan(), self.live["normalised"])
         _, quat, vel, _ = self.env.hull()
         speed = torch.linalg.norm(vel - self._current(), dim=-1)
-        progress = (self.d_last - d_now) / (c.v_cruise * c.dt)
+        reward = terms.reward_terms(c, self.weights, self.live["normalised"], speed, self.d_last, d_now,
+                                    self.clearance, torch)
         zero = torch.zeros_like(d_now)
-        terms = {"obstacle": c.r1 * (self.weights * self.live["normalised"]).sum((-1, -2)),
-                 "speed": c.r2 * ((speed - c.v_cruise).abs() / c.v_max).clamp(max=1.0),
-                 "distance": c.r3 * progress.clamp(-1.0, 1.0),
-                 "target": torch.where(d_now <= c.target_radius, TARGET, zero),
-                 "collision": torch.where(self.clearance <= 0.0, COLLISION, zero)}
-        terms = {k: torch.where(ok, v, zero) for k, v in terms.items()}
-        self.episode_return = self.episode_return + sum(terms.values())
+        reward = {k: torch.where(ok, v, zero) for k, v in reward.items()}
+        self.episode_return = self.episode_return + sum(reward.values())
         reached = d_now <= c.target_radius
-        ended = (reached | (self.clearance <= 0.0) | (self.episode_return < c.min_reward)
-                 | (d_now > c.max_distance))
+        ended = terms.ended(c, d_now, self.clearance, self.episode_return)
 
         def signals(truncated, terminated):
             return {"success": reached & terminated, "collision": (self.clearance <= 0.0) & terminated}
 
-        return terms, ended, signals
+        return reward, ended, signals

@@ -14,9 +14,10 @@ from auv_mujoco import hydro
 from auv_mujoco.sensors import Multibeam, MultibeamReader, add_multibeam, beam_influence
 from auv_mujoco.sensors.sonar_scenes import OBSTACLE_RGBA
 from auv_mujoco.tasks import base
+from auv_mujoco.tasks import obstacle_course_terms as terms
+from auv_mujoco.tasks.obstacle_course_terms import HULL_HALF_AXIS, HULL_RADIUS  # noqa: F401 - named here too
 
 START = (0.0, 0.0, -50.0)  # m, world
-HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115
 
 
 def layout_obstacles(random, n, start, target, radius=(2.0, 8.0), spread=15.0, gap=3.0, start_clearance=20.0,
@@ -78,13 +79,8 @@ class Physics(base.AUVPhysics):
 
     def clearance(self):
         """Smallest distance (m) between the hull capsule and a sphere surface; <= 0 is a collision."""
-        ax = self.rotation()[:, 0]
         c, r = self.obstacles()
-        if r.size == 0:
-            return math.inf
-        rel = c - self.position()
-        s = np.clip(rel @ ax, -HULL_HALF_AXIS, HULL_HALF_AXIS)
-        return float(np.min(np.linalg.norm(rel - s[:, None] * ax, axis=1) - r)) - HULL_RADIUS
+        return float(terms.clearance(self.position()[None], self.rotation()[None, :, 0], c[None], r[None], np)[0])
 
 
 def beam_weights(physics):

@@ -13,13 +13,15 @@ from typing import NamedTuple
 
 class TaskEntry(NamedTuple):
     """One task. ``cpu``: a factory ``(time_limit=..., random=None, environment_kwargs=None, **task_kwargs)`` of a
-    dm_control environment; ``warp``: its batched task class, or None where the task has no Warp backend."""
+    dm_control environment; ``warp``: its batched task class, or None where the task has no Warp backend; ``batch``: the
+    terms over N worlds in numpy of the CPU batched env (:mod:`~auv_mujoco.tasks.batch_env`), or None."""
 
     domain: str
     task: str
     gym_id: str
     cpu: str
     warp: str | None
+    batch: str | None = None
 
 
 _SF, _SF_W = "auv_mujoco.tasks.seafloor_following", "auv_mujoco.tasks.seafloor_following_batched"
@@ -28,21 +30,23 @@ _ECA, _ECA_W = "auv_mujoco.tasks.eca_a9_control", "auv_mujoco.tasks.eca_a9_batch
 
 TASKS: tuple[TaskEntry, ...] = (
     TaskEntry("seafloor_following", "paper", "auv_mujoco/SeafloorFollowing-v0", f"{_SF}:paper",
-              f"{_SF_W}:BatchedSeafloorFollowing"),
+              f"{_SF_W}:BatchedSeafloorFollowing", f"{_SF}_batch_cpu:BatchTerms"),
     TaskEntry("seafloor_following", "fast", "auv_mujoco/SeafloorFollowingFast-v0", f"{_SF}:fast",
-              f"{_SF_W}:BatchedSeafloorFollowing"),
+              f"{_SF_W}:BatchedSeafloorFollowing", f"{_SF}_batch_cpu:BatchTerms"),
     TaskEntry("seafloor_following", "paper_mss", "auv_mujoco/SeafloorFollowingMSS-v0", f"{_SF}:paper_mss",
-              f"{_SF_W}:BatchedSeafloorFollowing"),
+              f"{_SF_W}:BatchedSeafloorFollowing", f"{_SF}_batch_cpu:BatchTerms"),
     TaskEntry("seafloor_following", "terrain", "auv_mujoco/SeafloorFollowingTerrain-v0", f"{_SF}:terrain",
-              f"{_SF_W}:BatchedSeafloorTerrain"),
+              f"{_SF_W}:BatchedSeafloorTerrain", f"{_SF}_batch_cpu:BatchTerms"),
     TaskEntry("obstacle_course", "paper", "auv_mujoco/ObstacleCourse-v0", f"{_OC}:paper",
-              f"{_OC_W}:BatchedObstacleCourse"),
+              f"{_OC_W}:BatchedObstacleCourse", f"{_OC}_batch_cpu:BatchTerms"),
     TaskEntry("obstacle_course", "dense", "auv_mujoco/ObstacleCourseDense-v0", f"{_OC}:dense",
-              f"{_OC_W}:BatchedObstacleCourse"),
+              f"{_OC_W}:BatchedObstacleCourse", f"{_OC}_batch_cpu:BatchTerms"),
     TaskEntry("obstacle_course", "current", "auv_mujoco/ObstacleCourseCurrent-v0", f"{_OC}:current",
-              f"{_OC_W}:BatchedObstacleCourse"),
-    TaskEntry("eca_a9", "posture", "auv_mujoco/Posture-v0", f"{_ECA}:posture", f"{_ECA_W}:BatchedPosture"),
-    TaskEntry("eca_a9", "position", "auv_mujoco/Position-v0", f"{_ECA}:position", f"{_ECA_W}:BatchedPosition"),
+              f"{_OC_W}:BatchedObstacleCourse", f"{_OC}_batch_cpu:BatchTerms"),
+    TaskEntry("eca_a9", "posture", "auv_mujoco/Posture-v0", f"{_ECA}:posture", f"{_ECA_W}:BatchedPosture",
+              "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
+    TaskEntry("eca_a9", "position", "auv_mujoco/Position-v0", f"{_ECA}:position", f"{_ECA_W}:BatchedPosition",
+              "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
     TaskEntry("eca_a9", "trajectory", "auv_mujoco/Trajectory-v0", f"{_ECA}:trajectory",
               f"{_ECA_W}:BatchedTrajectory"),
 )

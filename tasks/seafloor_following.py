@@ -76,40 +76,34 @@ import numpy as np
 from dm_control.mujoco import wrapper
 
 from auv_mujoco import hydro
-from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.tasks import base, environment, scenes
-
-ALTITUDE = 10.0  # m
-HULL_RADIUS = 0.6444  # m: the hull touches the seafloor (or breaks the surface) at this distance of CO
-CRUISE_RPM = 1000.0
-EPISODE_S = 600.0
-SEAFLOOR_K = 0.0209  # rad/m: wavenumber of paper 001's seafloor (a 300.6 m wavelength)
-CRASH = -10000.0  # the paper's B: hitting the seafloor or breaking the surface
-START_SPEED = 1.2566  # m/s ahead at the start, the propeller at cruise
-FIXED_CONTROLS = {"propeller": CRUISE_RPM, "rudder": 0.0, "bow_plane_port": 0.0, "bow_plane_starboard": 0.0}
-#: the observation, in this order (the paper's 10 values)
-OBS_NAMES = ("dz", "sin_dtheta", "cos_dtheta", "dtheta_rate", "sin_theta_ref", "cos_theta_ref", "w", "q", "sin_theta",
-             "cos_theta")
-#: our criterion, from the paper's bonus bands: a fraction of at least 0.9 of the last 300 s within 0.1 m and 4 deg
-CRITERION_WINDOW_S, CRITERION_DZ, CRITERION_PITCH, CRITERION_FRACTION = 300.0, 0.1, 0.06981317, 0.9
-TERMS = ("altitude", "pitch", "pitch_rate", "control_change", "altitude_bonus", "pitch_bonus", "crash")
-
-
-def paper_seafloor(x, xp=math):
-    """``(S(x), dS/dx)`` of paper 001's seafloor; ``xp``: ``math`` for a number, ``numpy`` or ``torch`` for arrays
-    (the batched tasks')."""
-    phase = SEAFLOOR_K * x + math.pi / 2
-    return 2.0 * xp.sin(phase) - 40.0, 2.0 * SEAFLOOR_K * xp.cos(phase)
+from auv_mujoco.tasks import seafloor_terms as terms
+from auv_mujoco.tasks.seafloor_terms import (  # noqa: F401 - the task's constants, named here too
+    ALTITUDE,
+    CRASH,
+    CRITERION_DZ,
+    CRITERION_FRACTION,
+    CRITERION_PITCH,
+    CRITERION_WINDOW_S,
+    CRUISE_RPM,
+    EPISODE_S,
+    FIXED_CONTROLS,
+    HULL_RADIUS,
+    OBS_NAMES,
+    SEAFLOOR_K,
+    START_SPEED,
+    TERMS,
+    Hull,
+    paper_seafloor,
+)
 
 
-def seafloor_criterion(t, altitude_error, pitch_error, window_s=CRITERION_WINDOW_S, dz_tol=CRITERION_DZ,
-                       pitch_tol=CRITERION_PITCH):
-    """Our criterion from paper 001's bands: fraction of the last ``window_s`` with |dz| <= 0.1 m and |dtheta| <=
-    4 deg (rad)."""
+def seafloor_criterion(t, altitude_error, pitch_error, window_s=CRITERION_WINDOW_S):
+    """Our criterion from paper 001's bands: fraction of the last ``window_s`` within them (:func:`terms.in_bands`:
+    |dz| <= 0.1 m and |dtheta| <= 4 deg)."""
     t = np.asarray(t, dtype=float)
     last = t >= t[-1] - window_s
-    ok = (np.abs(np.asarray(altitude_error)[last]) <= dz_tol) & (np.abs(np.asarray(pitch_error)[last]) <= pitch_tol)
-    return float(np.mean(ok))
+    return float(np.mean(terms.in_bands(np.asarray(altitude_error)[last], np.asarray(pitch_error)[last])))
 
 
 def paper001_criterion(t, signals) -> dict:
@@ -133,29 +127,30 @@ class RandomTerrain:
         self.phase = random.uniform(0, 2 * math.pi, 3)
 
     def __call__(self, x):
-        s = -40.0 + float(np.sum(self.amp * np.sin(self.k * x + self.phase)))
-        return s, float(np.sum(self.amp * self.k * np.cos(self.k * x + self.phase)))
+        return terms.sines_seafloor(np.asarray(x, dtype=float), self.amp, self.k, self.phase, np)
+
+
+def _paper_seafloor(x):
+    return paper_seafloor(x, np)
 
 
 class Physics(base.AUVPhysics):
     """NPS AUV over a heightfield seafloor, with the seafloor function kept for exact references."""
 
-    seafloor = staticmethod(paper_seafloor)
-
-    def altitude_error(self) -> float:
-        x, _, z = self.position()
-        return self.seafloor(x)[0] + ALTITUDE - z
-
-    def reference_pitch(self) -> float:
-        return math.atan(self.seafloor(self.position()[0])[1])
+    seafloor = staticmethod(_paper_seafloor)
 
     def altitude(self) -> float:
         x, _, z = self.position()
-        return z - self.seafloor(x)[0]
+        return z - float(self.seafloor(x)[0])
+
+
+def _one(values) -> dict:
+    """Terms or signals of one world as floats."""
+    return {k: float(v[0]) for k, v in values.items()}
 
 
 class SeafloorFollowing(base.AUVTask):
-    """Paper 001's task; see the module docstring for every constant.
+    """Paper 001's task; its MDP is :mod:`~auv_mujoco.tasks.seafloor_terms`, called here on one world.
 
     ``depth_offset`` (m) and ``pitch_offset`` (rad, default 5 deg): half-widths of the uniform initial offsets.
     """
@@ -181,46 +176,29 @@ class SeafloorFollowing(base.AUVTask):
         s, slope = physics.seafloor(0.0)
         z0 = s + ALTITUDE + self.random.uniform(-self.depth_offset, self.depth_offset)
         pitch0 = math.atan(slope) + self.random.uniform(-self.pitch_offset, self.pitch_offset)
-        scenes.place_vehicle(physics, (0.0, 0.0, z0), pitch=pitch0, speed=START_SPEED,
+        scenes.place_vehicle(physics, (0.0, 0.0, float(z0)), pitch=pitch0, speed=START_SPEED,
                              act={"propeller": CRUISE_RPM})
-        self._prev_dtheta = None
         super().initialize_episode(physics)
 
-    def _errors_and_pitch(self, physics):
-        """``(dz, dtheta, theta, theta_ref)``: altitude error (m), pitch error, pitch and reference pitch (rad)."""
-        _, theta, _ = physics.euler()
-        theta_ref = physics.reference_pitch()
-        return physics.altitude_error(), wrap_angle(theta_ref - theta), theta, theta_ref
-
     def features(self, physics):
-        dz, dtheta, theta, theta_ref = self._errors_and_pitch(physics)
-        nu = physics.body_velocity()
-        q_up = -nu[4]  # FLU q is about port: bow-up rate is -q
-        # d(dtheta)/dt = dtheta_ref/dt - q_up; the reference changes as the vehicle moves along the slope.
-        x = physics.position()[0]
-        u_x = physics.world_velocity()[0]
-        dref = (math.atan(physics.seafloor(x + 0.5)[1]) - math.atan(physics.seafloor(x - 0.5)[1])) * u_x
-        return dict(zip(OBS_NAMES, (dz, math.sin(dtheta), math.cos(dtheta), dref - q_up, math.sin(theta_ref),
-                                    math.cos(theta_ref), -nu[2], q_up, math.sin(theta), math.cos(theta))))
+        return dict(zip(OBS_NAMES, terms.observation(physics.hull(), physics.seafloor, np)[0]))
 
     def reward_terms(self, physics):
-        dz, dtheta, _, _ = self._errors_and_pitch(physics)
-        q = physics.body_velocity()[4]
-        n = self.last_action[0] if self.last_action is not None else 0.0
-        n_prev = self.previous_action[0] if self.previous_action is not None else n
-        c1, c2, c3, c4 = self.c
-        return {"altitude": -c1 * dz * dz, "pitch": -c2 * dtheta * dtheta, "pitch_rate": -c3 * q * q,
-                "control_change": -c4 * (n - n_prev) ** 2,
-                "altitude_bonus": 1.0 if dz * dz <= 0.01 else 0.0,
-                "pitch_bonus": 1.0 if dtheta * dtheta <= 0.00524 else 0.0,
-                "crash": CRASH if self._crashed(physics) else 0.0}
+        hull = physics.hull()
+        dz, dtheta, _, _ = terms.errors(hull, physics.seafloor, np)
+        n = self.last_action[:1] if self.last_action is not None else np.zeros(1)
+        n_prev = self.previous_action[:1] if self.previous_action is not None else n
+        return _one(terms.reward_terms(dz, dtheta, hull.omega[:, 1], n, n_prev, self.c,
+                                       terms.crashed(hull, physics.seafloor)))
 
     def diverged_terms(self):
-        return {**dict.fromkeys(TERMS, 0.0), "crash": CRASH}
+        return terms.diverged_terms()
 
     def signals(self, physics):
-        dz, dtheta, _, _ = self._errors_and_pitch(physics)
-        return {"altitude_error": dz, "pitch_error": dtheta, "crash": float(self._crashed(physics))}
+        hull = physics.hull()
+        dz, dtheta, _, _ = terms.errors(hull, physics.seafloor, np)
+        return _one({"altitude_error": dz, "pitch_error": dtheta,
+                     "crash": terms.crashed(hull, physics.seafloor) * 1.0})
 
     def criterion(self, t, signals):
         """Paper 001's: :func:`paper001_criterion`."""
@@ -231,11 +209,8 @@ class SeafloorFollowing(base.AUVTask):
         dmax = float(physics.model.actuator_ctrlrange[self._ids(physics)[0], 1])
         return CRASH - (c1 * 32.0**2 + c2 * math.pi**2 + c3 * 1.0 + c4 * (2 * dmax) ** 2), 2.0
 
-    def _crashed(self, physics):
-        return physics.altitude() <= HULL_RADIUS or physics.position()[2] >= -HULL_RADIUS
-
     def termination(self, physics):
-        return 0.0 if self._crashed(physics) else None
+        return 0.0 if terms.crashed(physics.hull(), physics.seafloor)[0] else None
 
 
 # -- factories (named in tasks/registry.py) ----------------------------------------------------------------------------
@@ -246,7 +221,7 @@ def _physics(terrain: bool, rigid_body_form: str = "standard") -> Physics:
                                                     rigid_body_form=rigid_body_form))
     physics = Physics.from_model(wrapper.MjModel(model))
     if not terrain:
-        scenes.set_heightfield(physics, "seafloor", paper_seafloor)
+        scenes.set_heightfield(physics, "seafloor", _paper_seafloor)
     return physics
 
 

@@ -10,25 +10,22 @@ CPU's heightfield pushes it back (and the episode may go on), here it passes and
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import torch
 
-from auv_mujoco.tasks.seafloor_following import (
+from auv_mujoco.hydro.fossen import wrap_angle  # noqa: F401 - the batched tasks' (one definition)
+from auv_mujoco.tasks import seafloor_terms as terms
+from auv_mujoco.tasks.seafloor_following import SeafloorFollowing
+from auv_mujoco.tasks.seafloor_terms import (
     ALTITUDE,
-    CRASH,
-    CRITERION_DZ,
     CRITERION_FRACTION,
-    CRITERION_PITCH,
     CRITERION_WINDOW_S,
     CRUISE_RPM,
     EPISODE_S,
     FIXED_CONTROLS,
-    HULL_RADIUS,
     OBS_NAMES,
     START_SPEED,
-    SeafloorFollowing,
+    Hull,
     paper_seafloor,
 )
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
@@ -37,10 +34,6 @@ from auv_mujoco.tasks.warp_episodes import HostEpisodes
 def seafloor(x: torch.Tensor):
     """``(S(x), dS/dx)`` of paper 001's seafloor, batched."""
     return paper_seafloor(x, torch)
-
-
-def wrap_angle(a: torch.Tensor) -> torch.Tensor:
-    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
 
 
 def rotation(quat: torch.Tensor) -> torch.Tensor:
@@ -113,57 +106,31 @@ class BatchedSeafloorFollowing:
     def after_step(self, physical, previous, steps, max_steps, diverged):
         """``(terms, crashed, signals)`` after a control step; ``signals(truncated, terminated)``: our criterion of
         the episodes that ended (the fraction of the last 300 s within the bands; 0 for a crash)."""
-        pos, quat, _, omega = self.env.hull()
-        _, dz, dtheta, _, _ = self._errors(pos, quat)  # once per step, for the terms and the criterion
+        hull = self._hull()
+        dz, dtheta, _, _ = terms.errors(hull, self.seafloor, torch)  # once per step, for the terms and the criterion
         counted = steps > max_steps - self._window
-        self._in_band += (counted & self._in_bands(dz, dtheta)).to(self._in_band.dtype)
-        crashed = self.crashed(pos)
+        self._in_band += (counted & terms.in_bands(dz, dtheta)).to(self._in_band.dtype)
+        crashed = terms.crashed(hull, self.seafloor)
 
         def signals(truncated, terminated):
             fraction = torch.where(truncated, self._in_band / self._window, 0.0)
             return {"criterion_fraction": fraction, "success": fraction >= CRITERION_FRACTION}
 
-        return self._terms(dz, dtheta, omega, physical, previous, crashed), crashed, signals
+        reward = terms.reward_terms(dz, dtheta, hull.omega[:, 1], physical[:, 0], previous[:, 0], self.c, crashed)
+        return reward, crashed, signals
 
-    # -- the task's terms -------------------------------------------------------------------------------------
+    # -- the task's terms: seafloor_terms, on this engine's state ---------------------------------------------
     def seafloor(self, x: torch.Tensor):
         """``(S(x), dS/dx)`` under every world (N,): paper 001's seafloor."""
         return seafloor(x)
 
-    def _errors(self, pos, quat):
-        R = rotation(quat)
-        theta = torch.asin(R[:, 2, 0].clamp(-1.0, 1.0))
-        s, slope = self.seafloor(pos[:, 0])
-        theta_ref = torch.atan(slope)
-        return R, s + ALTITUDE - pos[:, 2], wrap_angle(theta_ref - theta), theta, theta_ref
+    def _hull(self) -> Hull:
+        pos, quat, vel, omega = self.env.hull()
+        return Hull(pos, rotation(quat), vel, omega)
 
     def features(self, pos, quat, vel, omega) -> torch.Tensor:
-        """(N, 10) in :attr:`OBS_NAMES` order, as ``SeafloorFollowing.features`` (unclipped)."""
-        R, dz, dtheta, theta, theta_ref = self._errors(pos, quat)
-        w_body = (R[:, :, 2] * vel).sum(-1)  # (R^T v)_z
-        q_up = -omega[:, 1]
-        x = pos[:, 0]
-        dref = (torch.atan(self.seafloor(x + 0.5)[1]) - torch.atan(self.seafloor(x - 0.5)[1])) * vel[:, 0]
-        return torch.stack([dz, torch.sin(dtheta), torch.cos(dtheta), dref - q_up, torch.sin(theta_ref),
-                            torch.cos(theta_ref), -w_body, q_up, torch.sin(theta), torch.cos(theta)], -1)
-
-    @staticmethod
-    def _in_bands(dz, dtheta) -> torch.Tensor:
-        """Within our criterion's bands (:func:`seafloor_criterion`: 0.1 m and 4 deg of the reference)."""
-        return (dz.abs() <= CRITERION_DZ) & (dtheta.abs() <= CRITERION_PITCH)
-
-    def crashed(self, pos) -> torch.Tensor:
-        return (pos[:, 2] - self.seafloor(pos[:, 0])[0] <= HULL_RADIUS) | (pos[:, 2] >= -HULL_RADIUS)
-
-    def _terms(self, dz, dtheta, omega, action, previous_action, crashed) -> dict:
-        """Per-world terms of ``SeafloorFollowing.reward_terms`` (``action``: physical stern planes, (N, 1))."""
-        q = omega[:, 1]
-        c1, c2, c3, c4 = self.c
-        dn = action[:, 0] - previous_action[:, 0]
-        return {"altitude": -c1 * dz * dz, "pitch": -c2 * dtheta * dtheta, "pitch_rate": -c3 * q * q,
-                "control_change": -c4 * dn * dn, "altitude_bonus": (dz * dz <= 0.01).to(dz.dtype),
-                "pitch_bonus": (dtheta * dtheta <= 0.00524).to(dz.dtype),
-                "crash": CRASH * crashed.to(dz.dtype)}
+        """(N, 10) in :attr:`OBS_NAMES` order (unclipped)."""
+        return terms.observation(Hull(pos, rotation(quat), vel, omega), self.seafloor, torch)
 
     def start(self, uniform: torch.Tensor):
         """Start states ``(pos, quat, vel)`` from uniform draws (N, 2) in [-1, 1]: depth and pitch offsets."""
@@ -203,6 +170,4 @@ class BatchedSeafloorTerrain(HostEpisodes, BatchedSeafloorFollowing):
         self._in_band[:] = torch.where(mask, 0, self._in_band)
 
     def seafloor(self, x: torch.Tensor):
-        amp, k, phase = self.live["amp"], self.live["k"], self.live["phase"]
-        arg = k * x[:, None] + phase
-        return -40.0 + (amp * torch.sin(arg)).sum(-1), (amp * k * torch.cos(arg)).sum(-1)
+        return terms.sines_seafloor(x, self.live["amp"], self.live["k"], self.live["phase"], torch)

@@ -69,17 +69,9 @@ class AUVVectorEnv(VectorEnv):
         """Reset every environment (or those of ``options["reset_mask"]``); ``seed``: None, an int (env i gets
         ``seed + i``) or one seed per environment. Returns the batched observations and infos."""
         self._check_open("reset")
-        seed = self._seeds(seed)
+        seed = arguments.vector_seeds(seed, self.num_envs)
         options = arguments.check_options(options, ("reset_mask",), "AUVVectorEnv.reset")
-        mask = options.pop("reset_mask", None)
-        if mask is None:
-            mask = np.ones(self.num_envs, dtype=np.bool_)
-        elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (self.num_envs,)
-                  and mask.any()):
-            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) with a True "
-                             f"entry, got {mask!r}")
-        elif not self._started:
-            raise ResetNeeded("AUVVectorEnv.reset(options={'reset_mask': ...}) before a full reset()")
+        mask = arguments.reset_mask(options, self.num_envs, self._started, "AUVVectorEnv.reset")
         infos: dict = {}
         for i in np.flatnonzero(mask):
             self._env_obs[i], info = self.envs[i].reset(seed=seed[i], options=options or None)
@@ -124,19 +116,6 @@ class AUVVectorEnv(VectorEnv):
         if self.closed:  # as WarpVectorEnv: its environments' physics are freed
             raise RuntimeError(f"AUVVectorEnv.{method}() called after close()")
 
-    def _seeds(self, seed) -> list:
-        """One seed per environment (:func:`~auv_mujoco.tasks.arguments.check_seed`) of ``reset(seed=...)``."""
-        if seed is None:
-            return [None] * self.num_envs
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            base = arguments.check_base_seed(seed, self.num_envs)
-            return [base + i for i in range(self.num_envs)]
-        if not isinstance(seed, (list, tuple, np.ndarray)):
-            raise ValueError(f"reset(seed=...) takes None, an integer or one seed per environment, got {seed!r}")
-        if len(seed) != self.num_envs:
-            raise ValueError(f"reset(seed=...) takes one seed per environment: {len(seed)} for {self.num_envs}")
-        return [arguments.check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
-
     def _observations(self) -> np.ndarray:
         self._obs = concatenate(self.single_observation_space, self._env_obs, self._obs)
         return self._obs.copy()
@@ -172,12 +151,14 @@ class AUVVectorEnv(VectorEnv):
 
 def make_vector_env(num_envs: int, domain: str, task: str, nthread: int | None = None,
                     autoreset_mode: str | AutoresetMode | None = None, backend: str = "cpu",
-                    **env_kwargs) -> VectorEnv:
+                    batched: bool | None = None, **env_kwargs) -> VectorEnv:
     """The ``vector_entry_point`` of every ``auv_mujoco/*`` id: ``num_envs`` :class:`AUVEnv` ``(domain, task,
     **env_kwargs)`` (``task_kwargs``, ``environment_kwargs``, ``render_mode``, ...) in an :class:`AUVVectorEnv`.
     ``backend="warp"``: a :class:`~auv_mujoco.tasks.warp_env.WarpVectorEnv` instead (torch tensors on ``device``,
     ``SAME_STEP`` autoreset; ``task_kwargs`` and ``device`` only). ``autoreset_mode`` None: NEXT_STEP on the CPU,
-    SAME_STEP on Warp."""
+    SAME_STEP on Warp. ``batched``: the CPU batched env (:class:`~auv_mujoco.tasks.batch_env.BatchVectorEnv`, no
+    per-world Python on the step; ``task_kwargs`` only); None (the default): it, where the task has one and no other
+    env argument is given, else an :class:`AUVVectorEnv`."""
     if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     if backend == "warp":
@@ -194,6 +175,18 @@ def make_vector_env(num_envs: int, domain: str, task: str, nthread: int | None =
         raise ValueError(f"unknown backend {backend!r}; valid: 'cpu', 'warp'")
     thread_count(nthread, int(num_envs))  # a bad nthread fails before any environment is built
     autoreset_mode = AutoresetMode(autoreset_mode or AutoresetMode.NEXT_STEP)
+    other = sorted(set(env_kwargs) - {"task_kwargs"})
+    if batched is None:
+        batched = registry.entry(domain, task).batch is not None and not other
+    if batched:
+        from auv_mujoco.tasks.batch_env import BatchVectorEnv
+
+        if other:
+            raise ValueError(f"the batched env takes task_kwargs only; got {', '.join(other)} (batched=False takes "
+                             "them)")
+        venv = BatchVectorEnv(int(num_envs), domain, task, env_kwargs.get("task_kwargs"), nthread, autoreset_mode)
+        venv.spec = _spec(domain, task, env_kwargs)
+        return venv
     envs = [AUVEnv(domain, task, **env_kwargs) for _ in range(int(num_envs))]
     spec = _spec(domain, task, env_kwargs)
     for env in envs:

@@ -154,8 +154,9 @@ def test_use_after_close_is_a_runtime_error():
             call()
 
 
-def test_the_vector_env_refuses_bad_resets_and_use_after_close():
-    envs = gymnasium.make_vec(FAST, num_envs=2, nthread=1)
+@pytest.mark.parametrize("batched, name", [(False, "AUVVectorEnv"), (True, "BatchVectorEnv")])
+def test_the_vector_env_refuses_bad_resets_and_use_after_close(batched, name):
+    envs = gymnasium.make_vec(FAST, num_envs=2, nthread=1, batched=batched)
     try:
         with pytest.raises(ValueError, match=r"unknown key\(s\) 'bogus'; valid: 'reset_mask'"):
             envs.reset(seed=0, options={"bogus": 1})
@@ -171,7 +172,7 @@ def test_the_vector_env_refuses_bad_resets_and_use_after_close():
     finally:
         envs.close()
     for call in (lambda: envs.step(np.zeros((2, 1))), lambda: envs.reset(seed=0)):
-        with pytest.raises(RuntimeError, match=r"AUVVectorEnv\.(step|reset)\(\) called after close\(\)"):
+        with pytest.raises(RuntimeError, match=rf"{name}\.(step|reset)\(\) called after close\(\)"):
             call()
 
 

@@ -15,8 +15,12 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import auv_mujoco  # noqa: F401 - registers the ids
+from auv_mujoco import tasks
 from auv_mujoco.registration import GYM_IDS
+from auv_mujoco.tasks import registry
+from auv_mujoco.tasks.batch_env import BatchVectorEnv
 from auv_mujoco.tasks.vector_env import AUVVectorEnv
+from auv_mujoco.train.batch_adapter import BatchVecEnv
 from auv_mujoco.train.envs import make_batched_env, make_env
 from auv_mujoco.train.vec_adapter import BatchedVecEnv
 
@@ -81,8 +85,8 @@ def _check_rollouts(ours, ref):
 @pytest.mark.parametrize("nthread", [1, 2])
 @pytest.mark.parametrize("env_id", sorted(CASES))
 def test_make_vec_matches_n_single_envs(env_id, nthread):
-    venv = gymnasium.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", nthread=nthread,
-                              task_kwargs=CASES[env_id])
+    venv = gymnasium.make_vec(env_id, batched=False, num_envs=N, vectorization_mode="vector_entry_point",
+                              nthread=nthread, task_kwargs=CASES[env_id])
     assert isinstance(venv, AUVVectorEnv) and venv.nthread == nthread
     assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     ends = _check_rollouts(_rollout(venv, _actions(env_id, venv.single_action_space.shape[0])), _sync_rollout(env_id))
@@ -93,7 +97,8 @@ def test_make_vec_matches_n_single_envs(env_id, nthread):
 
 def test_same_step_autoreset_matches_sync_vector_env():
     env_id = "auv_mujoco/Position-v0"
-    venv = gymnasium.make_vec(env_id, num_envs=N, nthread=2, autoreset_mode="SameStep", task_kwargs=CASES[env_id])
+    venv = gymnasium.make_vec(env_id, batched=False, num_envs=N, nthread=2, autoreset_mode="SameStep",
+                              task_kwargs=CASES[env_id])
     ours = _rollout(venv, _actions(env_id, 5))
     assert _check_rollouts(ours, _sync_rollout(env_id, "SameStep")) >= N
     assert any("final_obs" in r[4] for r in ours[1:])
@@ -118,7 +123,8 @@ def test_sb3_adapter_matches_dummy_vec_env(env_id, nthread, tmp_path):
     ref_dir.mkdir(), our_dir.mkdir()
     ref = DummyVecEnv([make_env(task, SEED + i, kwargs, str(ref_dir / f"worker{i}")) for i in range(N)])
     ours = make_batched_env(task, SEED, N, kwargs, our_dir, nthread=nthread)
-    assert isinstance(ours, BatchedVecEnv) and ours.venv.nthread == nthread
+    batched = registry.entry(*tasks.resolve(task)).batch is not None  # the CPU batched env where the task has one
+    assert isinstance(ours, BatchVecEnv if batched else BatchedVecEnv) and ours.venv.nthread == nthread
     assert ours.env_is_wrapped(Monitor) == [True] * N and ours.get_attr("control_dt") == ref.get_attr("control_dt")
     actions = _actions(env_id, ref.action_space.shape[0]).astype(np.float32)
     a, b = _sb3_rollout(ours, actions), _sb3_rollout(ref, actions)
@@ -137,7 +143,8 @@ def _monitor_rows(path):
 @pytest.mark.parametrize("env_id", sorted(GYM_IDS))
 def test_make_vec_builds_every_id(env_id):
     venv = gymnasium.make_vec(env_id, num_envs=2)  # the default mode: our vector entry point
-    assert isinstance(venv, AUVVectorEnv) and venv.spec.id == env_id
+    batched = registry.entry(*GYM_IDS[env_id]).batch is not None  # the batched env where the task has one
+    assert isinstance(venv, BatchVectorEnv if batched else AUVVectorEnv) and venv.spec.id == env_id
     obs, _ = venv.reset(seed=0)
     obs2, rewards, terminated, truncated, infos = venv.step(venv.action_space.sample())
     assert obs.shape == obs2.shape == venv.observation_space.shape and rewards.shape == (2,)
@@ -149,10 +156,10 @@ def test_bad_input_gives_clear_errors():
     env_id = "auv_mujoco/Position-v0"
     for bad in (0, -1, 1.5, True):
         with pytest.raises(ValueError, match="num_envs must be a positive integer"):
-            gymnasium.make_vec(env_id, num_envs=bad)
+            gymnasium.make_vec(env_id, batched=False, num_envs=bad)
     with pytest.raises(ValueError, match="nthread must be a positive integer"):
-        gymnasium.make_vec(env_id, num_envs=2, nthread=0)
-    venv = gymnasium.make_vec(env_id, num_envs=2)
+        gymnasium.make_vec(env_id, batched=False, num_envs=2, nthread=0)
+    venv = gymnasium.make_vec(env_id, batched=False, num_envs=2)
     with pytest.raises(ResetNeeded, match="before reset"):
         venv.step(np.zeros((2, 5)))
     venv.reset(seed=0)
@@ -164,7 +171,7 @@ def test_bad_input_gives_clear_errors():
         venv.reset(seed=[1, 2, 3])
     venv.close()
     venv.close()
-    vec = BatchedVecEnv(gymnasium.make_vec(env_id, num_envs=2))
+    vec = BatchedVecEnv(gymnasium.make_vec(env_id, batched=False, num_envs=2))
     with pytest.raises(ResetNeeded):
         vec.step(np.zeros((2, 5)))
     vec.reset()
@@ -176,7 +183,7 @@ def test_bad_input_gives_clear_errors():
 
 def test_an_unclosed_vector_env_frees_its_envs():
     """Reference counting alone frees every world (and stops the pool's thread) of a dropped vector env."""
-    venv = gymnasium.make_vec("auv_mujoco/Position-v0", num_envs=2, nthread=2)
+    venv = gymnasium.make_vec("auv_mujoco/Position-v0", batched=False, num_envs=2, nthread=2)
     venv.reset(seed=0)
     venv.step(np.zeros((2, 5)))
     refs = [weakref.ref(e.physics.data.ptr) for e in venv.envs] + [weakref.ref(venv.batch)]
@@ -195,7 +202,7 @@ def test_an_error_in_one_world_is_raised_and_every_step_cleans_up(monkeypatch):
 
     from auv_mujoco.sensors.schedule import sensors_disabled
 
-    venv = gymnasium.make_vec("auv_mujoco/Position-v0", num_envs=3, nthread=2)
+    venv = gymnasium.make_vec("auv_mujoco/Position-v0", batched=False, num_envs=3, nthread=2)
     venv.reset(seed=0)
     bad = venv.envs[1].physics.data.ptr
     step = mujoco.mj_step

@@ -12,6 +12,7 @@ from stable_baselines3.common.monitor import Monitor
 
 from auv_mujoco import tasks
 from auv_mujoco.registration import GYM_IDS
+from auv_mujoco.tasks import registry
 
 _BY_TASK = {f"{d}/{t}": i for i, (d, t) in GYM_IDS.items()}
 
@@ -68,9 +69,20 @@ def make_env(task: str, seed: int, task_kwargs=None, monitor_path=None, monitor_
 def make_batched_env(task: str, seed: int, n_envs: int, task_kwargs=None, monitor_dir=None,
                      monitor_elapsed_s: float = 0.0, nthread: int | None = None):
     """The SB3 vector env of ``n_envs`` monitored environments in one process, their physics on ``nthread``
-    threads (:class:`~auv_mujoco.train.vec_adapter.BatchedVecEnv`): the transitions, monitor files
+    threads: the CPU batched env (:class:`~auv_mujoco.train.batch_adapter.BatchVecEnv`) where the task has one, else
+    :class:`~auv_mujoco.train.vec_adapter.BatchedVecEnv`. Either gives the transitions, monitor files
     (``monitor_dir/worker<i>.monitor.csv``) and episode infos of a ``DummyVecEnv`` of :func:`make_env` factories
     with seeds ``seed + i`` (each environment is reset once with its seed, as those factories do)."""
+    domain, name = tasks.resolve(task)
+    if registry.entry(domain, name).batch is not None:  # no per-world Python on the step
+        from auv_mujoco.tasks.batch_env import BatchVectorEnv
+        from auv_mujoco.train.batch_adapter import BatchVecEnv
+
+        batch = BatchVectorEnv(n_envs, domain, name, task_kwargs, nthread=nthread, autoreset_mode="SameStep")
+        env = BatchVecEnv(batch, monitor_dir, monitor_elapsed_s, env_id=gym_id(task))
+        env.seed(seed)
+        env.reset()
+        return env
     from auv_mujoco.train.vec_adapter import BatchedVecEnv
 
     venv = gymnasium.make_vec(gym_id(task), num_envs=n_envs, vectorization_mode="vector_entry_point",

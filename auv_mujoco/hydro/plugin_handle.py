@@ -67,69 +67,29 @@ class PluginHydrodynamics:
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._watch = WarningWatch(data)
         self._t_seen = data.time
-        self._current = self._pending = None
-        self.current = current if current is not None else OceanCurrent()
+        self.feed = CurrentFeeds(self._state[None], [current if current is not None else OceanCurrent()])
+        self.model.opt.wind[:] = self.current.velocity
         self.attached = True
 
     # -- the current, mirrored into the plugin state ------------------------------------------------------
     @property
     def current(self) -> OceanCurrent:
-        return self._current
+        return self.feed.currents[0]
 
     @current.setter
     def current(self, current: OceanCurrent) -> None:
-        self._current = current
-        self._pending = np.empty((0, 3))  # draws of a replaced current's generator are not this one's
-        self._push_current()
-
-    def _push_current(self):
-        """The whole current into the plugin state (a reset of the data zeroes it)."""
-        s, c = self._state, self._current
-        s[abi.S_MEAN:abi.S_MEAN + 3] = c.mean
-        s[abi.S_SIGMA:abi.S_SIGMA + 3] = c.sigma
-        s[abi.S_MU] = c.mu
-        s[abi.S_GM:abi.S_GM + 3] = c.gm
-        s[abi.S_AVAIL] = s[abi.S_READ] = 0.0
-        s[abi.S_SYNCED] = 1.0
-        self.model.opt.wind[:] = c.velocity
-
-    def _pull_current(self):
-        """The Gauss-Markov state back from the plugin, and the draws it did not use (they are the generator's
-        next ones: a reset or the next step call takes them first)."""
-        s, c = self._state, self._current
-        c.gm = s[abi.S_GM:abi.S_GM + 3].copy()
-        c._update()
-        read = int(s[abi.S_READ]) if 0 <= s[abi.S_READ] <= abi.NOISE_BLOCK else abi.NOISE_BLOCK  # a state set from
-        avail = int(s[abi.S_AVAIL]) if 0 <= s[abi.S_AVAIL] <= abi.NOISE_BLOCK - read else 0  # outside: bounded
-        self._pending = s[abi.S_NOISE + 3 * read:abi.S_NOISE + 3 * (read + avail)].reshape(avail, 3).copy()
-        s[abi.S_AVAIL] = s[abi.S_READ] = 0.0
-        self.model.opt.wind[:] = c.velocity
-
-    def _refill(self, n: int) -> None:
-        """``n`` Gauss-Markov draws ready for the plugin: the pending ones first, then new ones from the generator."""
-        s = self._state
-        if not self._current.stochastic:
-            return
-        k = len(self._pending)
-        block = s[abi.S_NOISE:abi.S_NOISE + 3 * abi.NOISE_BLOCK].reshape(abi.NOISE_BLOCK, 3)
-        block[:k] = self._pending
-        if n > k:
-            block[k:n] = self._current.rng.standard_normal((n - k, 3))
-        s[abi.S_AVAIL], s[abi.S_READ] = max(n, k), 0.0
-        self._pending = np.empty((0, 3))
+        self.feed.set(0, current)
+        self.model.opt.wind[:] = current.velocity
 
     def sync(self) -> None:
         """After a reset (time went back): the current's stationary state redrawn, as the Python path does, and the
         whole current written back into the (zeroed) plugin state."""
         if self.data.time < self._t_seen:
-            xi = None
-            if len(self._pending):
-                xi, self._pending = self._pending[0], self._pending[1:]
-            self._current.reset(xi)
-            self._push_current()
+            self.feed.redraw(0)
             self._surface_warnings(self._t_seen)
         elif not self._state[abi.S_SYNCED]:  # reset where it was (t = 0 again): the current, not redrawn
-            self._push_current()
+            self.feed.push(0)
+        self.model.opt.wind[:] = self.current.velocity
         self._t_seen = self.data.time
 
     # -- stepping -----------------------------------------------------------------------------------------
@@ -160,7 +120,8 @@ class PluginHydrodynamics:
             raise ValueError(f"at most {abi.NOISE_BLOCK} steps per stepping() block, got {n}")
         self.check_ready()
         self.sync()
-        self._refill(n)
+        if self.current.stochastic:
+            self.feed.refill([0], n)
         try:
             yield
         finally:
@@ -168,17 +129,12 @@ class PluginHydrodynamics:
 
     def after_steps(self) -> None:
         """Bring the Python side up to date after steps taken elsewhere (a batch, a rollout)."""
-        s = self._state
-        if not self._current.stochastic:  # nothing of the current's changes in the plugin
+        if not self.current.stochastic:  # nothing of the current's changes in the plugin
             self._watch.surface(self.data.time)
             self._t_seen = self.data.time
             return
-        if s[abi.S_STARVED]:
-            warnings.warn(compiled.CompiledUnavailable(
-                f"the ocean current's noise ran out for {int(s[abi.S_STARVED])} steps: step through the handle (or "
-                "refill it) so the Gauss-Markov current follows its generator"), stacklevel=3)
-            s[abi.S_STARVED] = 0.0
-        self._pull_current()
+        self.feed.pull([0])
+        self.model.opt.wind[:] = self.current.velocity
         self._surface_warnings(self.data.time)
         self._t_seen = self.data.time
 
@@ -217,5 +173,88 @@ class PluginHydrodynamics:
 
     def body_velocity_relative(self):
         """``nu_r`` (FLU; m/s, rad/s) of the hull now, relative to the current."""
-        return body_velocity(self._R, self._qvel, np.asarray(self._current.velocity))
+        return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
+
+
+class CurrentFeeds:
+    """The ocean currents of M plugin instances, through their rows ``state`` (M, NSTATE) of ``plugin_state``: one
+    data's (M = 1, :class:`PluginHydrodynamics`) or the worlds of a ``mujoco.batch`` (the CPU batched env). Each
+    current is written into its row, its Gauss-Markov draws supplied in blocks before steps from its own generator,
+    its state read back after them; the draws the plugin did not use are the generator's next ones, kept here
+    (``pending``) until the next refill or reset takes them."""
+
+    def __init__(self, state: np.ndarray, currents):
+        self.state = state
+        m = len(state)
+        self.currents: list = [None] * m
+        self.pending = np.zeros((m, abi.NOISE_BLOCK, 3))
+        self.count = np.zeros(m, dtype=np.int64)  # pending draws per row
+        self._block = state[:, abi.S_NOISE:abi.S_NOISE + 3 * abi.NOISE_BLOCK].reshape(m, abi.NOISE_BLOCK, 3)
+        for j, c in enumerate(currents):
+            self.set(j, c)
+
+    def set(self, j: int, current: OceanCurrent) -> None:
+        """Row ``j``'s current, written into its row; draws of a replaced current's generator are not this one's."""
+        self.currents[j] = current
+        self.count[j] = 0
+        self.push(j)
+
+    def push(self, j: int) -> None:
+        """Row ``j``'s whole current into its row (a reset of the data zeroes it)."""
+        s, c = self.state[j], self.currents[j]
+        s[abi.S_MEAN:abi.S_MEAN + 3] = c.mean
+        s[abi.S_SIGMA:abi.S_SIGMA + 3] = c.sigma
+        s[abi.S_MU] = c.mu
+        s[abi.S_GM:abi.S_GM + 3] = c.gm
+        s[abi.S_AVAIL] = s[abi.S_READ] = 0.0
+        s[abi.S_SYNCED] = 1.0
+
+    def redraw(self, j: int) -> None:
+        """After a reset (time went back): row ``j``'s stationary state drawn anew (its first pending draw first)."""
+        xi, k = None, self.count[j]
+        if k:
+            xi = self.pending[j, 0].copy()
+            self.pending[j, :k - 1] = self.pending[j, 1:k]
+            self.count[j] = k - 1
+        self.currents[j].reset(xi)
+        self.push(j)
+
+    def refill(self, rows, n: int) -> None:
+        """``n`` draws ready for the plugin in each of ``rows`` (stochastic currents): the pending ones first, then
+        new ones from the row's generator."""
+        block, k = self._block, self.count
+        for j in rows:
+            kj = k[j]
+            block[j, :kj] = self.pending[j, :kj]
+            if n > kj:
+                block[j, kj:n] = self.currents[j].rng.standard_normal((n - kj, 3))
+        self.state[rows, abi.S_AVAIL] = np.maximum(n, k[rows])
+        self.state[rows, abi.S_READ] = 0.0
+        k[rows] = 0
+
+    def pull(self, rows, update: bool = True) -> None:
+        """After steps: the draws the plugin did not use kept as pending, a starved plugin warned of; ``update``: each
+        current's Gauss-Markov state read back into its object (its ``velocity``)."""
+        s = self.state
+        starved = s[rows, abi.S_STARVED]
+        if starved.any():
+            warnings.warn(compiled.CompiledUnavailable(
+                f"the ocean current's noise ran out for {int(starved.max())} steps: step through the handle (or "
+                "refill it) so the Gauss-Markov current follows its generator"), stacklevel=4)
+            s[rows, abi.S_STARVED] = 0.0
+        read, avail = s[rows, abi.S_READ], s[rows, abi.S_AVAIL]
+        read = np.where((read >= 0) & (read <= abi.NOISE_BLOCK), read, abi.NOISE_BLOCK).astype(np.int64)  # a state
+        avail = np.where((avail >= 0) & (avail <= abi.NOISE_BLOCK - read), avail, 0).astype(np.int64)  # set from
+        k = int(avail.max(initial=0))  # outside: bounded
+        if k:
+            cells = read[:, None] + np.arange(k)  # within the block where avail reaches: the rest is not read
+            cells = np.minimum(cells, abi.NOISE_BLOCK - 1)
+            self.pending[rows, :k] = np.take_along_axis(self._block[rows], cells[:, :, None], axis=1)
+        self.count[rows] = avail
+        s[rows, abi.S_AVAIL] = s[rows, abi.S_READ] = 0.0
+        if update:
+            for j in rows:
+                c = self.currents[j]
+                c.gm = s[j, abi.S_GM:abi.S_GM + 3].copy()
+                c._update()

@@ -1,0 +1,121 @@
+"""The CPU batched env against one env, and against its physics bound, in one run.
+
+    python benchmarks/bench_batch.py [--worlds 64] [--steps N] [--repeats R] [--before PYTHON] [--json FILE]
+
+Per task (obstacle_course/paper, seafloor_following/fast, eca_a9/posture), env steps per second of:
+
+- ``one env``: ``tasks.load`` stepped under random actions (``bench_envs.bench``), this code; with ``--before``, the
+  same measured by another interpreter (an install of the previous code), in this run;
+- ``batched``: :class:`~auv_mujoco.tasks.batch_env.BatchVectorEnv` of ``--worlds`` worlds at 1 and 2 threads, whole
+  Gymnasium steps;
+- ``physics``: the same batch's C calls alone (the substeps with the sensors off, ``mj_forward`` with them on) at 1
+  and 2 threads: the bound a step without Python would reach on this machine.
+
+Repeats are interleaved between the variants, so that a shared, noisy machine slows them alike; medians with their
+spread, and ratios of medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import bench_envs
+import numpy as np
+
+from auv_mujoco.tasks.batch_env import BatchVectorEnv
+
+TASKS = (("obstacle_course", "paper"), ("seafloor_following", "fast"), ("eca_a9", "posture"))
+
+
+def _summary(rates) -> dict:
+    return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
+
+
+def _physics_rate(venv, steps: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        venv.physics_only()
+    return steps * venv.num_envs / (time.perf_counter() - t0)
+
+
+def _env_rate(venv, actions) -> float:
+    t0 = time.perf_counter()
+    for a in actions:
+        venv.step(a)
+    return len(actions) * venv.num_envs / (time.perf_counter() - t0)
+
+
+def before(python: str, steps: int, repeats: int) -> dict:
+    """One env of each task, measured by ``python`` (``bench_envs.py`` of this folder, importing its own install)."""
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import bench_envs; "
+            "print(json.dumps([bench_envs.bench(d, t, int(sys.argv[2]), int(sys.argv[3])) for d, t in "
+            f"{TASKS!r}]))")
+    out = subprocess.run([python, "-W", "ignore", "-c", code, str(Path(__file__).parent), str(steps), str(repeats)],
+                         capture_output=True, text=True, check=True, cwd="/")
+    return {f"{r['domain']}/{r['task']}": r["steps_per_s"] for r in json.loads(out.stdout.splitlines()[-1])}
+
+
+def bench(worlds: int, steps: int, repeats: int, before_python: str | None = None) -> list:
+    rows = []
+    old = before(before_python, steps * 2, repeats) if before_python else {}
+    for domain, task in TASKS:
+        name = f"{domain}/{task}"
+        venvs = {n: BatchVectorEnv(worlds, domain, task, {"random": 0}, nthread=n) for n in (1, 2)}
+        rates = {k: [] for k in ("env_1", "env_2", "physics_1", "physics_2", "one")}
+        rng = np.random.default_rng(0)
+        try:
+            for v in venvs.values():
+                v.reset(seed=0)
+            for _ in range(repeats):
+                actions = rng.uniform(-1, 1, size=(steps, *venvs[1].action_space.shape))
+                for n, v in venvs.items():
+                    rates[f"env_{n}"].append(_env_rate(v, actions))
+                    rates[f"physics_{n}"].append(_physics_rate(v, steps))
+                rates["one"].append(bench_envs.bench(domain, task, steps * 2, 1)["steps_per_s"])
+        finally:
+            for v in venvs.values():
+                v.close()
+        row = {"task": name, "worlds": worlds, **{k: _summary(r) for k, r in rates.items()}}
+        row["threads_2_over_1"] = row["env_2"]["median"] / row["env_1"]["median"]
+        row["of_one_env"] = row["env_2"]["median"] / row["one"]["median"]
+        row["of_physics_bound"] = row["env_2"]["median"] / row["physics_2"]["median"]
+        if name in old:
+            row["one_before"] = old[name]
+            row["of_one_env_before"] = row["env_2"]["median"] / old[name]
+        rows.append(row)
+    return rows
+
+
+def print_rows(rows) -> None:
+    print(f"{'task':26s} {'one env':>9s} {'before':>9s} {'1 thread':>9s} {'2 threads':>9s} {'x2/1':>6s} "
+          f"{'bound 2t':>9s} {'of bound':>8s} {'x one':>6s} {'x before':>8s}")
+    for r in rows:
+        print(f"{r['task']:26s} {r['one']['median']:9.0f} {r.get('one_before', float('nan')):9.0f} "
+              f"{r['env_1']['median']:9.0f} {r['env_2']['median']:9.0f} {r['threads_2_over_1']:6.2f} "
+              f"{r['physics_2']['median']:9.0f} {r['of_physics_bound']:8.2f} {r['of_one_env']:6.2f} "
+              f"{r.get('of_one_env_before', float('nan')):8.2f}")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--worlds", type=int, default=64)
+    p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--before", metavar="PYTHON", help="an interpreter with the previous code installed")
+    p.add_argument("--json", metavar="FILE")
+    args = p.parse_args(argv)
+    rows = bench(args.worlds, args.steps, args.repeats, args.before)
+    print_rows(rows)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

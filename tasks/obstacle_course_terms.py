@@ -1,0 +1,95 @@
+"""Paper 002's obstacle course, its MDP written once: the sonar's processing, the hull clearance, the observation, the
+reward terms and the ends, as functions over arrays with a leading world axis.
+
+``xp`` is the array namespace (``numpy`` or ``torch``). The single task (:mod:`~auv_mujoco.tasks.obstacle_course`)
+calls these on one world, the CPU batched env on N worlds in numpy, the MuJoCo Warp env on N worlds in torch
+(:mod:`~auv_mujoco.tasks.obstacle_course_batched`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from auv_mujoco.hydro.fossen import wrap_angle
+
+HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115
+EPISODE_S = 400.0
+TARGET, COLLISION = 100.0, -100.0  # reaching the target; a hull clearance of 0 or less
+TERMS = ("obstacle", "speed", "distance", "target", "collision")
+FIN_MAX = math.radians(30.0)  # rudder, elevator and each fin (Table VI)
+
+
+def echo_ranges(raw, max_range: float, shape, xp):
+    """Each beam's nearest echo among its rays (m), misses at ``max_range``: ``raw`` (N, beams, rays) rangefinder
+    readings (a miss reads -1) -> (N, *shape)."""
+    return xp.clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range).reshape(-1, *shape)
+
+
+def normalise(ranges, max_range: float):
+    """Paper 002 Eq. 5: ``1 - R / max_range``: 0 = nothing within range, 1 = touching."""
+    return 1.0 - ranges / max_range
+
+
+def max_pool(image, xp):
+    """2 x 2 max pooling with stride 2 of (N, V, H) images -> (N, ceil(V/2), ceil(H/2)) (paper 002 Fig. 3): an odd
+    edge is padded with a copy of its last row or column, which never changes a window's maximum."""
+    if image.shape[1] % 2:
+        image = xp.concat([image, image[:, -1:]], axis=1)
+    if image.shape[2] % 2:
+        image = xp.concat([image, image[:, :, -1:]], axis=2)
+    return xp.maximum(xp.maximum(image[:, 0::2, 0::2], image[:, 1::2, 0::2]),
+                      xp.maximum(image[:, 0::2, 1::2], image[:, 1::2, 1::2]))
+
+
+def clearance(pos, axis, centres, radii, xp):
+    """Smallest distance (m) between each hull capsule (centre ``pos``, unit ``axis``, (N, 3)) and a sphere surface
+    (``centres`` (N, k, 3), ``radii`` (N, k)); <= 0 is a collision, inf without spheres."""
+    if radii.shape[-1] == 0:
+        return pos[:, 0] * 0.0 + math.inf
+    rel = centres - pos[:, None]
+    s = xp.clip((rel * axis[:, None]).sum(-1), -HULL_HALF_AXIS, HULL_HALF_AXIS)
+    gap = xp.linalg.norm(rel - s[..., None] * axis[:, None], axis=-1) - radii
+    return xp.amin(gap, axis=-1) - HULL_RADIUS
+
+
+def angle_errors(pos, R, target, xp):
+    """(target azimuth - yaw, target elevation - pitch), rad, (N,) each: + = target to port, above the bow."""
+    pitch = xp.asin(xp.clip(R[:, 2, 0], -1.0, 1.0))
+    yaw = xp.atan2(R[:, 1, 0], R[:, 0, 0])
+    d = target - pos
+    return (wrap_angle(xp.atan2(d[:, 1], d[:, 0]) - yaw),
+            xp.atan2(d[:, 2], xp.hypot(d[:, 0], d[:, 1])) - pitch)
+
+
+def relative_velocity(R, vel, current):
+    """``nu_r``'s linear part (N, 3): the hull's velocity through the water in the body frame (FLU)."""
+    return (R * (vel - current)[:, :, None]).sum(1)  # R^T (v - v_c)
+
+
+def observation(nu_r, omega, errors, normalised, xp):
+    """(N, 8 + pooled cells): velocity through the water, body rates, angle errors and the max-pooled sonar."""
+    pooled = max_pool(normalised, xp).reshape(len(nu_r), -1)
+    return xp.concat([nu_r, omega, errors[0][:, None], errors[1][:, None], pooled], axis=-1)
+
+
+def reward_terms(task, weights, normalised, speed, d_last, d_now, gap, xp):
+    """The paper's terms (:data:`TERMS`), (N,) each, of the task's constants (``r1..r3``, ``v_cruise``, ``v_max``,
+    ``dt``, ``target_radius``): ``weights`` the beams' Eq. 7 weights, ``speed`` through the water (m/s), the distances
+    to the target before and after the step (m) and the hull clearance (m)."""
+    progress = (d_last - d_now) / (task.v_cruise * task.dt)
+    return {"obstacle": task.r1 * (weights * normalised).sum((-1, -2)),
+            "speed": task.r2 * xp.clip(abs(speed - task.v_cruise) / task.v_max, None, 1.0),
+            "distance": task.r3 * xp.clip(progress, -1.0, 1.0),
+            "target": (d_now <= task.target_radius) * TARGET,
+            "collision": (gap <= 0.0) * COLLISION}
+
+
+def ended(task, d_now, gap, episode_return):
+    """Target reached, collision, a return below ``min_reward`` or beyond ``max_distance``, (N,) bool."""
+    return ((d_now <= task.target_radius) | (gap <= 0.0) | (episode_return < task.min_reward)
+            | (d_now > task.max_distance))
+
+
+def diverged_terms() -> dict:
+    """The terms of a diverged step on every engine: the collision, all else 0."""
+    return {**dict.fromkeys(TERMS, 0.0), "collision": COLLISION}
