@@ -42,10 +42,12 @@ demo: $(STAMP)
 	@echo "demo/ holds: run/ (the $(DEMO_MINUTES)-minute run), eval_*.json, plots_*/, seafloor_ddpg.mp4 (the released policy), validate_nps_auv.*"
 
 # make bench BACKEND=warp [DEVICE=cuda:0]: the MuJoCo Warp backend's steps/s against the number of worlds
+# make bench BEFORE=/path/to/python: the previous code's one-env figures (an install of it) beside this code's
 BACKEND ?= cpu
 DEVICE ?= cpu
+BEFORE ?=
 bench: $(STAMP)
-	MUJOCO_GL=egl $(PY) benchmarks/run_all.py --backend $(BACKEND) --device $(DEVICE)
+	MUJOCO_GL=egl $(PY) benchmarks/run_all.py --backend $(BACKEND) --device $(DEVICE) $(if $(BEFORE),--before $(BEFORE))
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

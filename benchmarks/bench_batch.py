@@ -1,6 +1,7 @@
 """The CPU batched env against one env, and against its physics bound, in one run.
 
-    python benchmarks/bench_batch.py [--worlds 64] [--steps N] [--repeats R] [--before PYTHON] [--json FILE]
+    python benchmarks/bench_batch.py [--worlds 64] [--steps N] [--repeats R] [--before PYTHON] [--sweep 8,64]
+                                     [--json FILE]
 
 Per task (obstacle_course/paper, seafloor_following/fast, eca_a9/posture), env steps per second of:
 
@@ -92,6 +93,22 @@ def bench(worlds: int, steps: int, repeats: int, before_python: str | None = Non
     return rows
 
 
+def sweep(domain: str, task: str, worlds, steps: int, repeats: int) -> dict:
+    """Env steps/s of the batched env at 2 threads against its number of worlds (how many to run)."""
+    out = {}
+    for n in worlds:
+        venv = BatchVectorEnv(n, domain, task, {"random": 0}, nthread=2)
+        rng = np.random.default_rng(0)
+        try:
+            venv.reset(seed=0)
+            rates = [_env_rate(venv, rng.uniform(-1, 1, size=(steps, *venv.action_space.shape)))
+                     for _ in range(repeats)]
+        finally:
+            venv.close()
+        out[n] = _summary(rates)
+    return out
+
+
 def print_rows(rows) -> None:
     print(f"{'task':26s} {'one env':>9s} {'before':>9s} {'1 thread':>9s} {'2 threads':>9s} {'x2/1':>6s} "
           f"{'bound 2t':>9s} {'of bound':>8s} {'x one':>6s} {'x before':>8s}")
@@ -108,12 +125,19 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--before", metavar="PYTHON", help="an interpreter with the previous code installed")
+    p.add_argument("--sweep", metavar="N,N,...", help="also obstacle_course/paper at these numbers of worlds")
     p.add_argument("--json", metavar="FILE")
     args = p.parse_args(argv)
-    rows = bench(args.worlds, args.steps, args.repeats, args.before)
-    print_rows(rows)
+    out = {"rows": bench(args.worlds, args.steps, args.repeats, args.before)}
+    print_rows(out["rows"])
+    if args.sweep:
+        out["sweep"] = sweep("obstacle_course", "paper", [int(n) for n in args.sweep.split(",")], args.steps,
+                             args.repeats)
+        for n, r in out["sweep"].items():
+            print(f"obstacle_course/paper, {n:5d} worlds, 2 threads: {r['median']:9.0f} [{r['min']:.0f}, "
+                  f"{r['max']:.0f}]")
     if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1))
+        Path(args.json).write_text(json.dumps(out, indent=1))
     return 0
 
 

@@ -18,6 +18,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
+import bench_batch  # noqa: E402
 import bench_envs  # noqa: E402
 import bench_hydro  # noqa: E402
 import bench_sonar  # noqa: E402
@@ -130,6 +131,8 @@ def main(argv=None) -> int:
     p.add_argument("--backend", choices=["cpu", "warp"], default="cpu",
                    help="warp: the MuJoCo Warp benchmark (bench_warp.py) instead, on --device")
     p.add_argument("--device", default="cpu", help="the Warp device of --backend warp (cpu, cuda:0)")
+    p.add_argument("--before", metavar="PYTHON", help="an interpreter with the previous code installed: its one-env "
+                   "figures beside the batched env's, in this run")
     args = p.parse_args(argv)
     q = args.quick
     if args.backend == "warp":
@@ -149,6 +152,7 @@ def main(argv=None) -> int:
     res["vec_scaling"] = {i: vec_scaling(i, 100 if q else 300, 3) for i in
                           ("auv_mujoco/SeafloorFollowingFast-v0", "auv_mujoco/ObstacleCourse-v0")}
     res["vector"] = bench_vector.bench(50 if q else 200, 3 if q else 5)
+    res["batch"] = bench_batch.bench(64, 50 if q else 200, 3 if q else 5, args.before)
     sonar = bench_sonar.bench("eca_a9", "plane", 50 if q else 200)
     oc = next(r for r in res["envs"] if (r["domain"], r["task"]) == ("obstacle_course", "paper"))
     sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
@@ -194,6 +198,7 @@ def print_table(res: dict) -> None:
         if name != "task":
             print(f"SB3 obstacle_course/paper {name:22s} steps/s {v['median']:10.0f} [{v['min']:8.0f}, "
                   f"{v['max']:8.0f}]  x{v['ratio_to_subproc_8']:.2f} of subproc")
+    bench_batch.print_rows(res["batch"])
     s = res["sonar"]
     print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
     share = 100 * s["share_of_obstacle_course_step"]

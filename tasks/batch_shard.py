@@ -23,6 +23,7 @@ from auv_mujoco.tasks.seafloor_terms import Hull
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # a batch's state rows
 _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+_FORWARD, _NONE = int(mujoco.mjtStage.mjSTAGE_ACC), int(mujoco.mjtStage.mjSTAGE_NONE)  # mj_forward after the substeps
 
 
 class WorldState(NamedTuple):
@@ -66,6 +67,11 @@ class Shard:
         self._expanded = {} if per_world else {f: b.expand(f) for f in self.model_fields}
         self._flags = None if self.models is not None else b.expand("opt.disableflags")
         self._flags_on = int(model.opt.disableflags)
+        # Terms that read no sensor: the sensors stay off, and the substeps and the final forward are one C call.
+        self.reads_sensors = bool(getattr(self.terms, "READS_SENSORS", True)) and model.nsensor > 0
+        if not self.reads_sensors:
+            self._flags_on |= _SENSORS_OFF
+            self._sensors(True)
         self.currents = _Currents(b, physics.hydro, n)
         self.qpos, self.qvel, self.ctrl, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act")
         self.xpos, self.xmat, self.sensordata = b.bind("xpos"), b.bind("xmat"), b.bind("sensordata")
@@ -119,17 +125,20 @@ class Shard:
         warned = self.batch.warning[:, :, 1].copy()
         failed = np.zeros(self.hi - self.lo, dtype=bool)
         self.currents.refill(ids, self.n_sub + 1)  # the final mj_forward may advance the current once more
-        self._sensors(False)
+        if self.reads_sensors:
+            self._sensors(False)
         try:
-            self.batch.step(ids, self.n_sub)
+            self.batch.step(ids, self.n_sub, stage=_FORWARD if not self.reads_sensors else _NONE)
         except mj_batch.SimulationError as e:
             failed[e.ids] = True
         finally:
-            self._sensors(True)
-        try:
-            self.batch.forward(ids)
-        except mj_batch.SimulationError as e:
-            failed[e.ids] = True
+            if self.reads_sensors:
+                self._sensors(True)
+        if self.reads_sensors:
+            try:
+                self.batch.forward(ids)
+            except mj_batch.SimulationError as e:
+                failed[e.ids] = True
         self.currents.pull(ids)
         diverged = failed | (self.batch.warning[:, :, 1] > warned).any(-1)
         return diverged | ~(np.isfinite(self.qpos).all(-1) & np.isfinite(self.qvel).all(-1))

@@ -14,6 +14,8 @@ class BatchTerms:
     (:mod:`~auv_mujoco.tasks.batch_env`): each world's target and the terms of :mod:`eca_a9_terms`. The trajectory
     task has none yet (its path frame is written for one world)."""
 
+    READS_SENSORS = False  # the state alone: the batch computes no sensor
+
     def __init__(self, env, num_envs: int):
         self.task = task = env.task
         if not isinstance(task, (Posture, Position)):

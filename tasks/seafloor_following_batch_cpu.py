@@ -13,6 +13,8 @@ class BatchTerms:
     """The task over N worlds in numpy, for the CPU batched env (:mod:`~auv_mujoco.tasks.batch_env`): each world's
     seafloor, the observation, the reward terms, the crash and the signals of :mod:`seafloor_terms`."""
 
+    READS_SENSORS = False  # the state alone: the batch computes no sensor
+
     def __init__(self, env, num_envs: int):
         task = env.task
         self.c, self.terrain = task.c, task.terrain
