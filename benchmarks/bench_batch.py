@@ -94,18 +94,24 @@ def bench(worlds: int, steps: int, repeats: int, before_python: str | None = Non
 
 
 def sweep(domain: str, task: str, worlds, steps: int, repeats: int) -> dict:
-    """Env steps/s of the batched env at 2 threads against its number of worlds (how many to run)."""
+    """Env steps/s of the batched env at 1 and 2 threads against its number of worlds (how many threads to run)."""
     out = {}
     for n in worlds:
-        venv = BatchVectorEnv(n, domain, task, {"random": 0}, nthread=2)
+        venvs = {t: BatchVectorEnv(n, domain, task, {"random": 0}, nthread=t) for t in (1, 2)}
+        rates = {t: [] for t in venvs}
         rng = np.random.default_rng(0)
         try:
-            venv.reset(seed=0)
-            rates = [_env_rate(venv, rng.uniform(-1, 1, size=(steps, *venv.action_space.shape)))
-                     for _ in range(repeats)]
+            for v in venvs.values():
+                v.reset(seed=0)
+            for _ in range(repeats):
+                actions = rng.uniform(-1, 1, size=(steps, *venvs[1].action_space.shape))
+                for t, v in venvs.items():
+                    rates[t].append(_env_rate(v, actions))
         finally:
-            venv.close()
-        out[n] = _summary(rates)
+            for v in venvs.values():
+                v.close()
+        out[n] = {f"threads_{t}": _summary(r) for t, r in rates.items()}
+        out[n]["threads_2_over_1"] = out[n]["threads_2"]["median"] / out[n]["threads_1"]["median"]
     return out
 
 
@@ -125,17 +131,19 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--before", metavar="PYTHON", help="an interpreter with the previous code installed")
-    p.add_argument("--sweep", metavar="N,N,...", help="also obstacle_course/paper at these numbers of worlds")
+    p.add_argument("--sweep", metavar="N,N,...", help="also these numbers of worlds, 1 and 2 threads")
     p.add_argument("--json", metavar="FILE")
     args = p.parse_args(argv)
     out = {"rows": bench(args.worlds, args.steps, args.repeats, args.before)}
     print_rows(out["rows"])
     if args.sweep:
-        out["sweep"] = sweep("obstacle_course", "paper", [int(n) for n in args.sweep.split(",")], args.steps,
-                             args.repeats)
-        for n, r in out["sweep"].items():
-            print(f"obstacle_course/paper, {n:5d} worlds, 2 threads: {r['median']:9.0f} [{r['min']:.0f}, "
-                  f"{r['max']:.0f}]")
+        out["sweep"] = {}
+        for domain, task in TASKS[:2]:
+            rows = sweep(domain, task, [int(n) for n in args.sweep.split(",")], args.steps, args.repeats)
+            out["sweep"][f"{domain}/{task}"] = rows
+            for n, r in rows.items():
+                print(f"{domain}/{task}, {n:5d} worlds: 1 thread {r['threads_1']['median']:8.0f}, 2 threads "
+                      f"{r['threads_2']['median']:8.0f}, x{r['threads_2_over_1']:.2f}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
     return 0

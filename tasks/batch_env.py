@@ -32,15 +32,21 @@ from auv_mujoco.tasks.base import AUVPhysics
 from auv_mujoco.tasks.batch_shard import Shard
 from auv_mujoco.tasks.gym_env import AUVEnv
 
+#: Fewest worlds a thread's shard takes by default: below that, on 2 cores, the pool's hand-offs cost more than the
+#: second thread gains (``benchmarks/bench_batch.py --sweep``, two runs, obstacle course and seafloor: 8 worlds ran
+#: 0.55-0.85x on 2 threads of 1, 16 worlds 0.75-1.02x, 32 worlds 0.78-1.32x, 64 worlds 1.00-1.50x).
+WORLDS_PER_THREAD = 16
+
 
 class BatchVectorEnv(VectorEnv):
-    """``num_envs`` worlds of ``domain/task`` in ``nthread`` shards (None: the CPU count, at most ``num_envs``) on as
-    many threads; see the module docstring. ``task_kwargs``: as ``AUVEnv``'s."""
+    """``num_envs`` worlds of ``domain/task`` in ``nthread`` shards on as many threads (None: the CPU count, at most
+    one a :data:`WORLDS_PER_THREAD` worlds); see the module docstring. ``task_kwargs``: as ``AUVEnv``'s."""
 
     def __init__(self, num_envs: int, domain: str, task: str, task_kwargs: dict | None = None,
                  nthread: int | None = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP):
         self.num_envs = n = _positive(num_envs, "num_envs")
-        self.nthread = min(n, os.cpu_count() or 1) if nthread is None else min(n, _positive(nthread, "nthread"))
+        self.nthread = (max(1, min(os.cpu_count() or 1, n // WORLDS_PER_THREAD)) if nthread is None
+                        else min(n, _positive(nthread, "nthread")))
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         entry = registry.entry(domain, task)
         if entry.batch is None:

@@ -157,7 +157,10 @@ def test_bad_calls_are_refused_by_name_and_change_nothing():
 
 def test_make_vec_picks_the_batched_env_where_the_task_has_one():
     venv = gymnasium.make_vec("auv_mujoco/SeafloorFollowingFast-v0", num_envs=2)
-    assert isinstance(venv, BatchVectorEnv) and venv.nthread == 2
+    assert isinstance(venv, BatchVectorEnv) and venv.nthread == 1  # two worlds: one shard
+    venv.close()
+    venv = gymnasium.make_vec("auv_mujoco/SeafloorFollowingFast-v0", num_envs=2, nthread=2)
+    assert venv.nthread == 2 and len(venv.shards) == 2
     venv.close()
     venv = gymnasium.make_vec("auv_mujoco/Trajectory-v0", num_envs=2)
     assert not isinstance(venv, BatchVectorEnv)
