@@ -8,7 +8,6 @@ Conventions: world z up (sea surface z = 0), body FLU; angles in rad; ``pitch`` 
 from __future__ import annotations
 
 import collections
-import math
 
 import mujoco
 import numpy as np
@@ -19,6 +18,7 @@ from dm_control.suite import base
 from dm_env import specs
 
 from auv_mujoco import hydro
+from auv_mujoco.hydro.fossen import euler
 from auv_mujoco.sensors.schedule import disable_sensors, enable_sensors
 from auv_mujoco.tasks.seafloor_terms import Hull
 from auv_mujoco.vehicles import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF
@@ -119,11 +119,7 @@ class AUVPhysics(dm_mujoco.Physics):
 
     def euler(self) -> tuple[float, float, float]:
         """(roll, pitch, yaw) in rad, ZYX, pitch bow-up positive."""
-        R = self.data.xmat[self._hull].reshape(3, 3)
-        pitch = math.asin(max(-1.0, min(1.0, R[2, 0])))
-        roll = math.atan2(R[2, 1], R[2, 2])
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        return roll, pitch, yaw
+        return tuple(float(a) for a in euler(self.data.xmat[self._hull].reshape(3, 3)))
 
     def world_velocity(self) -> np.ndarray:
         """Velocity of CO over ground in the world frame (m/s)."""

@@ -11,15 +11,10 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.fossen import euler, wrap_angle
 
 HALF_LENGTH = 0.99  # m: CO this close to the surface or the seafloor and the nose or tail touches it
 SEAFLOOR_Z = -100.0  # m, the eca_a9 scene
-
-
-def euler(R, xp):
-    """(roll, pitch, yaw) (N,) each, ZYX, pitch bow-up positive, of body-to-world rotations (N, 3, 3)."""
-    return (xp.atan2(R[:, 2, 1], R[:, 2, 2]), xp.asin(xp.clip(R[:, 2, 0], -1.0, 1.0)), xp.atan2(R[:, 1, 0], R[:, 0, 0]))
 
 
 def to_body(R, v):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.fossen import euler, wrap_angle
 
 HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115
 EPISODE_S = 400.0
@@ -54,8 +54,7 @@ def clearance(pos, axis, centres, radii, xp):
 
 def angle_errors(pos, R, target, xp):
     """(target azimuth - yaw, target elevation - pitch), rad, (N,) each: + = target to port, above the bow."""
-    pitch = xp.asin(xp.clip(R[:, 2, 0], -1.0, 1.0))
-    yaw = xp.atan2(R[:, 1, 0], R[:, 0, 0])
+    _, pitch, yaw = euler(R, xp)
     d = target - pos
     return (wrap_angle(xp.atan2(d[:, 1], d[:, 0]) - yaw),
             xp.atan2(d[:, 2], xp.hypot(d[:, 0], d[:, 1])) - pitch)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.fossen import euler, wrap_angle
 
 ALTITUDE = 10.0  # m
 HULL_RADIUS = 0.6444  # m: the hull touches the seafloor (or breaks the surface) at this distance of CO
@@ -59,7 +59,7 @@ def sines_seafloor(x, amp, k, phase, xp):
 
 def errors(hull: Hull, seafloor, xp):
     """``(dz, dtheta, theta, theta_ref)``: altitude error (m), pitch error, pitch and reference pitch (rad), (N,)."""
-    theta = xp.asin(xp.clip(hull.R[..., 2, 0], -1.0, 1.0))
+    theta = euler(hull.R, xp)[1]
     s, slope = seafloor(hull.pos[..., 0])
     theta_ref = xp.atan(slope)
     return s + ALTITUDE - hull.pos[..., 2], wrap_angle(theta_ref - theta), theta, theta_ref

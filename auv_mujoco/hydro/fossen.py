@@ -30,6 +30,13 @@ def wrap_angle(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+def euler(R, xp=np):
+    """(roll, pitch, yaw) (rad, ZYX; pitch bow-up positive) of body-to-world rotations ``R`` (..., 3, 3) of a FLU body
+    in a z-up world; ``xp``: the array namespace (numpy or torch)."""
+    return (xp.atan2(R[..., 2, 1], R[..., 2, 2]), xp.asin(xp.clip(R[..., 2, 0], -1.0, 1.0)),
+            xp.atan2(R[..., 1, 0], R[..., 0, 0]))
+
+
 def body_velocity(R, qvel, v_current=None) -> np.ndarray:
     """``nu`` = (u, v, w, p, q, r) of a free joint, in its body frame (FLU, m/s and rad/s), from its body-to-world
     rotation ``R`` (3x3) and its ``qvel`` (world linear velocity, then body angular velocity). With
