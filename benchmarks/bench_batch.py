@@ -62,26 +62,35 @@ def before(python: str, steps: int, repeats: int) -> dict:
     return {f"{r['domain']}/{r['task']}": r["steps_per_s"] for r in json.loads(out.stdout.splitlines()[-1])}
 
 
+def _interleaved(domain: str, task: str, worlds: int, steps: int, repeats: int, physics: bool, one: bool) -> dict:
+    """Rates (lists over repeats) of the batched env at 1 and 2 threads, ``env_<threads>``; with ``physics``, its C
+    calls alone, ``physics_<threads>``; with ``one``, one env, ``one``. Repeats are interleaved between them."""
+    venvs = {t: BatchVectorEnv(worlds, domain, task, {"random": 0}, nthread=t) for t in (1, 2)}
+    rates: dict = {}
+    rng = np.random.default_rng(0)
+    try:
+        for v in venvs.values():
+            v.reset(seed=0)
+        for _ in range(repeats):
+            actions = rng.uniform(-1, 1, size=(steps, *venvs[1].action_space.shape))
+            for t, v in venvs.items():
+                rates.setdefault(f"env_{t}", []).append(_env_rate(v, actions))
+                if physics:
+                    rates.setdefault(f"physics_{t}", []).append(_physics_rate(v, steps))
+            if one:
+                rates.setdefault("one", []).append(bench_envs.bench(domain, task, steps * 2, 1)["steps_per_s"])
+    finally:
+        for v in venvs.values():
+            v.close()
+    return rates
+
+
 def bench(worlds: int, steps: int, repeats: int, before_python: str | None = None) -> list:
     rows = []
     old = before(before_python, steps * 2, repeats) if before_python else {}
     for domain, task in TASKS:
         name = f"{domain}/{task}"
-        venvs = {n: BatchVectorEnv(worlds, domain, task, {"random": 0}, nthread=n) for n in (1, 2)}
-        rates = {k: [] for k in ("env_1", "env_2", "physics_1", "physics_2", "one")}
-        rng = np.random.default_rng(0)
-        try:
-            for v in venvs.values():
-                v.reset(seed=0)
-            for _ in range(repeats):
-                actions = rng.uniform(-1, 1, size=(steps, *venvs[1].action_space.shape))
-                for n, v in venvs.items():
-                    rates[f"env_{n}"].append(_env_rate(v, actions))
-                    rates[f"physics_{n}"].append(_physics_rate(v, steps))
-                rates["one"].append(bench_envs.bench(domain, task, steps * 2, 1)["steps_per_s"])
-        finally:
-            for v in venvs.values():
-                v.close()
+        rates = _interleaved(domain, task, worlds, steps, repeats, physics=True, one=True)
         row = {"task": name, "worlds": worlds, **{k: _summary(r) for k, r in rates.items()}}
         row["threads_2_over_1"] = row["env_2"]["median"] / row["env_1"]["median"]
         row["of_one_env"] = row["env_2"]["median"] / row["one"]["median"]
@@ -97,20 +106,8 @@ def sweep(domain: str, task: str, worlds, steps: int, repeats: int) -> dict:
     """Env steps/s of the batched env at 1 and 2 threads against its number of worlds (how many threads to run)."""
     out = {}
     for n in worlds:
-        venvs = {t: BatchVectorEnv(n, domain, task, {"random": 0}, nthread=t) for t in (1, 2)}
-        rates = {t: [] for t in venvs}
-        rng = np.random.default_rng(0)
-        try:
-            for v in venvs.values():
-                v.reset(seed=0)
-            for _ in range(repeats):
-                actions = rng.uniform(-1, 1, size=(steps, *venvs[1].action_space.shape))
-                for t, v in venvs.items():
-                    rates[t].append(_env_rate(v, actions))
-        finally:
-            for v in venvs.values():
-                v.close()
-        out[n] = {f"threads_{t}": _summary(r) for t, r in rates.items()}
+        rates = _interleaved(domain, task, n, steps, repeats, physics=False, one=False)
+        out[n] = {f"threads_{t}": _summary(rates[f"env_{t}"]) for t in (1, 2)}
         out[n]["threads_2_over_1"] = out[n]["threads_2"]["median"] / out[n]["threads_1"]["median"]
     return out
 
