@@ -1,5 +1,6 @@
-"""The CPU batched env (``tasks/batch_env.py``) against N single environments: the same transitions bit for bit, on
-every task that has one, through resets, stochastic currents, per-world seafloors and divergence; its SB3 adapter
+"""The CPU batched env (``tasks/batch_env.py``) against N single environments: the same transitions (bit for bit
+here; to the last bit numpy may round otherwise for other array lengths, :func:`_same`), on every task that has
+one, through resets, stochastic currents, per-world seafloors and divergence; its SB3 adapter
 against the per-world one (``DummyVecEnv`` semantics, monitor files); and its refusals."""
 
 import csv
@@ -29,6 +30,18 @@ CASES = {("seafloor_following", "fast"): {"time_limit": 2.0},
 N, STEPS = 3, 30
 
 
+def _same(a, b) -> bool:
+    """Equal, up to the last bit numpy may round differently for one world and for N: its SIMD loops can take other
+    paths for other array lengths on some CPUs. Float32 observations within one of their ulps (a float64 difference
+    of 1e-16 may round the other way), float64 within 1e-12 relative; on the development machine they are equal."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype == np.float32 or b.dtype == np.float32:
+        return bool(np.all(np.abs(a - b) <= np.spacing(np.abs(b.astype(np.float32)))))
+    if a.dtype.kind == "f" or b.dtype.kind == "f":
+        return bool(np.all((a == b) | (np.abs(a - b) <= 1e-12 * np.abs(b)) | (np.isnan(a) & np.isnan(b))))
+    return bool(np.array_equal(a, b))
+
+
 def test_every_task_with_a_batched_env_is_tested_here():
     assert {(e.domain, e.task) for e in registry.TASKS if e.batch} == set(CASES)
 
@@ -36,13 +49,13 @@ def test_every_task_with_a_batched_env_is_tested_here():
 def _compare_info(batched: dict, i: int, single: dict):
     for k, v in single.items():
         assert batched[f"_{k}"][i], k
-        assert batched[k][i] == v or (np.isnan(v) and np.isnan(batched[k][i])), k
+        assert _same(batched[k][i], v), k
     extra = [k for k in batched if not k.startswith("_") and batched[f"_{k}"][i] and k not in single]
     assert not extra
 
 
 @pytest.mark.parametrize("domain, task", list(CASES), ids=[f"{d}/{t}" for d, t in CASES])
-def test_the_batched_env_steps_as_n_single_envs_bit_for_bit(domain, task):
+def test_the_batched_env_steps_as_n_single_envs(domain, task):
     kwargs = CASES[(domain, task)]
     batch = BatchVectorEnv(N, domain, task, kwargs, nthread=2)
     singles = [AUVEnv(domain, task, kwargs) for _ in range(N)]
@@ -50,7 +63,7 @@ def test_the_batched_env_steps_as_n_single_envs_bit_for_bit(domain, task):
         obs, infos = batch.reset(seed=7)
         for i, env in enumerate(singles):
             o, info = env.reset(seed=7 + i)
-            assert np.array_equal(obs[i], o)
+            assert _same(obs[i], o)
             _compare_info(infos, i, info)
         rng = np.random.default_rng(0)
         ended, episodes = np.zeros(N, dtype=bool), 0
@@ -62,7 +75,7 @@ def test_the_batched_env_steps_as_n_single_envs_bit_for_bit(domain, task):
                     (o, info), r, te, tr = env.reset(), 0.0, False, False
                 else:
                     o, r, te, tr, info = env.step(actions[i])
-                assert np.array_equal(obs[i], o) and reward[i] == r and (terminated[i], truncated[i]) == (te, tr)
+                assert _same(obs[i], o) and _same(reward[i], r) and (terminated[i], truncated[i]) == (te, tr)
                 _compare_info(infos, i, info)
                 ended[i] = te or tr
             episodes += int((terminated | truncated).sum())
@@ -79,22 +92,22 @@ def test_same_step_autoreset_gives_the_final_observation_and_info_as_the_per_wor
     ref = gymnasium.make_vec("auv_mujoco/SeafloorFollowingFast-v0", num_envs=N, batched=False,
                              autoreset_mode="SameStep", task_kwargs=kwargs)
     try:
-        assert np.array_equal(batch.reset(seed=1)[0], ref.reset(seed=1)[0])
+        assert _same(batch.reset(seed=1)[0], ref.reset(seed=1)[0])
         ended_any = False
         for _ in range(12):
             a = np.full((N, 1), 0.3)
             got, want = batch.step(a), ref.step(a)
             for x, y in zip(got[:4], want[:4]):
-                assert np.array_equal(x, y)
+                assert _same(x, y)
             if "final_obs" in want[4]:
                 ended_any = True
                 ended = want[4]["_final_obs"]
                 assert np.array_equal(got[4]["_final_obs"], ended)
                 for i in np.flatnonzero(ended):
-                    assert np.array_equal(got[4]["final_obs"][i], want[4]["final_obs"][i])
+                    assert _same(got[4]["final_obs"][i], want[4]["final_obs"][i])
                     for k, v in want[4]["final_info"].items():
                         if not k.startswith("_") and want[4]["final_info"][f"_{k}"][i]:
-                            assert got[4]["final_info"][k][i] == v[i], k
+                            assert _same(got[4]["final_info"][k][i], v[i]), k
         assert ended_any
     finally:
         batch.close()
@@ -115,7 +128,7 @@ def test_a_diverged_world_ends_with_the_tasks_failure_and_leaves_the_others_alon
         o, r, *_ = single.step(np.zeros(1))
         assert info["diverged"].tolist() == [False, True, False] and terminated.tolist() == [False, True, False]
         assert reward[1] == -10000.0 and np.array_equal(obs[1], obs0[1]) and np.all(np.isfinite(obs))
-        assert np.array_equal(obs[0], o) and reward[0] == r  # world 0 is world 0 of seed 0, untouched
+        assert _same(obs[0], o) and _same(reward[0], r)  # world 0 is world 0 of seed 0, untouched
         obs, reward, terminated, _, info = batch.step(np.zeros((3, 1)))  # world 1 restarts
         assert reward[1] == 0.0 and not terminated[1] and np.all(np.isfinite(shard.qvel))
     finally:
@@ -194,22 +207,22 @@ def test_the_sb3_adapter_matches_the_per_world_one_and_writes_the_same_monitor_f
             for env in (new, old):
                 env.step_async(a)
             (o1, r1, d1, i1), (o2, r2, d2, i2) = new.step_wait(), old.step_wait()
-            assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
+            assert _same(o1, o2) and _same(r1, r2) and np.array_equal(d1, d2)
             for x, y in zip(i1, i2):
                 assert set(x) == set(y)
                 for k in y:
                     if k == "episode":
-                        assert (x[k]["r"], x[k]["l"]) == (y[k]["r"], y[k]["l"])
-                    elif k == "terminal_observation":
-                        assert np.array_equal(x[k], y[k])
+                        assert x[k]["l"] == y[k]["l"] and _same(x[k]["r"], y[k]["r"])
                     else:
-                        assert x[k] == y[k], k
+                        assert _same(x[k], y[k]), k
     finally:
         new.close()
         old.close()
     for i in range(2):
         rows = _rows(tmp_path / "new" / f"worker{i}.monitor.csv")
-        assert rows and rows == _rows(tmp_path / "old" / f"worker{i}.monitor.csv")
+        old_rows = _rows(tmp_path / "old" / f"worker{i}.monitor.csv")
+        assert rows and [r[1] for r in rows] == [r[1] for r in old_rows]
+        assert _same([r[0] for r in rows], [r[0] for r in old_rows])
 
 
 @pytest.mark.parametrize("nthread", [1, 2, 4])
@@ -220,12 +233,12 @@ def test_the_shards_and_threads_change_no_transition(nthread):
     env = BatchVectorEnv(3, "obstacle_course", "current", {**kwargs, "sonar": TINY_SONAR}, nthread=nthread)
     try:
         assert len(env.shards) == min(nthread, 3)
-        assert np.array_equal(ref.reset(seed=4)[0], env.reset(seed=4)[0])
+        assert _same(ref.reset(seed=4)[0], env.reset(seed=4)[0])
         rng = np.random.default_rng(2)
         for _ in range(15):
             a = rng.uniform(-1, 1, (3, 3))
             for x, y in zip(ref.step(a)[:4], env.step(a)[:4]):
-                assert np.array_equal(x, y)
+                assert _same(x, y)
     finally:
         ref.close()
         env.close()
@@ -248,10 +261,10 @@ def test_a_masked_reset_restarts_those_worlds_only():
             batch.reset(options={"reset_mask": np.array([False, False, False])})
         obs, info = batch.reset(seed=[None, 9, None], options={"reset_mask": np.array([False, True, False])})
         o1, _ = singles[1].reset(seed=9)
-        assert np.array_equal(obs[1], o1) and info["_failure"].tolist() == [False, True, False]
+        assert _same(obs[1], o1) and info["_failure"].tolist() == [False, True, False]
         obs, *_ = batch.step(a)
         for i, e in enumerate(singles):
-            assert np.array_equal(obs[i], e.step(a[i])[0])
+            assert _same(obs[i], e.step(a[i])[0])
     finally:
         batch.close()
         for e in singles:
