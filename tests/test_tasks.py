@@ -235,7 +235,9 @@ def test_an_unclosed_env_frees_its_model_and_data():
         assert all(r() is None for r in refs)
     finally:
         gc.enable()
-    growth, _ = _unclosed_env_growth(40)
+    # The smaller of two windows: a leak grows both; the heap of a long test session can add a few MB to one (a full
+    # suite once measured 5.4 MB over 40 envs here, 134 KB an env, where the same code alone grows 0.4-14.5 KB).
+    growth = min(_unclosed_env_growth(40)[0] for _ in range(2))
     assert growth / 40 < 0.1 * 2**20, growth  # each env held 7.4 MB
 
 
