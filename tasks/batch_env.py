@@ -56,7 +56,9 @@ class BatchVectorEnv(VectorEnv):
         self._pool = None
         try:
             self._build(entry, kwargs)
-        except BaseException:
+        except BaseException:  # a half-built env: its threads and its host go too
+            if self._pool is not None:
+                self._pool.shutdown(wait=False)
             self.host.close()
             raise
 
