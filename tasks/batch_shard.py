@@ -28,12 +28,14 @@ _FORWARD, _NONE = int(mujoco.mjtStage.mjSTAGE_ACC), int(mujoco.mjtStage.mjSTAGE_
 
 class WorldState(NamedTuple):
     """What the batched terms read of N worlds after a control step: the hull, the actuator states (N, controls) in
-    the vehicle's control order, the sensor readings (N, nsensordata) and the ocean currents' velocities (N, 3)."""
+    the vehicle's control order, the sensor readings (N, nsensordata), the ocean currents' velocities (N, 3) and the
+    simulation times (N,) (s)."""
 
     hull: Hull
     act: np.ndarray
     sensordata: np.ndarray
     current: np.ndarray
+    time: np.ndarray
 
 
 class Step(NamedTuple):
@@ -75,6 +77,7 @@ class Shard:
         self.currents = _Currents(b, physics.hydro, n)
         self.qpos, self.qvel, self.ctrl, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act")
         self.xpos, self.xmat, self.sensordata = b.bind("xpos"), b.bind("xmat"), b.bind("sensordata")
+        self.time = b.bind("time")
         self._act_adr, self._body, dof = physics.hydro.act_adr, physics.hydro.body_id, physics.hydro.dof
         self._vel, self._omega = slice(dof, dof + 3), slice(dof + 3, dof + 6)
         self._actuated = [model.actuator(a).id for a in host.task.ACTUATED]
@@ -157,7 +160,7 @@ class Shard:
         b = self._body
         hull = Hull(self.xpos[:, b], self.xmat[:, b].reshape(-1, 3, 3), self.qvel[:, self._vel],
                     self.qvel[:, self._omega])
-        return WorldState(hull, self.act[:, self._act_adr], self.sensordata, self.currents.velocity())
+        return WorldState(hull, self.act[:, self._act_adr], self.sensordata, self.currents.velocity(), self.time)
 
 
 class _Currents:

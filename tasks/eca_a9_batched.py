@@ -1,19 +1,18 @@
-"""Paper 000's ECA A9 posture and position tasks on batched torch tensors, for the MuJoCo Warp backend: the
-observations, reward terms and ends of :mod:`auv_mujoco.tasks.eca_a9_control` written once more on ``(nworld,)``
-tensors, the episodes (start state, target, path) drawn by the CPU task (:class:`~auv_mujoco.tasks.warp_episodes.
-HostEpisodes`).
+"""Paper 000's ECA A9 posture, position and trajectory tasks on batched torch tensors, for the MuJoCo Warp backend:
+the terms of :mod:`~auv_mujoco.tasks.eca_a9_terms` and the path frame of :mod:`~auv_mujoco.tasks.eca_a9_paths` on
+``(nworld,)`` tensors, the episodes (start state, target, path) drawn by the CPU task
+(:class:`~auv_mujoco.tasks.warp_episodes.HostEpisodes`).
 """
 
 from __future__ import annotations
 
-import math
-
 import torch
 
+from auv_mujoco.hydro.fossen import quaternion_rotation
 from auv_mujoco.tasks import eca_a9_terms as terms
 from auv_mujoco.tasks.eca_a9_base import ECATask
 from auv_mujoco.tasks.eca_a9_control import POSITION_S, POSTURE_S, TRAJECTORY_S, Path, Position, Posture, Trajectory
-from auv_mujoco.tasks.seafloor_following_batched import rotation
+from auv_mujoco.tasks.eca_a9_paths import LEMNISCATE_T, path_frame
 from auv_mujoco.tasks.seafloor_terms import Hull
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 
@@ -64,7 +63,7 @@ class BatchedECATask(HostEpisodes):
 
     def _hull(self) -> Hull:
         pos, quat, vel, omega = self.env.hull()
-        return Hull(pos, rotation(quat), vel, omega)
+        return Hull(pos, quaternion_rotation(quat, torch), vel, omega)
 
     def observation(self) -> torch.Tensor:
         hull = self._hull()
@@ -106,7 +105,7 @@ class BatchedPosture(BatchedECATask):
 
     def started(self, mask) -> None:
         _, quat, _, _ = self.env.hull()
-        self.last_l1 = torch.where(mask, self._error(rotation(quat)).abs().sum(-1), self.last_l1)
+        self.last_l1 = torch.where(mask, self._error(quaternion_rotation(quat, torch)).abs().sum(-1), self.last_l1)
 
     def own_observations(self, pos, R, vel):
         return (terms.posture_observation(self._error(R), torch),)
@@ -140,9 +139,6 @@ class BatchedPosition(BatchedECATask):
         return terms.position_shaping(self.const, Hull(pos, R, vel, None), n, d, torch)
 
 
-_LEMNISCATE_T = torch.linspace(0.0, 2 * math.pi, Path.TABLE_POINTS, dtype=torch.float64)  # Path's table's grid
-
-
 class BatchedTrajectory(BatchedECATask):
     """:class:`Trajectory`: follow the reference point moving along a random :class:`Path` at ``path_speed``; each
     world holds its path's parameters (:meth:`Path.parameters`, the figure eight's arc-length table among them)."""
@@ -155,39 +151,14 @@ class BatchedTrajectory(BatchedECATask):
 
     def bind(self, venv) -> None:
         super().bind(venv)
-        self.grid = _LEMNISCATE_T.to(device=venv.device, dtype=torch.float32)
+        self.grid = torch.as_tensor(LEMNISCATE_T, dtype=torch.float32, device=venv.device)
 
     def read(self, cpu_env) -> dict:
         return cpu_env.task.path.parameters()
 
     def frame(self, s: torch.Tensor):
         """World point (m) and unit tangent of every world's path at arc length ``s`` (N,), as :meth:`Path.frame`."""
-        live = self.live
-        kind, turn = live["kind"].round().long(), live["turn"]
-        # line
-        p_line, d_line = s[:, None] * live["dir"], live["dir"]
-        # circle and helix
-        r, g = live["radius"], live["climb"]
-        cg, sg = torch.cos(g), torch.sin(g)
-        th = s * cg / r
-        p_circ = torch.stack([r * torch.sin(th), turn * r * (1 - torch.cos(th)), s * sg], -1)
-        d_circ = torch.stack([cg * torch.cos(th), turn * cg * torch.sin(th), sg], -1)
-        # Gerono's figure eight: t from the arc-length table, linearly interpolated as np.interp
-        table = live["s_table"]
-        x = torch.remainder(s, table[:, -1].clamp(min=1e-9))[:, None]
-        k = torch.searchsorted(table, x).clamp(1, table.shape[1] - 1)
-        s0, s1 = table.gather(1, k - 1), table.gather(1, k)
-        t0, t1 = self.grid[k - 1], self.grid[k]
-        t = (t0 + (t1 - t0) * (x - s0) / (s1 - s0).clamp(min=1e-12))[:, 0]
-        A, H = live["A"], live["H"]
-        p_lem = torch.stack([A * torch.sin(t), turn * A / 2 * torch.sin(2 * t), H * torch.sin(t)], -1)
-        d_lem = torch.stack([A * torch.cos(t), turn * A * torch.cos(2 * t), H * torch.cos(t)], -1)
-        d_lem = d_lem / torch.linalg.norm(d_lem, dim=-1, keepdim=True).clamp(min=1e-12)
-        line, lemniscate = Path.KINDS.index("line"), Path.KINDS.index("lemniscate")
-        pick = lambda a, b, c: torch.where((kind == line)[:, None], a, torch.where((kind == lemniscate)[:, None], c, b))  # noqa: E731
-        p, d = pick(p_line, p_circ, p_lem), pick(d_line, d_circ, d_lem)
-        R = live["R"]
-        return live["origin"] + torch.einsum("nij,nj->ni", R, p), torch.einsum("nij,nj->ni", R, d)
+        return path_frame(self.live, s, torch, self.grid)
 
     def _reference(self):
         s = self.const.path_speed * self.env._steps.to(torch.float32) * self.env.control_dt
@@ -195,19 +166,11 @@ class BatchedTrajectory(BatchedECATask):
 
     def own_observations(self, pos, R, vel):
         s, p, t = self._reference()
-        ahead = self.frame(s + self.const.lookahead)[1]
-        body = lambda v: torch.einsum("nji,nj->ni", R, v)  # noqa: E731
-        return body(p - pos), body(t), body(ahead)
-
-    def _path_error(self, pos):
-        return torch.linalg.norm(self._reference()[1] - pos, dim=-1)
+        return (terms.trajectory_observation(R, pos, p, t, self.frame(s + self.const.lookahead)[1], torch),)
 
     def failed(self, pos) -> torch.Tensor:
-        return super().failed(pos) | (self._path_error(pos) > self.const.max_path_error)
+        return super().failed(pos) | terms.lost(pos, self._reference()[1], self.const.max_path_error, torch)
 
     def shaping(self, pos, R, vel) -> dict:
-        c = self.const
         _, p, t = self._reference()
-        e = torch.linalg.norm(p - pos, dim=-1)
-        return {"tracking": torch.exp(-e / c.tracking_scale), "progress": (1.0 - e / c.max_path_error).clamp(min=0.0),
-                "alignment": 0.5 * (1.0 + (R[:, :, 0] * t).sum(-1)), "roll": -terms.euler(R, torch)[0].abs() / math.pi}
+        return terms.trajectory_shaping(self.const, Hull(pos, R, vel, None), p, t, torch)

@@ -238,30 +238,31 @@ class Trajectory(ECATask):
         physics.set_target(self.reference(physics)[1])
         mujoco.mj_kinematics(physics.model.ptr, physics.data.ptr)  # the marker renders where it is now
 
+    def _one(self, physics):
+        """This world's hull and reference point and tangent, as the terms read N worlds."""
+        _, p, t = self.reference(physics)
+        return physics.hull(), p[None], t[None]
+
     def _error_observations(self, physics):
         s, p, t = self.reference(physics)
-        RT = physics.rotation().T
-        return {"reference": RT @ (p - physics.position()), "tangent": RT @ t,
-                "tangent_ahead": RT @ self.path.tangent(s + self.lookahead)}
+        hull = physics.hull()
+        obs = terms.trajectory_observation(hull.R, hull.pos, p[None], t[None],
+                                           self.path.tangent(s + self.lookahead)[None], np)[0]
+        return {"reference": obs[0:3], "tangent": obs[3:6], "tangent_ahead": obs[6:9]}
 
     def path_error(self, physics):
-        return float(np.linalg.norm(self.reference(physics)[1] - physics.position()))
+        hull, p, _ = self._one(physics)
+        return float(terms.path_error(hull.pos, p, np)[0])
 
     def error_signals(self, physics):
-        """Distance to the moving reference point (m) and the heading error to the path tangent (rad)."""
-        _, _, tangent = self.reference(physics)
-        cos = float(np.clip(physics.rotation()[:, 0] @ tangent, -1.0, 1.0))
-        return {"path_error": self.path_error(physics), "heading_error": math.acos(cos)}
+        return {k: float(v[0]) for k, v in terms.trajectory_signals(*self._one(physics), np).items()}
 
     def _lost(self, physics):
-        return self.path_error(physics) > self.max_path_error
+        hull, p, _ = self._one(physics)
+        return bool(terms.lost(hull.pos, p, self.max_path_error, np)[0])
 
     def _shaping(self, physics):
-        _, p, t = self.reference(physics)
-        e = float(np.linalg.norm(p - physics.position()))
-        return {"tracking": math.exp(-e / self.tracking_scale), "progress": max(0.0, 1.0 - e / self.max_path_error),
-                "alignment": 0.5 * (1.0 + float(physics.rotation()[:, 0] @ t)),
-                "roll": -abs(physics.euler()[0]) / math.pi}
+        return {k: float(v[0]) for k, v in terms.trajectory_shaping(self, *self._one(physics), np).items()}
 
 
 # -- factories (named in tasks/registry.py) ----------------------------------------------------------------------------

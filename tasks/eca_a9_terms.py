@@ -1,5 +1,6 @@
-"""Paper 000's ECA A9 posture and position tasks, their MDP written once: the common observations and terms, each
-task's errors and shaping, as functions over arrays with a leading world axis.
+"""Paper 000's ECA A9 posture, position and trajectory tasks, their MDP written once: the common observations and
+terms, each task's errors and shaping, as functions over arrays with a leading world axis (the trajectory's path
+geometry: :func:`~auv_mujoco.tasks.eca_a9_paths.path_frame`).
 
 ``xp`` is the array namespace (``numpy`` or ``torch``); the hull's state comes as
 :class:`~auv_mujoco.tasks.seafloor_terms.Hull` arrays. The single tasks (:mod:`~auv_mujoco.tasks.eca_a9_control`)
@@ -94,3 +95,33 @@ def position_shaping(task, hull, n, d, xp) -> dict:
             "heading": 0.5 * (1.0 + (hull.R[:, :, 0] * n).sum(-1)),
             "proximity": xp.exp(-d / task.proximity_scale), "roll": -abs(euler(hull.R, xp)[0]) / math.pi,
             "success": (d < task.success_radius) * 1.0}
+
+
+# -- trajectory ------------------------------------------------------------------------------------------------------
+def path_error(pos, point, xp):
+    """Distance (m) from CO to the reference point, (N,)."""
+    return xp.linalg.norm(point - pos, axis=-1)
+
+
+def trajectory_observation(R, pos, point, tangent, tangent_ahead, xp):
+    """The reference point relative to CO, the path's tangent there and ``lookahead`` further, body frame, (N, 9)."""
+    return xp.concat([to_body(R, point - pos), to_body(R, tangent), to_body(R, tangent_ahead)], axis=-1)
+
+
+def trajectory_shaping(task, hull, point, tangent, xp) -> dict:
+    """Trajectory's own terms, unweighted (the task's ``tracking_scale``, ``max_path_error``)."""
+    e = path_error(hull.pos, point, xp)
+    return {"tracking": xp.exp(-e / task.tracking_scale), "progress": xp.clip(1.0 - e / task.max_path_error, 0.0, None),
+            "alignment": 0.5 * (1.0 + (hull.R[:, :, 0] * tangent).sum(-1)),
+            "roll": -abs(euler(hull.R, xp)[0]) / math.pi}
+
+
+def trajectory_signals(hull, point, tangent, xp) -> dict:
+    """Distance to the reference point (m) and the heading error to the path's tangent (rad)."""
+    return {"path_error": path_error(hull.pos, point, xp),
+            "heading_error": xp.acos(xp.clip((hull.R[:, :, 0] * tangent).sum(-1), -1.0, 1.0))}
+
+
+def lost(pos, point, max_path_error: float, xp):
+    """The reference point farther than ``max_path_error`` (m): the trajectory task fails, (N,)."""
+    return path_error(pos, point, xp) > max_path_error

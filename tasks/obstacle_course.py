@@ -88,7 +88,7 @@ import numpy as np
 from dm_env import specs
 
 from auv_mujoco.hydro import OceanCurrent
-from auv_mujoco.sensors import pooled_size
+from auv_mujoco.sensors import pooled_size, processing
 from auv_mujoco.sensors.processing import add_range_noise
 from auv_mujoco.tasks import base, environment, scenes
 from auv_mujoco.tasks import obstacle_course_terms as terms
@@ -190,7 +190,7 @@ class ObstacleCourse(base.AUVTask):
         nu_r = self._nu_r(physics)
         omega = physics.data.qvel[physics.hydro.dof + 3:physics.hydro.dof + 6]
         return {"velocity": nu_r[0], "angular_velocity": omega.copy(), "angle_errors": self.angle_errors(physics),
-                "sonar": terms.max_pool(self._normalised[None], np)[0]}
+                "sonar": processing.pooled(self._normalised, np)}
 
     def signals(self, physics):
         """Distance to the target and hull clearance to the nearest sphere (m), angle errors (rad), and the flags
@@ -235,7 +235,7 @@ def sense(sonar, sensordata, rngs):
     if s.range_noise > 0.0 or s.dropout > 0.0:
         ranges = np.stack([add_range_noise(r, s.max_range, s.range_noise, s.dropout, rng)
                            for r, rng in zip(ranges, rngs)])
-    return terms.normalise(ranges, s.max_range)
+    return processing.normalised(ranges, s.max_range)
 
 
 # -- factories (named in tasks/registry.py) ----------------------------------------------------------------------------

@@ -13,10 +13,11 @@ import math
 
 import torch
 
+from auv_mujoco.hydro.fossen import quaternion_rotation
+from auv_mujoco.sensors import processing
 from auv_mujoco.tasks import obstacle_course_terms as terms
 from auv_mujoco.tasks.obstacle_course import EPISODE_S, ObstacleCourse
 from auv_mujoco.tasks.obstacle_course_scene import beam_weights
-from auv_mujoco.tasks.seafloor_following_batched import rotation
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 from auv_mujoco.vehicles import eca_fins
 
@@ -124,15 +125,16 @@ class BatchedObstacleCourse(HostEpisodes):
     def _clearance(self) -> torch.Tensor:
         """Hull capsule to the nearest sphere surface (m), as :meth:`Physics.clearance`."""
         pos, quat, _, _ = self.env.hull()
-        return terms.clearance(pos, rotation(quat)[:, :, 0], self.live["centres"], self.live["radii"], torch)
+        axis = quaternion_rotation(quat, torch)[:, :, 0]
+        return terms.clearance(pos, axis, self.live["centres"], self.live["radii"], torch)
 
     def _scan(self) -> torch.Tensor:
         raw = self.env.sensordata[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
-        return terms.normalise(terms.echo_ranges(raw, self.max_range, self.shape, torch), self.max_range)
+        return processing.normalised(terms.echo_ranges(raw, self.max_range, self.shape, torch), self.max_range)
 
     def observation(self) -> torch.Tensor:
         pos, quat, vel, omega = self.env.hull()
-        R = rotation(quat)
+        R = quaternion_rotation(quat, torch)
         nu_r = terms.relative_velocity(R, vel, self._current())
         errors = terms.angle_errors(pos, R, self.live["target"], torch)
         return terms.observation(nu_r, omega, errors, self.live["normalised"], torch)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from auv_mujoco.hydro.fossen import euler, wrap_angle
+from auv_mujoco.sensors import processing
 
 HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115
 EPISODE_S = 400.0
@@ -23,22 +24,6 @@ def echo_ranges(raw, max_range: float, shape, xp):
     """Each beam's nearest echo among its rays (m), misses at ``max_range``: ``raw`` (N, beams, rays) rangefinder
     readings (a miss reads -1) -> (N, *shape)."""
     return xp.clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range).reshape(-1, *shape)
-
-
-def normalise(ranges, max_range: float):
-    """Paper 002 Eq. 5: ``1 - R / max_range``: 0 = nothing within range, 1 = touching."""
-    return 1.0 - ranges / max_range
-
-
-def max_pool(image, xp):
-    """2 x 2 max pooling with stride 2 of (N, V, H) images -> (N, ceil(V/2), ceil(H/2)) (paper 002 Fig. 3): an odd
-    edge is padded with a copy of its last row or column, which never changes a window's maximum."""
-    if image.shape[1] % 2:
-        image = xp.concat([image, image[:, -1:]], axis=1)
-    if image.shape[2] % 2:
-        image = xp.concat([image, image[:, :, -1:]], axis=2)
-    return xp.maximum(xp.maximum(image[:, 0::2, 0::2], image[:, 1::2, 0::2]),
-                      xp.maximum(image[:, 0::2, 1::2], image[:, 1::2, 1::2]))
 
 
 def clearance(pos, axis, centres, radii, xp):
@@ -67,7 +52,7 @@ def relative_velocity(R, vel, current):
 
 def observation(nu_r, omega, errors, normalised, xp):
     """(N, 8 + pooled cells): velocity through the water, body rates, angle errors and the max-pooled sonar."""
-    pooled = max_pool(normalised, xp).reshape(len(nu_r), -1)
+    pooled = processing.pooled(normalised, xp).reshape(len(nu_r), -1)
     return xp.concat([nu_r, omega, errors[0][:, None], errors[1][:, None], pooled], axis=-1)
 
 

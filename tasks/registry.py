@@ -48,7 +48,7 @@ TASKS: tuple[TaskEntry, ...] = (
     TaskEntry("eca_a9", "position", "auv_mujoco/Position-v0", f"{_ECA}:position", f"{_ECA_W}:BatchedPosition",
               "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
     TaskEntry("eca_a9", "trajectory", "auv_mujoco/Trajectory-v0", f"{_ECA}:trajectory",
-              f"{_ECA_W}:BatchedTrajectory"),
+              f"{_ECA_W}:BatchedTrajectory", "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
 )
 
 #: domain -> its tasks, in table order (a domain's first task is its default, as in dm_control's suite)

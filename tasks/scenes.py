@@ -3,12 +3,11 @@ obstacles), and state placement helpers."""
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
 import auv_mujoco
+from auv_mujoco.hydro.fossen import attitude_quaternion
 from auv_mujoco.sensors.sonar_scenes import add_heightfield
 
 
@@ -55,7 +54,7 @@ def place_vehicle(physics, pos, roll=0.0, pitch=0.0, yaw=0.0, speed=0.0, act=Non
     h = physics.hydro
     jnt = m.body_jntadr[h.body_id]
     qadr = m.jnt_qposadr[jnt]
-    quat = _zyx_quat(roll, -pitch, yaw)  # FLU: bow-up pitch is a negative rotation about +y (port)
+    quat = np.array(attitude_quaternion(roll, pitch, yaw))
     d.qpos[qadr:qadr + 3] = pos
     d.qpos[qadr + 3:qadr + 7] = quat
     R = np.zeros(9)
@@ -69,12 +68,3 @@ def place_vehicle(physics, pos, roll=0.0, pitch=0.0, yaw=0.0, speed=0.0, act=Non
         d.act[m.actuator_actadr[a]] = value
         d.ctrl[a] = value
     mujoco.mj_forward(m, d)
-
-
-def _zyx_quat(roll, pitch_about_y, yaw):
-    """Quaternion (w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch_about_y / 2), math.sin(pitch_about_y / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])

@@ -173,9 +173,8 @@ class SeafloorFollowing(base.AUVTask):
         if self.terrain:
             physics.seafloor = RandomTerrain(self.random)
             scenes.set_heightfield(physics, "seafloor", physics.seafloor)
-        s, slope = physics.seafloor(0.0)
-        z0 = s + ALTITUDE + self.random.uniform(-self.depth_offset, self.depth_offset)
-        pitch0 = math.atan(slope) + self.random.uniform(-self.pitch_offset, self.pitch_offset)
+        z0, pitch0 = terms.start_pose(physics.seafloor, self.random.uniform(-self.depth_offset, self.depth_offset),
+                                      self.random.uniform(-self.pitch_offset, self.pitch_offset))
         scenes.place_vehicle(physics, (0.0, 0.0, float(z0)), pitch=pitch0, speed=START_SPEED,
                              act={"propeller": CRUISE_RPM})
         super().initialize_episode(physics)

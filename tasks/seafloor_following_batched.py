@@ -1,11 +1,11 @@
-"""Paper 001's seafloor following on batched torch tensors, for the MuJoCo Warp backend: the observation, reward terms,
-crash and start state of :class:`auv_mujoco.tasks.seafloor_following.SeafloorFollowing` on ``(nworld,)`` tensors,
-with its constants and seafloor function imported from it (``tests/test_warp_env.py`` holds the two to each other on
-the same states). The ``terrain`` variant (:class:`BatchedSeafloorTerrain`) draws its episodes on the host with the
-CPU task and gives each world its own seafloor function; MuJoCo Warp shares one heightfield between worlds, so there
-the heightfield takes no contacts and the crash (the hull within its radius of the seafloor) is the task's own test,
-made at each control step as on the CPU. The two differ once a hull touches the seafloor between control steps: the
-CPU's heightfield pushes it back (and the episode may go on), here it passes and the episode ends.
+"""Paper 001's seafloor following on batched torch tensors, for the MuJoCo Warp backend: the terms of
+:mod:`~auv_mujoco.tasks.seafloor_terms` (observation, reward terms, crash, start pose) on ``(nworld,)`` tensors, the
+start drawn on the device from the env's generator. The ``terrain`` variant (:class:`BatchedSeafloorTerrain`) draws
+its episodes on the host with the CPU task and gives each world its own seafloor function; MuJoCo Warp shares one
+heightfield between worlds, so there the heightfield takes no contacts and the crash (the hull within its radius of
+the seafloor) is the task's own test, made at each control step as on the CPU. The two differ once a hull touches the
+seafloor between control steps: the CPU's heightfield pushes it back (and the episode may go on), here it passes and
+the episode ends.
 """
 
 from __future__ import annotations
@@ -13,11 +13,10 @@ from __future__ import annotations
 import mujoco
 import torch
 
-from auv_mujoco.hydro.fossen import wrap_angle  # noqa: F401 - the batched tasks' (one definition)
+from auv_mujoco.hydro.fossen import attitude_quaternion, quaternion_rotation
 from auv_mujoco.tasks import seafloor_terms as terms
 from auv_mujoco.tasks.seafloor_following import SeafloorFollowing
 from auv_mujoco.tasks.seafloor_terms import (
-    ALTITUDE,
     CRITERION_FRACTION,
     CRITERION_WINDOW_S,
     CRUISE_RPM,
@@ -34,14 +33,6 @@ from auv_mujoco.tasks.warp_episodes import HostEpisodes
 def seafloor(x: torch.Tensor):
     """``(S(x), dS/dx)`` of paper 001's seafloor, batched."""
     return paper_seafloor(x, torch)
-
-
-def rotation(quat: torch.Tensor) -> torch.Tensor:
-    """Body-to-world rotation matrices (N, 3, 3) of MuJoCo quaternions (N, 4) = (w, x, y, z), unit."""
-    w, x, y, z = quat.unbind(-1)
-    return torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1).reshape(-1, 3, 3)
 
 
 class BatchedSeafloorFollowing:
@@ -126,22 +117,20 @@ class BatchedSeafloorFollowing:
 
     def _hull(self) -> Hull:
         pos, quat, vel, omega = self.env.hull()
-        return Hull(pos, rotation(quat), vel, omega)
+        return Hull(pos, quaternion_rotation(quat, torch), vel, omega)
 
     def features(self, pos, quat, vel, omega) -> torch.Tensor:
         """(N, 10) in :attr:`OBS_NAMES` order (unclipped)."""
-        return terms.observation(Hull(pos, rotation(quat), vel, omega), self.seafloor, torch)
+        return terms.observation(Hull(pos, quaternion_rotation(quat, torch), vel, omega), self.seafloor, torch)
 
     def start(self, uniform: torch.Tensor):
         """Start states ``(pos, quat, vel)`` from uniform draws (N, 2) in [-1, 1]: depth and pitch offsets."""
-        s, slope = seafloor(torch.zeros_like(uniform[:, 0]))
-        z0 = s + ALTITUDE + self.depth_offset * uniform[:, 0]
-        pitch = torch.atan(slope) + self.pitch_offset * uniform[:, 1]
-        half = -pitch / 2  # FLU: bow-up pitch is a negative rotation about +y
+        z0, pitch = terms.start_pose(seafloor, self.depth_offset * uniform[:, 0], self.pitch_offset * uniform[:, 1],
+                                     torch)
         zero = torch.zeros_like(z0)
-        quat = torch.stack([torch.cos(half), zero, torch.sin(half), zero], -1)
+        quat = torch.stack(attitude_quaternion(zero, pitch, zero, torch), -1)
         pos = torch.stack([zero, zero, z0], -1)
-        vel = START_SPEED * rotation(quat)[:, :, 0]
+        vel = START_SPEED * quaternion_rotation(quat, torch)[:, :, 0]
         return pos, quat, vel
 
 

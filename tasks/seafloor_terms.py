@@ -57,6 +57,14 @@ def sines_seafloor(x, amp, k, phase, xp):
     return SEAFLOOR_MEAN + (amp * xp.sin(arg)).sum(-1), (amp * k * xp.cos(arg)).sum(-1)
 
 
+def start_pose(seafloor, depth_offset, pitch_offset, xp=math):
+    """An episode's start: CO's height ``z0`` (m) at ``ALTITUDE`` over the seafloor at x = 0 plus ``depth_offset``, and
+    the pitch (rad, bow-up) of the seafloor's slope there plus ``pitch_offset`` (each a draw of the episode);
+    ``seafloor``: ``x -> (S(x), dS/dx)`` in the namespace ``xp``."""
+    s, slope = seafloor(0.0 * depth_offset)  # x = 0, in the draws' shape
+    return s + ALTITUDE + depth_offset, xp.atan(slope) + pitch_offset
+
+
 def errors(hull: Hull, seafloor, xp):
     """``(dz, dtheta, theta, theta_ref)``: altitude error (m), pitch error, pitch and reference pitch (rad), (N,)."""
     theta = euler(hull.R, xp)[1]

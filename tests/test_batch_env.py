@@ -26,7 +26,8 @@ CASES = {("seafloor_following", "fast"): {"time_limit": 2.0},
          ("obstacle_course", "current"): {"time_limit": 1.5, "sonar": {**TINY_SONAR, "range_noise": 0.02,
                                                                         "dropout": 0.1}},
          ("eca_a9", "posture"): {"time_limit": 1.0},
-         ("eca_a9", "position"): {"time_limit": 1.0}}
+         ("eca_a9", "position"): {"time_limit": 1.0},
+         ("eca_a9", "trajectory"): {"time_limit": 1.0, "max_path_error": 2.5}}  # some starts lose the reference
 N, STEPS = 3, 30
 
 
@@ -66,7 +67,7 @@ def test_the_batched_env_steps_as_n_single_envs(domain, task):
             assert _same(obs[i], o)
             _compare_info(infos, i, info)
         rng = np.random.default_rng(0)
-        ended, episodes = np.zeros(N, dtype=bool), 0
+        ended, episodes, failures, kinds = np.zeros(N, dtype=bool), 0, 0, set()
         for _ in range(STEPS):
             actions = rng.uniform(-1.0, 1.0, (N, *batch.single_action_space.shape))
             obs, reward, terminated, truncated, infos = batch.step(actions)
@@ -78,8 +79,13 @@ def test_the_batched_env_steps_as_n_single_envs(domain, task):
                 assert _same(obs[i], o) and _same(reward[i], r) and (terminated[i], truncated[i]) == (te, tr)
                 _compare_info(infos, i, info)
                 ended[i] = te or tr
+                failures += int(info.get("failure", 0.0) > 0)
+                if task == "trajectory":
+                    kinds.add(env.env.task.path.kind)
             episodes += int((terminated | truncated).sum())
         assert episodes >= N
+        if task == "trajectory":  # every kind of path, and losing the reference, met in the batch
+            assert kinds == {"line", "circle", "helix", "lemniscate"} and failures, (kinds, failures)
     finally:
         batch.close()
         for env in singles:
@@ -141,8 +147,6 @@ def test_bad_calls_are_refused_by_name_and_change_nothing():
         BatchVectorEnv(0, "seafloor_following", "fast")
     with pytest.raises(ValueError, match="nthread"):
         BatchVectorEnv(2, "seafloor_following", "fast", nthread=0)
-    with pytest.raises(ValueError, match="no batched CPU env"):
-        BatchVectorEnv(2, "eca_a9", "trajectory")
     with pytest.raises(ValueError, match="time_limit"):
         BatchVectorEnv(2, "seafloor_following", "fast", {"time_limit": -1.0})
     batch = BatchVectorEnv(2, "seafloor_following", "fast", {"time_limit": 0.2}, autoreset_mode="Disabled")
@@ -175,7 +179,7 @@ def test_make_vec_picks_the_batched_env_where_the_task_has_one():
     venv = gymnasium.make_vec("auv_mujoco/SeafloorFollowingFast-v0", num_envs=2, nthread=2)
     assert venv.nthread == 2 and len(venv.shards) == 2
     venv.close()
-    venv = gymnasium.make_vec("auv_mujoco/Trajectory-v0", num_envs=2)
+    venv = gymnasium.make_vec("auv_mujoco/Trajectory-v0", num_envs=2, batched=False)
     assert not isinstance(venv, BatchVectorEnv)
     venv.close()
 

@@ -426,6 +426,21 @@ def test_max_pool_by_hand():
     for kw in ({"size": 0}, {"stride": -1}, {"size": 1.5}):
         with pytest.raises(ValueError, match=list(kw)[0]):
             max_pool(x, **kw)
+    with pytest.raises(ValueError, match="skipped"):
+        max_pool(x, size=1, stride=2)
+
+
+@pytest.mark.parametrize("size, stride", [(2, 2), (3, 2), (2, 1), (3, 3)])
+def test_pooling_over_worlds_is_each_images_in_numpy_and_torch(size, stride):
+    """The tasks' terms pool N worlds at once (numpy on the CPU, torch on Warp): each world's is its image's."""
+    import torch
+
+    from auv_mujoco.sensors.processing import pooled
+
+    images = np.random.default_rng(3).uniform(-1.0, 1.0, (4, 15, 13))
+    want = np.stack([max_pool(im, size, stride) for im in images])
+    np.testing.assert_array_equal(pooled(images, np, size, stride), want)
+    np.testing.assert_array_equal(pooled(torch.as_tensor(images), torch, size, stride).numpy(), want)
 
 
 def test_beam_influence_is_eq7():

@@ -37,6 +37,26 @@ def euler(R, xp=np):
             xp.atan2(R[..., 1, 0], R[..., 0, 0]))
 
 
+def attitude_quaternion(roll, pitch, yaw, xp=math):
+    """MuJoCo quaternion ``(w, x, y, z)`` of a FLU body at ZYX ``(roll, pitch, yaw)`` (rad, pitch bow-up positive) in
+    a z-up world: ``R = Rz(yaw) Ry(-pitch) Rx(roll)``, bow-up pitch being a negative rotation about +y (port).
+    ``xp``: ``math`` for numbers, ``numpy`` or ``torch`` for arrays; a tuple of four."""
+    cr, sr = xp.cos(roll / 2), xp.sin(roll / 2)
+    cp, sp = xp.cos(-pitch / 2), xp.sin(-pitch / 2)
+    cy, sy = xp.cos(yaw / 2), xp.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy)
+
+
+def quaternion_rotation(quat, xp=np):
+    """Rotation matrices (N, 3, 3) of unit MuJoCo quaternions (N, 4) ``(w, x, y, z)``, as ``mju_quat2Mat``: for an
+    engine whose state holds the quaternion and no current ``xmat`` (MuJoCo Warp after a step)."""
+    w, x, y, z = (quat[..., k] for k in range(4))
+    return xp.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                     2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                     2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1).reshape(-1, 3, 3)
+
+
 def body_velocity(R, qvel, v_current=None) -> np.ndarray:
     """``nu`` = (u, v, w, p, q, r) of a free joint, in its body frame (FLU, m/s and rad/s), from its body-to-world
     rotation ``R`` (3x3) and its ``qvel`` (world linear velocity, then body angular velocity). With
