@@ -145,7 +145,7 @@ def reward_vs_yaw_error(seed: int) -> dict:
     (``scenes.place_vehicle``) at the episode's target roll and pitch, yaw ``target - e``, at cruise speed with the
     rotor at its steady value, no rotation and no action change (``last_action`` None: the control term is 0)."""
     from auv_mujoco.tasks import scenes
-    from auv_mujoco.tasks.eca_a9_control import START, STEADY_ROTOR
+    from auv_mujoco.tasks.eca_a9.task import START, STEADY_ROTOR
 
     env = _env("posture")
     env.reset(seed=seed)

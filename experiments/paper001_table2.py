@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.tasks.seafloor_following import SEAFLOOR_K
+from auv_mujoco.tasks.seafloor_following.task import SEAFLOOR_K
 from auv_mujoco.train import metrics
 
 SETTLED_S = 300.0  # s: the window our criterion judges (the last half of the episode)

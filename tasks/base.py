@@ -20,7 +20,7 @@ from dm_env import specs
 from auv_mujoco import hydro
 from auv_mujoco.hydro.fossen import euler
 from auv_mujoco.sensors.schedule import disable_sensors, enable_sensors
-from auv_mujoco.tasks.seafloor_terms import Hull
+from auv_mujoco.tasks.hull import Hull
 from auv_mujoco.vehicles import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF
 
 
@@ -138,7 +138,7 @@ class AUVPhysics(dm_mujoco.Physics):
         return float(np.linalg.norm(self.relative_velocity()[:3]))
 
     def hull(self) -> Hull:
-        """The hull's state as one world of :class:`~auv_mujoco.tasks.seafloor_terms.Hull` arrays (views)."""
+        """The hull's state as one world of :class:`~auv_mujoco.tasks.hull.Hull` arrays (views)."""
         d, b, dof = self.data, self._hull, self.hydro.dof
         return Hull(d.xpos[b][None], d.xmat[b].reshape(1, 3, 3), d.qvel[None, dof:dof + 3],
                     d.qvel[None, dof + 3:dof + 6])

@@ -19,7 +19,7 @@ from mujoco import batch as mj_batch
 from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.current import OceanCurrent
 from auv_mujoco.hydro.plugin_handle import CurrentFeeds
-from auv_mujoco.tasks.seafloor_terms import Hull
+from auv_mujoco.tasks.hull import Hull
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # a batch's state rows
 _SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -74,6 +74,8 @@ class Shard:
         if not self.reads_sensors:
             self._flags_on |= _SENSORS_OFF
             self._sensors(True)
+        # The stages the final forward computes: mj_forward's, or fewer where the terms read no sensor of the rest.
+        self._sensor_stage = int(getattr(self.terms, "SENSOR_STAGE", _FORWARD))
         self.currents = _Currents(b, physics.hydro, n)
         self.qpos, self.qvel, self.ctrl, self.act = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act")
         self.xpos, self.xmat, self.sensordata = b.bind("xpos"), b.bind("xmat"), b.bind("sensordata")
@@ -139,7 +141,7 @@ class Shard:
                 self._sensors(True)
         if self.reads_sensors:
             try:
-                self.batch.forward(ids)
+                self.batch.forward(ids, self._sensor_stage)
             except mj_batch.SimulationError as e:
                 failed[e.ids] = True
         self.currents.pull(ids)

@@ -24,31 +24,29 @@ class TaskEntry(NamedTuple):
     batch: str | None = None
 
 
-_SF, _SF_W = "auv_mujoco.tasks.seafloor_following", "auv_mujoco.tasks.seafloor_following_batched"
-_OC, _OC_W = "auv_mujoco.tasks.obstacle_course", "auv_mujoco.tasks.obstacle_course_batched"
-_ECA, _ECA_W = "auv_mujoco.tasks.eca_a9_control", "auv_mujoco.tasks.eca_a9_batched"
+_SF, _OC, _ECA = "auv_mujoco.tasks.seafloor_following", "auv_mujoco.tasks.obstacle_course", "auv_mujoco.tasks.eca_a9"
 
 TASKS: tuple[TaskEntry, ...] = (
-    TaskEntry("seafloor_following", "paper", "auv_mujoco/SeafloorFollowing-v0", f"{_SF}:paper",
-              f"{_SF_W}:BatchedSeafloorFollowing", f"{_SF}_batch_cpu:BatchTerms"),
-    TaskEntry("seafloor_following", "fast", "auv_mujoco/SeafloorFollowingFast-v0", f"{_SF}:fast",
-              f"{_SF_W}:BatchedSeafloorFollowing", f"{_SF}_batch_cpu:BatchTerms"),
-    TaskEntry("seafloor_following", "paper_mss", "auv_mujoco/SeafloorFollowingMSS-v0", f"{_SF}:paper_mss",
-              f"{_SF_W}:BatchedSeafloorFollowing", f"{_SF}_batch_cpu:BatchTerms"),
-    TaskEntry("seafloor_following", "terrain", "auv_mujoco/SeafloorFollowingTerrain-v0", f"{_SF}:terrain",
-              f"{_SF_W}:BatchedSeafloorTerrain", f"{_SF}_batch_cpu:BatchTerms"),
-    TaskEntry("obstacle_course", "paper", "auv_mujoco/ObstacleCourse-v0", f"{_OC}:paper",
-              f"{_OC_W}:BatchedObstacleCourse", f"{_OC}_batch_cpu:BatchTerms"),
-    TaskEntry("obstacle_course", "dense", "auv_mujoco/ObstacleCourseDense-v0", f"{_OC}:dense",
-              f"{_OC_W}:BatchedObstacleCourse", f"{_OC}_batch_cpu:BatchTerms"),
-    TaskEntry("obstacle_course", "current", "auv_mujoco/ObstacleCourseCurrent-v0", f"{_OC}:current",
-              f"{_OC_W}:BatchedObstacleCourse", f"{_OC}_batch_cpu:BatchTerms"),
-    TaskEntry("eca_a9", "posture", "auv_mujoco/Posture-v0", f"{_ECA}:posture", f"{_ECA_W}:BatchedPosture",
-              "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
-    TaskEntry("eca_a9", "position", "auv_mujoco/Position-v0", f"{_ECA}:position", f"{_ECA_W}:BatchedPosition",
-              "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
-    TaskEntry("eca_a9", "trajectory", "auv_mujoco/Trajectory-v0", f"{_ECA}:trajectory",
-              f"{_ECA_W}:BatchedTrajectory", "auv_mujoco.tasks.eca_a9_batch_cpu:BatchTerms"),
+    TaskEntry("seafloor_following", "paper", "auv_mujoco/SeafloorFollowing-v0", f"{_SF}.task:paper",
+              f"{_SF}.batch_warp:BatchedSeafloorFollowing", f"{_SF}.batch_cpu:BatchTerms"),
+    TaskEntry("seafloor_following", "fast", "auv_mujoco/SeafloorFollowingFast-v0", f"{_SF}.task:fast",
+              f"{_SF}.batch_warp:BatchedSeafloorFollowing", f"{_SF}.batch_cpu:BatchTerms"),
+    TaskEntry("seafloor_following", "paper_mss", "auv_mujoco/SeafloorFollowingMSS-v0", f"{_SF}.task:paper_mss",
+              f"{_SF}.batch_warp:BatchedSeafloorFollowing", f"{_SF}.batch_cpu:BatchTerms"),
+    TaskEntry("seafloor_following", "terrain", "auv_mujoco/SeafloorFollowingTerrain-v0", f"{_SF}.task:terrain",
+              f"{_SF}.batch_warp:BatchedSeafloorTerrain", f"{_SF}.batch_cpu:BatchTerms"),
+    TaskEntry("obstacle_course", "paper", "auv_mujoco/ObstacleCourse-v0", f"{_OC}.task:paper",
+              f"{_OC}.batch_warp:BatchedObstacleCourse", f"{_OC}.batch_cpu:BatchTerms"),
+    TaskEntry("obstacle_course", "dense", "auv_mujoco/ObstacleCourseDense-v0", f"{_OC}.task:dense",
+              f"{_OC}.batch_warp:BatchedObstacleCourse", f"{_OC}.batch_cpu:BatchTerms"),
+    TaskEntry("obstacle_course", "current", "auv_mujoco/ObstacleCourseCurrent-v0", f"{_OC}.task:current",
+              f"{_OC}.batch_warp:BatchedObstacleCourse", f"{_OC}.batch_cpu:BatchTerms"),
+    TaskEntry("eca_a9", "posture", "auv_mujoco/Posture-v0", f"{_ECA}.task:posture", f"{_ECA}.batch_warp:BatchedPosture",
+              f"{_ECA}.batch_cpu:BatchTerms"),
+    TaskEntry("eca_a9", "position", "auv_mujoco/Position-v0", f"{_ECA}.task:position",
+              f"{_ECA}.batch_warp:BatchedPosition", f"{_ECA}.batch_cpu:BatchTerms"),
+    TaskEntry("eca_a9", "trajectory", "auv_mujoco/Trajectory-v0", f"{_ECA}.task:trajectory",
+              f"{_ECA}.batch_warp:BatchedTrajectory", f"{_ECA}.batch_cpu:BatchTerms"),
 )
 
 #: domain -> its tasks, in table order (a domain's first task is its default, as in dm_control's suite)

@@ -4,7 +4,7 @@ A Gymnasium ``VectorEnv`` whose worlds step together in one captured Warp graph 
 with sensors off, a forward with them on, the divergence check: :meth:`WarpHydrodynamics.control_step`), the Fossen
 plant inside MuJoCo Warp's step. Actions, observations, rewards and flags are torch tensors on the env's device
 (zero-copy views of MuJoCo Warp's arrays through ``wp.to_torch``), computed by the task's batched twin
-(:mod:`~auv_mujoco.tasks.seafloor_following_batched`, :mod:`~auv_mujoco.tasks.obstacle_course_batched`). Episodes
+(:mod:`~auv_mujoco.tasks.seafloor_following.batch_warp`, :mod:`~auv_mujoco.tasks.obstacle_course.batch_warp`). Episodes
 autoreset in the same step (``SAME_STEP``): the ended worlds' last observations are in ``info["final_obs"]``; the
 task's criterion of the ended episodes is in ``info["success"]`` (and ``info["criterion_fraction"]`` for seafloor
 following). A world whose state turns non-finite, or that is given a non-finite action, ends its episode

@@ -17,8 +17,8 @@ from auv_mujoco.render.video import render_video
 from auv_mujoco.sensors import Multibeam
 from auv_mujoco.sensors import cli as sonar_cli
 from auv_mujoco.sensors.sonar_scenes import random_spheres
-from auv_mujoco.tasks import seafloor_following
 from auv_mujoco.tasks.gym_env import AUVEnv
+from auv_mujoco.tasks.seafloor_following import task as seafloor_following
 
 FAST = "auv_mujoco/SeafloorFollowingFast-v0"
 TINY_SONAR = {"n_horizontal": 2, "n_vertical": 2}

@@ -135,7 +135,7 @@ def test_second_sonar_needs_its_own_name():
 
 
 def obstacle_course_spec():
-    """The obstacle-course scene as ``tasks/obstacle_course_scene.make_physics`` builds it (no plane seafloor, bow
+    """The obstacle-course scene as ``tasks/obstacle_course/scene.make_physics`` builds it (no plane seafloor, bow
     sonar, spheres, target site, engine plugin where numba runs), plus the navigation sensors and a second sonar."""
     spec = open_water(nav=True)
     add_multibeam(spec, Multibeam(3, 3, name="aft"))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco.hydro.fossen import wrap_angle
-from auv_mujoco.tasks import eca_a9_control as eca
+from auv_mujoco.tasks.eca_a9 import task as eca
 from auv_mujoco.tasks.scenes import place_vehicle
 from auv_mujoco.vehicles import eca_fins
 

@@ -9,7 +9,7 @@ import pytest
 from dm_env import StepType
 
 from auv_mujoco.hydro import OceanCurrent
-from auv_mujoco.tasks import obstacle_course as oc
+from auv_mujoco.tasks.obstacle_course import task as oc
 from auv_mujoco.tasks.scenes import place_vehicle
 
 START = np.array(oc.START)

@@ -17,7 +17,7 @@ from dm_env import StepType
 import auv_mujoco  # noqa: F401  (importing the package registers the Gymnasium ids)
 from auv_mujoco import tasks
 from auv_mujoco.registration import GYM_IDS
-from auv_mujoco.tasks import seafloor_following
+from auv_mujoco.tasks.seafloor_following import task as seafloor_following
 
 ALL = tasks.ALL_TASKS
 IDS = [f"{d}-{t}" for d, t in ALL]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco import cli
-from auv_mujoco.tasks.seafloor_following import SEAFLOOR_K
+from auv_mujoco.tasks.seafloor_following.task import SEAFLOOR_K
 from auv_mujoco.train import config, evaluate, metrics
 from auv_mujoco.train.noise import DecayingOUNoise
 from auv_mujoco.train.rundir import RunDir
@@ -86,7 +86,7 @@ def test_smoothness_metrics():
     n = metrics.smoothness(t, noisy)
     assert n["mse_to_smooth"] > 0.05 and n["high_freq_power_fraction"] > 0.3
     assert n["total_variation"] > 10 * m["total_variation"]
-    from auv_mujoco.tasks.seafloor_following import seafloor_criterion
+    from auv_mujoco.tasks.seafloor_following.task import seafloor_criterion
 
     assert seafloor_criterion([0, 100, 200, 300, 400], [1, 0.05, 0.05, 0.2, 0.0], [0] * 5) == 0.75
 
@@ -195,7 +195,7 @@ def test_ctrl_c_leaves_a_usable_checkpoint(tmp_path):
 
 
 def test_task_criterion_scores_crashes_as_failures():
-    from auv_mujoco.tasks.seafloor_following import paper001_criterion
+    from auv_mujoco.tasks.seafloor_following.task import paper001_criterion
 
     t = np.arange(1.0, 601.0)
     ok = {"altitude_error": np.full(600, 0.05), "pitch_error": np.zeros(600), "crash": np.zeros(600)}
@@ -226,7 +226,7 @@ def test_normalize_setting_is_validated():
 
 
 def test_stop_on_success_ends_training_at_the_first_successful_evaluation(tmp_path, monkeypatch):
-    from auv_mujoco.tasks.seafloor_following import SeafloorFollowing
+    from auv_mujoco.tasks.seafloor_following.task import SeafloorFollowing
 
     calls = []
 

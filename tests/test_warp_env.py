@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from auv_mujoco.tasks import ALL_TASKS
-from auv_mujoco.tasks.seafloor_following import CRASH
+from auv_mujoco.tasks.seafloor_following.task import CRASH
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco_warp") is None,
                                 reason="MuJoCo Warp is not installed: pip install -e '.[warp]'")

@@ -13,7 +13,7 @@ import numpy as np
 
 from auv_mujoco.hydro.fossen import wrap_angle
 from auv_mujoco.sensors import Multibeam
-from auv_mujoco.tasks.eca_a9_base import STEADY_ROTOR
+from auv_mujoco.tasks.eca_a9.base import STEADY_ROTOR
 from auv_mujoco.vehicles import eca_fins
 
 

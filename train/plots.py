@@ -28,7 +28,7 @@ def episode_plots(hist: dict, task: str, out: Path, controls) -> list[Path]:
     ax2 = fig.add_subplot(1, 2, 2)
     ax2.plot(pos[:, 0], pos[:, 2], label="vehicle")
     if task.startswith("seafloor_following"):
-        from auv_mujoco.tasks.seafloor_following import ALTITUDE, paper_seafloor
+        from auv_mujoco.tasks.seafloor_following.task import ALTITUDE, paper_seafloor
 
         xs = np.linspace(pos[:, 0].min(), pos[:, 0].max(), 400)
         s = np.array([paper_seafloor(x)[0] for x in xs])

@@ -221,15 +221,19 @@ class CurrentFeeds:
         self.push(j)
 
     def refill(self, rows, n: int) -> None:
-        """``n`` draws ready for the plugin in each of ``rows`` (stochastic currents): the pending ones first, then
-        new ones from the row's generator."""
+        """At least ``n`` draws ready for the plugin in each of ``rows`` (stochastic currents): the pending ones first;
+        a row with fewer is filled to the block's capacity from its generator, so that the generator is called once in
+        many steps (the same stream: the draws left unused stay pending)."""
+        rows = np.asarray(rows, dtype=np.int64)
         block, k = self._block, self.count
-        for j in rows:
+        most = int(k[rows].max(initial=0))
+        if most:
+            block[rows, :most] = self.pending[rows, :most]  # a row's cells beyond its count are not read
+        for j in rows[k[rows] < n]:
             kj = k[j]
-            block[j, :kj] = self.pending[j, :kj]
-            if n > kj:
-                block[j, kj:n] = self.currents[j].rng.standard_normal((n - kj, 3))
-        self.state[rows, abi.S_AVAIL] = np.maximum(n, k[rows])
+            block[j, kj:] = self.currents[j].rng.standard_normal((abi.NOISE_BLOCK - kj, 3))
+            k[j] = abi.NOISE_BLOCK
+        self.state[rows, abi.S_AVAIL] = k[rows]
         self.state[rows, abi.S_READ] = 0.0
         k[rows] = 0
 

@@ -1,5 +1,5 @@
 """Paper 002's obstacle course on batched torch tensors, for the MuJoCo Warp backend: the observation (72 values,
-the 225-beam sonar max-pooled), reward terms and ends of :class:`auv_mujoco.tasks.obstacle_course.ObstacleCourse`,
+the 225-beam sonar max-pooled), reward terms and ends of :class:`auv_mujoco.tasks.obstacle_course.task.ObstacleCourse`,
 written once more on ``(nworld,)`` tensors; the sonar is MuJoCo Warp's rangefinders, cast once per control step.
 
 Episodes are drawn on the host by the CPU task itself (:class:`~auv_mujoco.tasks.warp_episodes.HostEpisodes`):
@@ -15,9 +15,9 @@ import torch
 
 from auv_mujoco.hydro.fossen import quaternion_rotation
 from auv_mujoco.sensors import processing
-from auv_mujoco.tasks import obstacle_course_terms as terms
-from auv_mujoco.tasks.obstacle_course import EPISODE_S, ObstacleCourse
-from auv_mujoco.tasks.obstacle_course_scene import beam_weights
+from auv_mujoco.tasks.obstacle_course import terms
+from auv_mujoco.tasks.obstacle_course.scene import beam_weights
+from auv_mujoco.tasks.obstacle_course.task import EPISODE_S, ObstacleCourse
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 from auv_mujoco.vehicles import eca_fins
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_mujoco.tasks import seafloor_terms as terms
-from auv_mujoco.tasks.seafloor_terms import paper_seafloor
+from auv_mujoco.tasks.seafloor_following import terms
+from auv_mujoco.tasks.seafloor_following.terms import paper_seafloor
 
 
 class BatchTerms:
     """The task over N worlds in numpy, for the CPU batched env (:mod:`~auv_mujoco.tasks.batch_env`): each world's
-    seafloor, the observation, the reward terms, the crash and the signals of :mod:`seafloor_terms`."""
+    seafloor, the observation, the reward terms, the crash and the signals of :mod:`.terms`."""
 
     READS_SENSORS = False  # the state alone: the batch computes no sensor
 

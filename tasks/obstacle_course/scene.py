@@ -1,4 +1,4 @@
-"""The obstacle course of paper 002 (:mod:`auv_mujoco.tasks.obstacle_course`): the ECA A9 with its bow sonar among
+"""The obstacle course of paper 002 (:mod:`auv_mujoco.tasks.obstacle_course.task`): the ECA A9 with its bow sonar among
 spheres re-laid every episode, the target site, and the hull clearance."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from auv_mujoco import hydro
 from auv_mujoco.sensors import Multibeam, MultibeamReader, add_multibeam, beam_influence
 from auv_mujoco.sensors.sonar_scenes import OBSTACLE_RGBA
 from auv_mujoco.tasks import base
-from auv_mujoco.tasks import obstacle_course_terms as terms
-from auv_mujoco.tasks.obstacle_course_terms import HULL_HALF_AXIS, HULL_RADIUS  # noqa: F401 - named here too
+from auv_mujoco.tasks.obstacle_course import terms
+from auv_mujoco.tasks.obstacle_course.terms import HULL_HALF_AXIS, HULL_RADIUS  # noqa: F401 - named here too
 
 START = (0.0, 0.0, -50.0)  # m, world
 
@@ -23,7 +23,7 @@ START = (0.0, 0.0, -50.0)  # m, world
 def layout_obstacles(random, n, start, target, radius=(2.0, 8.0), spread=15.0, gap=3.0, start_clearance=20.0,
                      target_keepout=10.0, max_attempts=1000):
     """Sphere centres (n, 3) and radii (n,) (m, world) between ``start`` and ``target``, without overlaps (the
-    :mod:`auv_mujoco.tasks.obstacle_course` reference gives the rules). ``random``: a ``numpy.random.RandomState``.
+    :mod:`auv_mujoco.tasks.obstacle_course.task` reference gives the rules). ``random``: a ``numpy.random.RandomState``.
     Raises ``ValueError`` when one sphere finds no valid place in ``max_attempts`` draws."""
     start, target = np.asarray(start, float), np.asarray(target, float)
     axis = (target - start) / np.linalg.norm(target - start)

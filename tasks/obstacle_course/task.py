@@ -2,7 +2,7 @@
 
 ## Description
 Reach a target 400 m away through a field of spheres, seen by a 15 x 15 bow sonar, in an ocean current. World z up
-(surface z = 0), body FLU, angles in rad unless stated. The scene (:mod:`auv_mujoco.tasks.obstacle_course_scene`):
+(surface z = 0), body FLU, angles in rad unless stated. The scene (:mod:`auv_mujoco.tasks.obstacle_course.scene`):
 ``n_obstacles`` fixed spheres (10, Table VI) of radius uniform in ``radius`` (2-8 m, 1-4 hull lengths) centred on
 the start-target segment (uniform along it) plus a lateral offset uniform in a disc of radius ``spread`` (15 m, so a
 few of them block the straight line); each keeps ``gap`` (3 m) to the others, ``start_clearance`` (20 m, half the
@@ -91,9 +91,9 @@ from auv_mujoco.hydro import OceanCurrent
 from auv_mujoco.sensors import pooled_size, processing
 from auv_mujoco.sensors.processing import add_range_noise
 from auv_mujoco.tasks import base, environment, scenes
-from auv_mujoco.tasks import obstacle_course_terms as terms
-from auv_mujoco.tasks.obstacle_course_scene import START, Physics, beam_weights, layout_obstacles, make_physics
-from auv_mujoco.tasks.obstacle_course_terms import COLLISION, EPISODE_S, FIN_MAX, TARGET, TERMS  # noqa: F401
+from auv_mujoco.tasks.obstacle_course import terms
+from auv_mujoco.tasks.obstacle_course.scene import START, Physics, beam_weights, layout_obstacles, make_physics
+from auv_mujoco.tasks.obstacle_course.terms import COLLISION, EPISODE_S, FIN_MAX, TARGET, TERMS  # noqa: F401
 from auv_mujoco.vehicles import eca_fins
 
 __all__ = ["paper", "dense", "current", "ObstacleCourse", "Physics", "layout_obstacles", "START",

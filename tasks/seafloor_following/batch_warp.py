@@ -1,11 +1,11 @@
 """Paper 001's seafloor following on batched torch tensors, for the MuJoCo Warp backend: the terms of
-:mod:`~auv_mujoco.tasks.seafloor_terms` (observation, reward terms, crash, start pose) on ``(nworld,)`` tensors, the
-start drawn on the device from the env's generator. The ``terrain`` variant (:class:`BatchedSeafloorTerrain`) draws
-its episodes on the host with the CPU task and gives each world its own seafloor function; MuJoCo Warp shares one
-heightfield between worlds, so there the heightfield takes no contacts and the crash (the hull within its radius of
-the seafloor) is the task's own test, made at each control step as on the CPU. The two differ once a hull touches the
-seafloor between control steps: the CPU's heightfield pushes it back (and the episode may go on), here it passes and
-the episode ends.
+:mod:`~auv_mujoco.tasks.seafloor_following.terms` (observation, reward terms, crash, start pose) on ``(nworld,)``
+tensors, the start drawn on the device from the env's generator. The ``terrain`` variant
+(:class:`BatchedSeafloorTerrain`) draws its episodes on the host with the CPU task and gives each world its own
+seafloor function; MuJoCo Warp shares one heightfield between worlds, so there the heightfield takes no contacts and
+the crash (the hull within its radius of the seafloor) is the task's own test, made at each control step as on the
+CPU. The two differ once a hull touches the seafloor between control steps: the CPU's heightfield pushes it back (and
+the episode may go on), here it passes and the episode ends.
 """
 
 from __future__ import annotations
@@ -14,9 +14,10 @@ import mujoco
 import torch
 
 from auv_mujoco.hydro.fossen import attitude_quaternion, quaternion_rotation
-from auv_mujoco.tasks import seafloor_terms as terms
-from auv_mujoco.tasks.seafloor_following import SeafloorFollowing
-from auv_mujoco.tasks.seafloor_terms import (
+from auv_mujoco.tasks.hull import Hull
+from auv_mujoco.tasks.seafloor_following import terms
+from auv_mujoco.tasks.seafloor_following.task import SeafloorFollowing
+from auv_mujoco.tasks.seafloor_following.terms import (
     CRITERION_FRACTION,
     CRITERION_WINDOW_S,
     CRUISE_RPM,
@@ -24,7 +25,6 @@ from auv_mujoco.tasks.seafloor_terms import (
     FIXED_CONTROLS,
     OBS_NAMES,
     START_SPEED,
-    Hull,
     paper_seafloor,
 )
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
@@ -110,7 +110,7 @@ class BatchedSeafloorFollowing:
         reward = terms.reward_terms(dz, dtheta, hull.omega[:, 1], physical[:, 0], previous[:, 0], self.c, crashed)
         return reward, crashed, signals
 
-    # -- the task's terms: seafloor_terms, on this engine's state ---------------------------------------------
+    # -- the task's terms, on this engine's state ------------------------------------------------------------------
     def seafloor(self, x: torch.Tensor):
         """``(S(x), dS/dx)`` under every world (N,): paper 001's seafloor."""
         return seafloor(x)

@@ -1,11 +1,11 @@
 """ECA A9 posture, position and trajectory control (paper 000, Fang et al. 2022).
 
 ## Description
-The X-rudder ECA A9 (:mod:`auv_mujoco.tasks.eca_a9_base`) in 6-DOF, the agent driving the four fins and the
+The X-rudder ECA A9 (:mod:`auv_mujoco.tasks.eca_a9.base`) in 6-DOF, the agent driving the four fins and the
 thruster directly (the paper's 6-DOF setting) at a 0.1 s control step. World East-North-Up (z up, sea surface
 z = 0), body FLU, angles in rad. Tasks: ``posture`` (:class:`Posture`, reach and hold a random attitude at cruise
 speed), ``position`` (:class:`Position`, reach a random 3-D point), ``trajectory`` (:class:`Trajectory`, follow
-the moving reference point of a random :class:`~auv_mujoco.tasks.eca_a9_paths.Path`).
+the moving reference point of a random :class:`~auv_mujoco.tasks.eca_a9.paths.Path`).
 
 ## Action space
 | index | name | unit | range |
@@ -72,10 +72,10 @@ import math
 import mujoco
 import numpy as np
 
-from auv_mujoco.tasks import eca_a9_terms as terms
 from auv_mujoco.tasks import environment
-from auv_mujoco.tasks.eca_a9_base import CONTROL_DT, START, STEADY_ROTOR, ECATask, Physics, make_physics
-from auv_mujoco.tasks.eca_a9_paths import Path
+from auv_mujoco.tasks.eca_a9 import terms
+from auv_mujoco.tasks.eca_a9.base import CONTROL_DT, START, STEADY_ROTOR, ECATask, Physics, make_physics
+from auv_mujoco.tasks.eca_a9.paths import Path
 
 __all__ = ["posture", "position", "trajectory", "Posture", "Position", "Trajectory", "Path", "Physics",
            "START", "STEADY_ROTOR", "POSTURE_S", "POSITION_S", "TRAJECTORY_S"]

@@ -77,8 +77,9 @@ from dm_control.mujoco import wrapper
 
 from auv_mujoco import hydro
 from auv_mujoco.tasks import base, environment, scenes
-from auv_mujoco.tasks import seafloor_terms as terms
-from auv_mujoco.tasks.seafloor_terms import (  # noqa: F401 - the task's constants, named here too
+from auv_mujoco.tasks.hull import Hull  # noqa: F401 - named here too
+from auv_mujoco.tasks.seafloor_following import terms
+from auv_mujoco.tasks.seafloor_following.terms import (  # noqa: F401 - the task's constants, named here too
     ALTITUDE,
     CRASH,
     CRITERION_DZ,
@@ -93,7 +94,6 @@ from auv_mujoco.tasks.seafloor_terms import (  # noqa: F401 - the task's constan
     SEAFLOOR_K,
     START_SPEED,
     TERMS,
-    Hull,
     paper_seafloor,
 )
 
@@ -150,7 +150,7 @@ def _one(values) -> dict:
 
 
 class SeafloorFollowing(base.AUVTask):
-    """Paper 001's task; its MDP is :mod:`~auv_mujoco.tasks.seafloor_terms`, called here on one world.
+    """Paper 001's task; its MDP is :mod:`~auv_mujoco.tasks.seafloor_following.terms`, called here on one world.
 
     ``depth_offset`` (m) and ``pitch_offset`` (rad, default 5 deg): half-widths of the uniform initial offsets.
     """

@@ -1,4 +1,4 @@
-"""The ECA A9 pieces shared by the posture, position and trajectory tasks (:mod:`auv_mujoco.tasks.eca_a9_control`):
+"""The ECA A9 pieces shared by the posture, position and trajectory tasks (:mod:`auv_mujoco.tasks.eca_a9.task`):
 the scene with its target and path markers, and the task base with the common actions, observations, failures and
 reward terms."""
 
@@ -11,8 +11,8 @@ from dm_control.mujoco import wrapper
 import auv_mujoco
 from auv_mujoco import hydro
 from auv_mujoco.tasks import base, scenes
-from auv_mujoco.tasks import eca_a9_terms as terms
-from auv_mujoco.tasks.eca_a9_terms import HALF_LENGTH, SEAFLOOR_Z  # noqa: F401 - named here too
+from auv_mujoco.tasks.eca_a9 import terms
+from auv_mujoco.tasks.eca_a9.terms import HALF_LENGTH, SEAFLOOR_Z  # noqa: F401 - named here too
 
 START = (0.0, 0.0, -50.0)  # m, paper 000
 STEADY_ROTOR = 404.0  # rad/s per m/s: thrust = drag gives rotor speed proportional to speed (808 at 2 m/s)
@@ -40,7 +40,7 @@ class Physics(base.AUVPhysics):
 
 
 class ECATask(base.AUVTask):
-    """Shared actions, observations, failures and common reward terms (the :mod:`auv_mujoco.tasks.eca_a9_control`
+    """Shared actions, observations, failures and common reward terms (the :mod:`auv_mujoco.tasks.eca_a9.task`
     reference)."""
 
     ACTUATED = ("fin0", "fin1", "fin2", "fin3", "thruster")

@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_mujoco.tasks import eca_a9_terms as terms
-from auv_mujoco.tasks.eca_a9_control import Position, Posture, Trajectory
-from auv_mujoco.tasks.eca_a9_paths import path_frame
+from auv_mujoco.tasks.eca_a9 import terms
+from auv_mujoco.tasks.eca_a9.paths import path_frame
+from auv_mujoco.tasks.eca_a9.task import Position, Posture, Trajectory
 
 
 class BatchTerms:
     """:class:`Posture`, :class:`Position` and :class:`Trajectory` over N worlds in numpy: each world's target (or
-    path) and the terms of :mod:`~auv_mujoco.tasks.eca_a9_terms`."""
+    path) and the terms of :mod:`~auv_mujoco.tasks.eca_a9.terms`."""
 
     READS_SENSORS = False  # the state alone: the batch computes no sensor
 

@@ -1,11 +1,11 @@
 """Paper 000's ECA A9 posture, position and trajectory tasks, their MDP written once: the common observations and
 terms, each task's errors and shaping, as functions over arrays with a leading world axis (the trajectory's path
-geometry: :func:`~auv_mujoco.tasks.eca_a9_paths.path_frame`).
+geometry: :func:`~auv_mujoco.tasks.eca_a9.paths.path_frame`).
 
 ``xp`` is the array namespace (``numpy`` or ``torch``); the hull's state comes as
-:class:`~auv_mujoco.tasks.seafloor_terms.Hull` arrays. The single tasks (:mod:`~auv_mujoco.tasks.eca_a9_control`)
+:class:`~auv_mujoco.tasks.hull.Hull` arrays. The single tasks (:mod:`~auv_mujoco.tasks.eca_a9.task`)
 call these on one world, the CPU batched env on N worlds in numpy, the MuJoCo Warp env on N worlds in torch
-(:mod:`~auv_mujoco.tasks.eca_a9_batched`).
+(:mod:`~auv_mujoco.tasks.eca_a9.batch_warp`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Random 3-D reference paths for the ECA A9 trajectory task (:mod:`auv_mujoco.tasks.eca_a9_control`)."""
+"""Random 3-D reference paths for the ECA A9 trajectory task (:mod:`auv_mujoco.tasks.eca_a9.task`)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from auv_mujoco.tasks.eca_a9_base import START
+from auv_mujoco.tasks.eca_a9.base import START
 
 
 def _rot_z(yaw):

@@ -3,18 +3,22 @@ the registry's ``batch`` column of the task."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
-from auv_mujoco.tasks import obstacle_course_terms as terms
-from auv_mujoco.tasks.obstacle_course import sense
-from auv_mujoco.tasks.obstacle_course_scene import beam_weights
+from auv_mujoco.tasks.obstacle_course import terms
+from auv_mujoco.tasks.obstacle_course.scene import beam_weights
+from auv_mujoco.tasks.obstacle_course.task import sense
 from auv_mujoco.vehicles import eca_fins
 
 
 class BatchTerms:
     """The task over N worlds in numpy, for the CPU batched env (:mod:`~auv_mujoco.tasks.batch_env`): each world's
-    spheres, target and sensing state, and the terms of :mod:`obstacle_course_terms`."""
+    spheres, target and sensing state, and the terms of :mod:`~auv_mujoco.tasks.obstacle_course.terms`."""
 
+    #: the terms read the rangefinders (position stage); the velocity stage runs the hydrodynamics plugin, whose
+    #: current then advances as in the single env's mj_forward
+    SENSOR_STAGE = int(mujoco.mjtStage.mjSTAGE_VEL)
     #: model fields an episode draws, per world: the spheres and the target
     MODEL_FIELDS = ("geom_pos", "geom_size", "geom_rbound", "geom_aabb", "site_pos", "site_size")
 

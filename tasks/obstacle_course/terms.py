@@ -1,9 +1,9 @@
 """Paper 002's obstacle course, its MDP written once: the sonar's processing, the hull clearance, the observation, the
 reward terms and the ends, as functions over arrays with a leading world axis.
 
-``xp`` is the array namespace (``numpy`` or ``torch``). The single task (:mod:`~auv_mujoco.tasks.obstacle_course`)
+``xp`` is the array namespace (``numpy`` or ``torch``). The single task (:mod:`~auv_mujoco.tasks.obstacle_course.task`)
 calls these on one world, the CPU batched env on N worlds in numpy, the MuJoCo Warp env on N worlds in torch
-(:mod:`~auv_mujoco.tasks.obstacle_course_batched`).
+(:mod:`~auv_mujoco.tasks.obstacle_course.batch_warp`).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Paper 000's ECA A9 posture, position and trajectory tasks on batched torch tensors, for the MuJoCo Warp backend:
-the terms of :mod:`~auv_mujoco.tasks.eca_a9_terms` and the path frame of :mod:`~auv_mujoco.tasks.eca_a9_paths` on
+the terms of :mod:`~auv_mujoco.tasks.eca_a9.terms` and the path frame of :mod:`~auv_mujoco.tasks.eca_a9.paths` on
 ``(nworld,)`` tensors, the episodes (start state, target, path) drawn by the CPU task
 (:class:`~auv_mujoco.tasks.warp_episodes.HostEpisodes`).
 """
@@ -9,11 +9,11 @@ from __future__ import annotations
 import torch
 
 from auv_mujoco.hydro.fossen import quaternion_rotation
-from auv_mujoco.tasks import eca_a9_terms as terms
-from auv_mujoco.tasks.eca_a9_base import ECATask
-from auv_mujoco.tasks.eca_a9_control import POSITION_S, POSTURE_S, TRAJECTORY_S, Path, Position, Posture, Trajectory
-from auv_mujoco.tasks.eca_a9_paths import LEMNISCATE_T, path_frame
-from auv_mujoco.tasks.seafloor_terms import Hull
+from auv_mujoco.tasks.eca_a9 import terms
+from auv_mujoco.tasks.eca_a9.base import ECATask
+from auv_mujoco.tasks.eca_a9.paths import LEMNISCATE_T, path_frame
+from auv_mujoco.tasks.eca_a9.task import POSITION_S, POSTURE_S, TRAJECTORY_S, Path, Position, Posture, Trajectory
+from auv_mujoco.tasks.hull import Hull
 from auv_mujoco.tasks.warp_episodes import HostEpisodes
 
 _COMMON = (("gravity", 3), ("velocity", 3), ("angular_velocity", 3), ("depth", 1), ("fins", 4),

@@ -3,17 +3,17 @@ the crash and the criterion's bands, as functions over arrays with a leading wor
 
 Every function takes ``xp``, the array namespace (``numpy`` or ``torch``; numpy 2 and torch share the names used
 here), and the hull's state as :class:`Hull` arrays. The single dm_control task calls them on one world
-(:mod:`~auv_mujoco.tasks.seafloor_following`), the CPU batched env on N worlds in numpy
+(:mod:`~auv_mujoco.tasks.seafloor_following.task`), the CPU batched env on N worlds in numpy
 (:mod:`~auv_mujoco.tasks.batch_env`) and the MuJoCo Warp env on N worlds in torch
-(:mod:`~auv_mujoco.tasks.seafloor_following_batched`).
+(:mod:`~auv_mujoco.tasks.seafloor_following.batch_warp`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 from auv_mujoco.hydro.fossen import euler, wrap_angle
+from auv_mujoco.tasks.hull import Hull
 
 ALTITUDE = 10.0  # m
 HULL_RADIUS = 0.6444  # m: the hull touches the seafloor (or breaks the surface) at this distance of CO
@@ -32,16 +32,6 @@ CRITERION_WINDOW_S, CRITERION_DZ, CRITERION_PITCH, CRITERION_FRACTION = 300.0, 0
 #: the paper's bonus bands, on squared errors (m^2, rad^2)
 ALTITUDE_BAND, PITCH_BAND = 0.01, 0.00524
 TERMS = ("altitude", "pitch", "pitch_rate", "control_change", "altitude_bonus", "pitch_bonus", "crash")
-
-
-class Hull(NamedTuple):
-    """The hull's state over worlds: ``pos`` (N, 3) world position of CO, ``R`` (N, 3, 3) body-to-world rotation,
-    ``vel`` (N, 3) world velocity over ground, ``omega`` (N, 3) body angular velocity (FLU)."""
-
-    pos: object
-    R: object
-    vel: object
-    omega: object
 
 
 def paper_seafloor(x, xp=math):
