@@ -52,19 +52,37 @@ def _env_rate(venv, actions) -> float:
     return len(actions) * venv.num_envs / (time.perf_counter() - t0)
 
 
-def before(python: str, steps: int, repeats: int) -> dict:
-    """One env of each task, measured by ``python`` (``bench_envs.py`` of this folder, importing its own install)."""
-    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import bench_envs; "
-            "print(json.dumps([bench_envs.bench(d, t, int(sys.argv[2]), int(sys.argv[3])) for d, t in "
-            f"{TASKS!r}]))")
-    out = subprocess.run([python, "-W", "ignore", "-c", code, str(Path(__file__).parent), str(steps), str(repeats)],
-                         capture_output=True, text=True, check=True, cwd="/")
-    return {f"{r['domain']}/{r['task']}": r["steps_per_s"] for r in json.loads(out.stdout.splitlines()[-1])}
+class Before:
+    """One env of the previous code, measured on request by ``python`` (an install of that code) in a persistent
+    process: its repeats then interleave with this code's, so that a burst of load on a shared machine slows both."""
+
+    CODE = ("import json, sys; sys.path.insert(0, sys.argv[1]); import bench_envs\n"
+            "for line in sys.stdin:\n"
+            "    d, t, n = line.split()\n"
+            "    print(json.dumps(bench_envs.bench(d, t, int(n), 1)['steps_per_s']), flush=True)\n")
+
+    def __init__(self, python: str):
+        self.proc = subprocess.Popen([python, "-W", "ignore", "-c", self.CODE, str(Path(__file__).parent)],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd="/")
+
+    def rate(self, domain: str, task: str, steps: int) -> float:
+        self.proc.stdin.write(f"{domain} {task} {steps}\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"the previous code's interpreter ended (exit {self.proc.wait()})")
+        return float(line)
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
 
 
-def _interleaved(domain: str, task: str, worlds: int, steps: int, repeats: int, physics: bool, one: bool) -> dict:
+def _interleaved(domain: str, task: str, worlds: int, steps: int, repeats: int, physics: bool, one: bool,
+                 before: Before | None = None) -> dict:
     """Rates (lists over repeats) of the batched env at 1 and 2 threads, ``env_<threads>``; with ``physics``, its C
-    calls alone, ``physics_<threads>``; with ``one``, one env, ``one``. Repeats are interleaved between them."""
+    calls alone, ``physics_<threads>``; with ``one``, one env, ``one``; with ``before``, one env of the previous code,
+    ``one_before``. Repeats are interleaved between them."""
     venvs = {t: BatchVectorEnv(worlds, domain, task, {"random": 0}, nthread=t) for t in (1, 2)}
     rates: dict = {}
     rng = np.random.default_rng(0)
@@ -79,6 +97,8 @@ def _interleaved(domain: str, task: str, worlds: int, steps: int, repeats: int, 
                     rates.setdefault(f"physics_{t}", []).append(_physics_rate(v, steps))
             if one:
                 rates.setdefault("one", []).append(bench_envs.bench(domain, task, steps * 2, 1)["steps_per_s"])
+            if before is not None:
+                rates.setdefault("one_before", []).append(before.rate(domain, task, steps * 2))
     finally:
         for v in venvs.values():
             v.close()
@@ -87,18 +107,20 @@ def _interleaved(domain: str, task: str, worlds: int, steps: int, repeats: int, 
 
 def bench(worlds: int, steps: int, repeats: int, before_python: str | None = None) -> list:
     rows = []
-    old = before(before_python, steps * 2, repeats) if before_python else {}
-    for domain, task in TASKS:
-        name = f"{domain}/{task}"
-        rates = _interleaved(domain, task, worlds, steps, repeats, physics=True, one=True)
-        row = {"task": name, "worlds": worlds, **{k: _summary(r) for k, r in rates.items()}}
-        row["threads_2_over_1"] = row["env_2"]["median"] / row["env_1"]["median"]
-        row["of_one_env"] = row["env_2"]["median"] / row["one"]["median"]
-        row["of_physics_bound"] = row["env_2"]["median"] / row["physics_2"]["median"]
-        if name in old:
-            row["one_before"] = old[name]
-            row["of_one_env_before"] = row["env_2"]["median"] / old[name]
-        rows.append(row)
+    before = Before(before_python) if before_python else None
+    try:
+        for domain, task in TASKS:
+            rates = _interleaved(domain, task, worlds, steps, repeats, physics=True, one=True, before=before)
+            row = {"task": f"{domain}/{task}", "worlds": worlds, **{k: _summary(r) for k, r in rates.items()}}
+            row["threads_2_over_1"] = row["env_2"]["median"] / row["env_1"]["median"]
+            row["of_one_env"] = row["env_2"]["median"] / row["one"]["median"]
+            row["of_physics_bound"] = row["env_2"]["median"] / row["physics_2"]["median"]
+            if before is not None:
+                row["of_one_env_before"] = row["env_2"]["median"] / row["one_before"]["median"]
+            rows.append(row)
+    finally:
+        if before is not None:
+            before.close()
     return rows
 
 
@@ -116,7 +138,7 @@ def print_rows(rows) -> None:
     print(f"{'task':26s} {'one env':>9s} {'before':>9s} {'1 thread':>9s} {'2 threads':>9s} {'x2/1':>6s} "
           f"{'bound 2t':>9s} {'of bound':>8s} {'x one':>6s} {'x before':>8s}")
     for r in rows:
-        print(f"{r['task']:26s} {r['one']['median']:9.0f} {r.get('one_before', float('nan')):9.0f} "
+        print(f"{r['task']:26s} {r['one']['median']:9.0f} {r.get('one_before', {}).get('median', float('nan')):9.0f} "
               f"{r['env_1']['median']:9.0f} {r['env_2']['median']:9.0f} {r['threads_2_over_1']:6.2f} "
               f"{r['physics_2']['median']:9.0f} {r['of_physics_bound']:8.2f} {r['of_one_env']:6.2f} "
               f"{r.get('of_one_env_before', float('nan')):8.2f}")

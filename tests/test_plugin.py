@@ -9,6 +9,7 @@ import os
 import pickle
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -266,3 +267,25 @@ def test_an_offset_that_disagrees_with_the_bindings_is_caught(monkeypatch):
         monkeypatch.setattr(layout, "offset", lambda s, f, w=(struct, field): offset(s, f) + 8 * ((s, f) == w))
         with pytest.raises(layout.LayoutError, match=f"{struct}.{field} at offset"):
             plugin_abi.check_layout(m, d)
+
+
+def test_the_jit_cache_key_covers_every_source_of_the_kernels(tmp_path):
+    """A stale kernel is wrong physics: changing any hydrodynamics module (the packed contract among them), in any
+    subpackage, or adding one, names another cache folder."""
+    import shutil
+
+    from auv_mujoco.hydro import jit
+
+    root = Path(jit.__file__).parent
+    tree = tmp_path / "hydro"
+    shutil.copytree(root, tree, ignore=shutil.ignore_patterns("__pycache__"))
+    assert jit.sources_fingerprint(tree) == jit.fingerprint()
+    keys = {jit.fingerprint()}
+    (tree / "kernels.py").write_text((tree / "kernels.py").read_text() + "\n# one more line\n")
+    keys.add(jit.sources_fingerprint(tree))
+    (tree / "plugin").mkdir()
+    (tree / "plugin" / "layout.py").write_text("OFFSET = 1\n")
+    keys.add(jit.sources_fingerprint(tree))
+    (tree / "plugin" / "layout.py").write_text("OFFSET = 2\n")
+    keys.add(jit.sources_fingerprint(tree))
+    assert len(keys) == 4

@@ -31,14 +31,21 @@ def cache_dir() -> str:
 
 @functools.cache
 def fingerprint() -> str:
-    """Hash of everything the compiled code freezes: this package's hydrodynamics sources and MuJoCo's headers and
-    version."""
+    """Hash of everything the compiled code freezes: this package's hydrodynamics sources (every module, in every
+    subpackage) and MuJoCo's headers and version."""
+    return sources_fingerprint(Path(__file__).parent)
+
+
+def sources_fingerprint(root: Path) -> str:
+    """:func:`fingerprint` of the hydrodynamics sources under ``root`` (every ``*.py``, by path relative to it)."""
     import mujoco
 
     h = hashlib.sha256(mujoco.__version__.encode())
     headers = Path(mujoco.__file__).parent / "include" / "mujoco"
-    for path in sorted(Path(__file__).parent.glob("*.py")) + sorted(headers.glob("*.h")):
-        h.update(path.name.encode())
+    sources = sorted(p for p in root.rglob("*.py") if "__pycache__" not in p.parts)
+    for path, name in [(p, p.relative_to(root).as_posix()) for p in sources] + [(p, p.name) for p in
+                                                                                 sorted(headers.glob("*.h"))]:
+        h.update(name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
