@@ -32,6 +32,23 @@ def test_damping_kernel_matches_plant(vehicle):
         np.testing.assert_allclose(out, want, rtol=1e-12, atol=1e-12)
 
 
+def test_the_damping_bound_is_above_the_diagonal_everywhere():
+    """The callback skips the ECA A9's costly diagonal where its cheap bound says no axis is near stiff: exact only if
+    the bound is above every entry, in every state (stalled and folded fins, turns, reverse, rest)."""
+    plant = PLANTS["eca_a9"]
+    nu, _, act, _ = _states(np.random.default_rng(7), 20000, len(plant.controls), *RANGES["eca_a9"])
+    nu[-2000:, :3] *= 5.0  # beyond the top speed
+    bound = np.array([plant.damping_bound(n.tolist()) for n in nu])
+    diag = np.array([plant.damping_diagonal(n.tolist(), a.tolist()) for n, a in zip(nu, act)])
+    assert np.all(bound >= diag), np.argwhere(bound < diag)[:5]
+    rng = np.random.default_rng(8)  # straight running, small deflections: the roll (the stiff axis) bound is close
+    for _ in range(200):
+        cruise = [rng.uniform(0.5, 3.7), *rng.normal(0, 0.02, 5)]
+        fins = [*rng.uniform(-0.1, 0.1, 4), 800.0]
+        assert plant.damping_bound(cruise)[3] <= 1.2 * plant.damping_diagonal(cruise, fins)[3]
+    assert not hasattr(PLANTS["nps_auv"], "damping_bound")  # the Healey diagonal is cheap itself
+
+
 # Largest |estimate / finite difference - 1| per axis measured over 200 such states, then the tolerance used:
 # NPS 0.08 0.15 0.07 0.11 0.07 0.12 (crossflow and epsilon terms stay explicit); ECA 0.70 in surge (the deflected
 # fins' lift tilts forward, a slight negative surge damping the estimate leaves out), else <= 0.04.

@@ -287,6 +287,9 @@ class Hydrodynamics:
         against half its inertia at the first evaluation (moving fins change it by far less)."""
         if self._inertia_floor is None:
             self._inertia_floor = [0.5 * IMPLICIT_FROM * mk for mk in self._block.axis_inertia()]
+        bound = getattr(self.plant, "damping_bound", None)  # a cheap upper bound, where the diagonal is costly
+        if bound is not None and all(h * bk <= fk for bk, fk in zip(bound(nu_r), self._inertia_floor)):
+            return
         damping = self.plant.damping_diagonal(nu_r, act)
         if all(h * dk <= fk for dk, fk in zip(damping, self._inertia_floor)):
             return

@@ -48,6 +48,24 @@ class UUVSimPlant(Plant):
         t = t / np.linalg.norm(t)
         self.thrust_axis = tuple(t)
         self.thrust_moment_arm = tuple(np.cross(np.asarray(thrust_pos, dtype=float), t))
+        self._bound = self._damping_bound_coefficients()
+
+    def _damping_bound_coefficients(self):
+        """Per axis ``(c, a, b)`` of :meth:`damping_bound`: ``c`` the forward-speed damping's rate per m/s, ``a`` and
+        ``b`` the fins' lift rate per m/s of hull speed and per rad/s of turn rate (see there)."""
+        g = self.lift_slope * self._q_gain
+        out = []
+        for i in range(6):
+            c = max(0.0, -(2.0 if i == 0 else 1.0) * float(self.D_fwd[i, i]))
+            a = b = 0.0
+            for (px, py, pz), _, _ in self.fins:
+                # |w_i| <= 1 on a force axis (a unit normal); on a moment axis |(p x n)_i| <= the distance of the fin
+                # from that axis
+                arm2 = 1.0 if i < 3 else ((py * py + pz * pz, px * px + pz * pz, px * px + py * py)[i - 3])
+                a += g * arm2
+                b += g * arm2 * math.sqrt(px * px + py * py + pz * pz)
+            out.append((c, a, b))
+        return tuple(out)
 
     @staticmethod
     def fin_flow(fin, delta, v_r, omega):
@@ -143,6 +161,15 @@ class UUVSimPlant(Plant):
             for i in range(6):
                 out[i] += gk * wv[i] * wv[i]
         return [x if x > 0.0 else 0.0 for x in out]
+
+    def damping_bound(self, nu_r):
+        """An upper bound of every entry of :meth:`damping_diagonal` at ``nu_r``, whatever the fin deflections:
+        ``|u| c_i`` of the forward-speed damping plus, per fin, its lift rate with ``|v_chord| <= |v| + |omega| |p|``
+        and ``w_i^2`` bounded by 1 on a force axis and by the fin's squared distance from a moment axis. Cheap (no fin
+        flow), so that the callback learns without the diagonal that no axis is near stiff."""
+        u, v, w, p, q, r = nu_r
+        s, speed, rate = abs(u), math.sqrt(u * u + v * v + w * w), math.sqrt(p * p + q * q + r * r)
+        return [(s * c + speed * a + rate * b) * (1.0 + 1e-9) for c, a, b in self._bound]  # rounding: kept above
 
     def thrust(self, rotor_speed: float) -> float:
         """Thrust (N) at rotor speed ``rotor_speed`` (rad/s)."""
