@@ -97,3 +97,13 @@ def test_load_model_with_the_plugin_gives_rollout_and_copies_the_forces():
     dry = _started(plain)
     mujoco.mj_step(plain, dry, 500)
     assert np.abs(dry.qpos - ref.qpos).max() > 0.4  # plain MuJoCo's 10 s (its fluid model): another motion
+
+
+def test_attach_says_which_engine_computes_the_forces():
+    plain = auv_mujoco.load_model("nps_auv")
+    with hydro.attach(plain, mujoco.MjData(plain)) as h:
+        assert h.ENGINE == "callback"
+    if hydro.available():
+        m = auv_mujoco.load_model("nps_auv", plugin=True)
+        with hydro.attach(m, mujoco.MjData(m)) as h:
+            assert h.ENGINE == "plugin"

@@ -118,6 +118,8 @@ class Hydrodynamics:
     """Fossen hydrodynamics of one vehicle (``prefix``, :func:`~auv_mujoco.hydro.params.vehicle_prefix`) attached to
     one ``(MjModel, MjData)``. Use :func:`attach`; ``detach()`` undoes it."""
 
+    #: the engine computing the forces: the Python plant in MuJoCo's passive callback
+    ENGINE = "callback"
     #: MuJoCo warnings are checked every this many steps, on every reset and on ``detach()``.
     WARNING_CHECK_INTERVAL = 100
 
@@ -316,7 +318,8 @@ def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | N
     attached so with PyMJCF) to ``(model, data)``: a handle (also a context manager), one per vehicle of a data.
     On a plain model this is the Python path: a passive callback, which holds the handle weakly (dropping its last
     reference detaches it, so keep it while stepping). Where the compiled plugin serves the vehicle
-    (:func:`auv_mujoco.hydro.add_plugin`) the engine computes the forces and the handle binds the current."""
+    (:func:`auv_mujoco.hydro.add_plugin`) the engine computes the forces and the handle binds the current. The
+    handle's ``ENGINE`` says which: ``"callback"`` or ``"plugin"``."""
     prefix = vehicle_prefix(model, prefix)
     if compiled.instance(model, prefix) >= 0:
         return PluginHydrodynamics(model, data, current, prefix).attach()

@@ -31,6 +31,9 @@ class PluginHydrodynamics:
     """Fossen hydrodynamics of one vehicle (``prefix``) of a plugin model for one ``MjData``, bound to that
     vehicle's plugin instance and its slice of ``plugin_state``; see :func:`auv_mujoco.hydro.attach`."""
 
+    #: the engine computing the forces: the compiled MuJoCo engine plugin, in every MjData of the model
+    ENGINE = "plugin"
+
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None,
                  prefix: str | None = None):
         from auv_mujoco.hydro import engine_data, kernels  # numba's: this handle exists only where the plugin runs

@@ -74,6 +74,9 @@ class WarpHydrodynamics:
     ``mjw.put_model`` takes them.
     """
 
+    #: the engine computing the forces: MuJoCo Warp kernels in its passive callback
+    ENGINE = "mjwarp"
+
     def __init__(self, model: mujoco.MjModel, nworld: int = 1, data: mujoco.MjData | None = None, *,
                  noise: str = "device", seed: int = 0, device=None, nconmax: int | None = None,
                  njmax: int | None = None, batch_sizes: dict | None = None):
