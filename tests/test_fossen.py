@@ -156,3 +156,25 @@ def test_current_gauss_markov_statistics_and_seed():
 def test_current_bad_input(kwargs, msg):
     with pytest.raises(ValueError, match=msg):
         OceanCurrent(**kwargs)
+
+
+def test_quaternion_rotation_and_attitude_quaternion_are_mujocos():
+    """The engines that hold only the quaternion (MuJoCo Warp) build R as ``mju_quat2Mat`` does, in numpy and torch;
+    a ZYX attitude (pitch bow-up) gives the quaternion whose R has that attitude."""
+    import mujoco
+    import torch
+
+    from auv_mujoco.hydro.fossen import attitude_quaternion, euler, quaternion_rotation
+
+    rng = np.random.default_rng(5)
+    quat = rng.normal(size=(200, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    want = np.empty((200, 9))
+    for q, R in zip(quat, want):
+        mujoco.mju_quat2Mat(R, q)
+    np.testing.assert_allclose(quaternion_rotation(quat).reshape(200, 9), want, atol=1e-15)
+    np.testing.assert_allclose(quaternion_rotation(torch.as_tensor(quat), torch).numpy().reshape(200, 9), want,
+                               atol=1e-15)
+    roll, pitch, yaw = rng.uniform(-1.2, 1.2, (3, 50))
+    R = quaternion_rotation(np.stack(attitude_quaternion(roll, pitch, yaw, np), axis=-1))
+    np.testing.assert_allclose(np.stack(euler(R), axis=-1), np.stack([roll, pitch, yaw], axis=-1), atol=1e-12)

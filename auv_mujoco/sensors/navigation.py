@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.fossen import euler, quaternion_rotation, wrap_angle
 from auv_mujoco.sensors import clearance
 from auv_mujoco.sensors.limits import finite
 from auv_mujoco.sensors.multibeam import _site_names
@@ -167,8 +167,8 @@ class NavigationReader:
         v += noise("dvl", 3)
         gyro = sd[a["gyro"]:a["gyro"] + 3] + noise("gyro", 3)
         acc = sd[a["accelerometer"]:a["accelerometer"] + 3] + noise("accelerometer", 3)
-        w, x, y, z = sd[a["orientation"]:a["orientation"] + 4]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) + noise("orientation")
+        quat = sd[None, a["orientation"]:a["orientation"] + 4]
+        yaw = float(euler(quaternion_rotation(quat))[2][0]) + noise("orientation")
         heading = 0.0 - wrap_angle(-yaw)  # into (-pi, pi]: +pi, not -pi (0.0 - keeps a zero heading +0.0)
         return NavReading(float(depth), float(altitude), v, lock, np.asarray(gyro, float), np.asarray(acc, float),
                           heading)
