@@ -55,25 +55,12 @@ def model_path(name: str, scene: bool = True, rigid_body_form: str | None = None
     return MODELS_DIR / name / f"{stem}_{rigid_body_form}.xml"
 
 
-def load_model(name: str, scene: bool = True, rigid_body_form: str | None = None,
-               plugin: bool = False) -> mujoco.MjModel:
+def load_model(name: str, scene: bool = True, rigid_body_form: str | None = None) -> mujoco.MjModel:
     """The vehicle ``name`` in its default scene, as a compiled ``mujoco.MjModel``; ``rigid_body_form`` as in
-    :func:`model_path`.
-
-    ``plugin=False`` (the default): the plugin-free model, as any MuJoCo tool loads the file; its hydrodynamics are
-    :func:`auv_mujoco.hydro.attach`'s Python callback, which serves the one ``MjData`` it is attached to (another
-    warns that it steps without them). ``plugin=True``: the model with the compiled engine plugin
-    (:func:`auv_mujoco.hydro.add_plugin`), which gives every ``MjData`` the forces in C (``mujoco.rollout``,
-    ``mujoco.batch``, copies); RuntimeError where the plugin is unavailable (``hydro.available()`` says why)."""
-    if not plugin:
-        return mujoco.MjModel.from_xml_path(str(model_path(name, scene, rigid_body_form)))
-    from auv_mujoco import hydro  # here: the plugin-free path imports no numba
-
-    spec = load_spec(name, scene, rigid_body_form)
-    if not hydro.add_plugin(spec):
-        raise RuntimeError(f"the compiled hydrodynamics plugin is unavailable here, so '{name}' cannot be loaded "
-                           "with plugin=True; hydro.available() warns why (plugin=False gives the Python path)")
-    return spec.compile()
+    :func:`model_path`. The plugin-free model, as any MuJoCo tool loads the file: its hydrodynamics are
+    :func:`auv_mujoco.hydro.attach`'s Python callback, which serves the one ``MjData`` it is attached to (another warns
+    that it steps without them); :func:`auv_mujoco.hydro.plugin_model` gives it with the compiled plugin instead."""
+    return mujoco.MjModel.from_xml_path(str(model_path(name, scene, rigid_body_form)))
 
 
 def load_spec(name: str, scene: bool = True, rigid_body_form: str | None = None) -> mujoco.MjSpec:

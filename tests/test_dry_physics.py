@@ -1,6 +1,6 @@
 """No silent dry physics: an ``MjData`` of a model whose hydrodynamics are the Python callback, stepped without a
 handle of its own (``mujoco.rollout``, ``copy.copy``, a new ``MjData``), warns naming the cause and the remedy; the
-plugin model of ``load_model(..., plugin=True)`` gives every one of them the forces."""
+plugin model of ``hydro.plugin_model`` gives every one of them the forces."""
 
 import copy
 import warnings
@@ -49,7 +49,7 @@ def test_a_copy_of_the_data_warns_that_it_steps_dry(attached):
     m, d, h = attached
     other = copy.copy(d)
     found = _dry_warnings(lambda: mujoco.mj_step(m, other, 5))
-    assert len(found) == 1 and "copy.copy" in found[0] and "plugin=True" in found[0], found
+    assert len(found) == 1 and "copy.copy" in found[0] and "hydro.plugin_model" in found[0], found
     assert _dry_warnings(lambda: mujoco.mj_step(m, other, 5)) == []  # once per data, not per step
 
 
@@ -80,7 +80,7 @@ def test_after_detach_other_data_steps_plain_mujoco_silently():
 def test_load_model_with_the_plugin_gives_rollout_and_copies_the_forces():
     if not hydro.available():
         pytest.skip("the compiled plugin is unavailable here")
-    m = auv_mujoco.load_model("nps_auv", plugin=True)
+    m = hydro.plugin_model("nps_auv")
     kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
     x0 = np.empty(mujoco.mj_stateSize(m, kind))
     mujoco.mj_getState(m, _started(m), x0, kind)
@@ -104,6 +104,6 @@ def test_attach_says_which_engine_computes_the_forces():
     with hydro.attach(plain, mujoco.MjData(plain)) as h:
         assert h.ENGINE == "callback"
     if hydro.available():
-        m = auv_mujoco.load_model("nps_auv", plugin=True)
+        m = hydro.plugin_model("nps_auv")
         with hydro.attach(m, mujoco.MjData(m)) as h:
             assert h.ENGINE == "plugin"

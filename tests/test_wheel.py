@@ -22,7 +22,7 @@ for domain, task in tasks.ALL_TASKS:
     tasks.load(domain, task, {"random": 0}).reset()
 for entry in registry.TASKS:
     registry.constructor(entry.batch)
-m = auv_mujoco.load_model("nps_auv", plugin=True)
+m = hydro.plugin_model("nps_auv")
 d = mujoco.MjData(m)
 mujoco.mj_resetDataKeyframe(m, d, 0)
 mujoco.mj_step(m, d, 100)

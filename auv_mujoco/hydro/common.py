@@ -7,6 +7,8 @@ import warnings
 import mujoco
 import numpy as np
 
+from auv_mujoco.hydro.fossen import body_velocity
+
 
 class MujocoWarning(RuntimeWarning):
     """A warning MuJoCo raised in an attached simulation (bad qacc, contact overflow, ...)."""
@@ -30,6 +32,18 @@ def check_controls(model: mujoco.MjModel, data: mujoco.MjData) -> None:
         bad = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i): float(ctrl[i])
                for i in np.flatnonzero(~np.isfinite(ctrl))}
         raise ValueError(f"non-finite control: {bad}")
+
+
+class HullVelocities:
+    """What every handle of one vehicle and one ``MjData`` tells of its hull (``_R``, ``_qvel``: views of the data)."""
+
+    def body_velocity(self):
+        """``nu`` (FLU: u, v, w, p, q, r; m/s, rad/s) of the hull now, over ground."""
+        return body_velocity(self._R, self._qvel)
+
+    def body_velocity_relative(self):
+        """``nu_r`` (FLU: u, v, w, p, q, r; m/s, rad/s) of the hull now, relative to the current."""
+        return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
 
 class WarningWatch:

@@ -16,6 +16,7 @@ import warnings
 import mujoco
 import numpy as np
 
+from auv_mujoco import vehicles
 from auv_mujoco.hydro import plugin_abi as abi
 from auv_mujoco.hydro.params import ParameterError, build_plant, custom_name, hull, vehicle_prefix, vehicle_prefixes
 
@@ -153,6 +154,17 @@ def instance(model: mujoco.MjModel, prefix: str | None = None) -> int:
         if b == free:
             return int(i)
     return -1
+
+
+def plugin_model(name: str, scene: bool = True, rigid_body_form: str | None = None) -> mujoco.MjModel:
+    """The vehicle ``name`` as :func:`auv_mujoco.load_model` gives it, with the compiled plugin declared for it: every
+    ``MjData`` of the model gets the forces in C (``mujoco.rollout``, ``mujoco.batch``, copies). RuntimeError where
+    the plugin is unavailable (:func:`available` warns why; ``load_model`` then gives the Python path)."""
+    spec = vehicles.load_spec(name, scene, rigid_body_form)
+    if not add_plugin(spec):
+        raise RuntimeError(f"the compiled hydrodynamics plugin is unavailable here, so '{name}' has no plugin model; "
+                           "hydro.available() warns why (auv_mujoco.load_model gives the Python path)")
+    return spec.compile()
 
 
 def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:

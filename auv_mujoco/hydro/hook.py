@@ -22,16 +22,14 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import math
-import warnings
 import weakref
 
 import mujoco
-import numpy as np
 
-from auv_mujoco.hydro import compiled
-from auv_mujoco.hydro.common import MujocoWarning, WarningWatch, check_controls, check_pair
+from auv_mujoco.hydro import compiled, dry
+from auv_mujoco.hydro.common import HullVelocities, WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
-from auv_mujoco.hydro.fossen import T6, body_velocity
+from auv_mujoco.hydro.fossen import T6
 from auv_mujoco.hydro.mass_block import HullBlock
 from auv_mujoco.hydro.params import ParameterError, build_plant, hull, subtree, vehicle_prefix
 from auv_mujoco.hydro.plant import IMPLICIT_FROM, implicit_weight
@@ -42,9 +40,6 @@ from auv_mujoco.hydro.plugin_handle import PluginHydrodynamics
 _HANDLES: dict[int, tuple[weakref.ref[Hydrodynamics], ...]] = {}  # address of the mjData -> its handles
 # id(model) -> {"model" or a hull body id: [handle count, restores what attaching switched off of it]}
 _MODELS: dict[int, dict] = {}
-# address of an mjModel with a handle attached -> its handle count: another of its mjData steps dry
-_ATTACHED: dict[int, int] = {}
-_DRY_WARNED: set[tuple[int, int]] = set()  # (model, data) addresses already warned of
 _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 #: False: the damping stays explicit on this path (benchmarks/stability_sweep.py compares); the plugin compiles it in.
 IMPLICIT_DAMPING = True
@@ -56,26 +51,12 @@ def _dispatch(m_ptr, d_ptr):
     # compilation, which a Python-level callback cannot receive. Exceptions cannot cross it, so controls are
     # validated in Hydrodynamics.step() and bad states surface through MuJoCo's warnings.
     refs = _HANDLES.get(d_ptr, ())
-    if not refs and m_ptr in _ATTACHED:
-        _warn_dry(m_ptr, d_ptr)
+    if not refs and m_ptr in dry.WATCHED:
+        dry.warn(m_ptr, d_ptr)
     for ref in refs:  # a tuple: a finalizer running meanwhile replaces it, never mutates it
         h = ref()
         if h is not None:
             h._apply(h.model, h.data)
-
-
-def _warn_dry(m_ptr: int, d_ptr: int) -> None:
-    """Another ``MjData`` of a model whose hydrodynamics are this callback steps without them: say so, once per
-    data (an exception cannot leave the callback)."""
-    if (m_ptr, d_ptr) in _DRY_WARNED:
-        return
-    _DRY_WARNED.add((m_ptr, d_ptr))
-    warnings.warn(MujocoWarning(
-        f"an MjData (0x{d_ptr:x}) of a model whose Fossen hydrodynamics are a Python callback is stepping WITHOUT "
-        "them: the callback serves only the MjData it was attached to, not mujoco.rollout's, copy.copy()'s or a new "
-        "MjData's. Compile the plugin into the model (auv_mujoco.load_model(name, plugin=True) or hydro.add_plugin) "
-        "so that every MjData gets the forces, or attach one handle per MjData (hydro.attach(model, data))"),
-        stacklevel=2)
 
 
 def _switch_off(m, bodies, actuators, fluid):
@@ -105,16 +86,12 @@ def _release(key: int, ref: weakref.ref, model: mujoco.MjModel, entry: dict, hul
             entry.pop(k)[1]()
     if not entry:
         del _MODELS[id(model)]
-    address = model._address
-    _ATTACHED[address] -= 1
-    if not _ATTACHED[address]:
-        del _ATTACHED[address]
-        _DRY_WARNED.difference_update({k for k in _DRY_WARNED if k[0] == address})
+    dry.unwatch(model)
     if not _HANDLES and mujoco.get_mjcb_passive() is _dispatch:  # a foreign callback is not ours to clear
         mujoco.set_mjcb_passive(None)
 
 
-class Hydrodynamics:
+class Hydrodynamics(HullVelocities):
     """Fossen hydrodynamics of one vehicle (``prefix``, :func:`~auv_mujoco.hydro.params.vehicle_prefix`) attached to
     one ``(MjModel, MjData)``. Use :func:`attach`; ``detach()`` undoes it."""
 
@@ -167,7 +144,7 @@ class Hydrodynamics:
             entry[self.body_id] = [0, _switch_off(m, self._subtree, thrust, fluid=False)]
         for k in (self.body_id, "model"):
             entry[k][0] += 1
-        _ATTACHED[m._address] = _ATTACHED.get(m._address, 0) + 1
+        dry.watch(m)
         ref = weakref.ref(self)
         _HANDLES[key] = (*_HANDLES.get(key, ()), ref)
         self._finalizer = weakref.finalize(self, _release, key, ref, m, entry, self.body_id)
@@ -301,15 +278,6 @@ class Hydrodynamics:
         tau[1] += by
         tau[2] += bz
         self._block.add_damping(h, damping)
-
-    # -- conveniences ---------------------------------------------------------------------------------------
-    def body_velocity(self):
-        """``nu`` (FLU: u, v, w, p, q, r; m/s, rad/s) of the hull now, over ground."""
-        return body_velocity(self._R, self._qvel)
-
-    def body_velocity_relative(self):
-        """``nu_r`` (FLU: u, v, w, p, q, r; m/s, rad/s) of the hull now, relative to the current."""
-        return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
 
 def attach(model: mujoco.MjModel, data: mujoco.MjData, current: OceanCurrent | None = None,

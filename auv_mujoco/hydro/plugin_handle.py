@@ -18,16 +18,15 @@ import numpy as np
 
 from auv_mujoco.hydro import compiled
 from auv_mujoco.hydro import plugin_abi as abi
-from auv_mujoco.hydro.common import WarningWatch, check_controls, check_pair
+from auv_mujoco.hydro.common import HullVelocities, WarningWatch, check_controls, check_pair
 from auv_mujoco.hydro.current import OceanCurrent
-from auv_mujoco.hydro.fossen import body_velocity
 from auv_mujoco.hydro.params import ParameterError, build_plant, hull, numeric, vehicle_prefix
 
 #: Handles attached now (weakly held: a dropped handle leaves it): what leak checks count.
 ATTACHED: weakref.WeakSet = weakref.WeakSet()
 
 
-class PluginHydrodynamics:
+class PluginHydrodynamics(HullVelocities):
     """Fossen hydrodynamics of one vehicle (``prefix``) of a plugin model for one ``MjData``, bound to that
     vehicle's plugin instance and its slice of ``plugin_state``; see :func:`auv_mujoco.hydro.attach`."""
 
@@ -169,14 +168,6 @@ class PluginHydrodynamics:
 
     def __exit__(self, *exc):
         self.detach()
-
-    def body_velocity(self):
-        """``nu`` (FLU; m/s, rad/s) of the hull now, over ground."""
-        return body_velocity(self._R, self._qvel)
-
-    def body_velocity_relative(self):
-        """``nu_r`` (FLU; m/s, rad/s) of the hull now, relative to the current."""
-        return body_velocity(self._R, self._qvel, np.asarray(self.current.velocity))
 
 
 
