@@ -85,17 +85,17 @@ def _lemniscate(A, H, turn, t, xp):
 
 def _figure_eight_parameter(s_table, grid, x, rows, xp):
     """The figure eight's ``t`` at arc lengths ``x`` (N,) of each world's table ``s_table`` (N, P) over ``grid``
-    (P,), in the worlds ``rows`` (bool, N; others 0): ``np.interp``'s linear interpolation. numpy has no row-wise
-    interp: it runs row by row there, each row exactly as one path's; torch searches every row at once, with
-    np.interp's interval and formula."""
-    if xp is np:
-        t = np.zeros(len(x))
-        for i in np.flatnonzero(rows):
-            t[i] = np.interp(x[i], s_table[i], grid)
-        return t
-    k = xp.searchsorted(s_table, x[:, None], right=True).clamp(1, s_table.shape[1] - 1)
-    s0, s1, t0, t1 = s_table.gather(1, k - 1), s_table.gather(1, k), grid[k - 1], grid[k]
-    return xp.where(rows, ((t1 - t0) / (s1 - s0).clamp(min=1e-12) * (x[:, None] - s0) + t0)[:, 0], 0.0)
+    (P,), in the worlds ``rows`` (bool, N; others 0): ``np.interp``'s linear interpolation, its interval (the last
+    table point at or below ``x``) and its formula, for every world at once."""
+    if xp is np:  # numpy has no row-wise searchsorted: count the points at or below x
+        k = np.clip((s_table <= x[:, None]).sum(-1), 1, s_table.shape[1] - 1)[:, None]
+        s0, s1 = np.take_along_axis(s_table, k - 1, 1), np.take_along_axis(s_table, k, 1)
+    else:
+        k = xp.searchsorted(s_table, x[:, None], right=True).clamp(1, s_table.shape[1] - 1)
+        s0, s1 = s_table.gather(1, k - 1), s_table.gather(1, k)
+    t0, t1 = grid[k - 1], grid[k]
+    span = xp.where(rows[:, None], s1 - s0, 1.0)  # another kind's table is all 0
+    return xp.where(rows, ((t1 - t0) / span * (x[:, None] - s0) + t0)[:, 0], 0.0)
 
 
 def path_frame(params: dict, s, xp, grid=LEMNISCATE_T):
