@@ -149,6 +149,11 @@ def test_bad_calls_are_refused_by_name_and_change_nothing():
         BatchVectorEnv(2, "seafloor_following", "fast", nthread=0)
     with pytest.raises(ValueError, match="time_limit"):
         BatchVectorEnv(2, "seafloor_following", "fast", {"time_limit": -1.0})
+    with pytest.MonkeyPatch.context() as mp:  # a task added without batched terms is refused by name
+        entry = registry.entry("eca_a9", "trajectory")
+        mp.setitem(registry._BY_NAME, ("eca_a9", "trajectory"), entry._replace(batch=None))
+        with pytest.raises(ValueError, match="no batched CPU env"):
+            BatchVectorEnv(2, "eca_a9", "trajectory")
     batch = BatchVectorEnv(2, "seafloor_following", "fast", {"time_limit": 0.2}, autoreset_mode="Disabled")
     try:
         with pytest.raises(ResetNeeded):

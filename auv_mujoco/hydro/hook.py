@@ -117,6 +117,7 @@ class Hydrodynamics(HullVelocities):
         self._R = self._xmat.reshape(3, 3)
         self._block = HullBlock(model, data, self.dof, self._R, T6 @ self.plant.M_A @ T6)  # M_A in FLU
         self._inertia_floor = None  # half the axis inertia at the first evaluation (data.M is unset before it)
+        self._damping_bound = getattr(self.plant, "damping_bound", None)  # cheap, where the diagonal is costly
         self._qvel = data.qvel[self.dof:self.dof + 6]
         self._qfrc = data.qfrc_passive[self.dof:self.dof + 6]
         self._t_current = data.time
@@ -266,7 +267,7 @@ class Hydrodynamics(HullVelocities):
         against half its inertia at the first evaluation (moving fins change it by far less)."""
         if self._inertia_floor is None:
             self._inertia_floor = [0.5 * IMPLICIT_FROM * mk for mk in self._block.axis_inertia()]
-        bound = getattr(self.plant, "damping_bound", None)  # a cheap upper bound, where the diagonal is costly
+        bound = self._damping_bound
         if bound is not None and all(h * bk <= fk for bk, fk in zip(bound(nu_r), self._inertia_floor)):
             return
         damping = self.plant.damping_diagonal(nu_r, act)
