@@ -1,15 +1,17 @@
-"""Time per physics step of each vehicle: the engine alone, MuJoCo's fluid model, the Python plant, the plugin.
+"""Time per physics step of each vehicle: the engine alone, MuJoCo's fluid model, the callback, the plugin.
 
     python benchmarks/bench_hydro.py [--steps N] [--repeats R] [--json FILE]
 
-Four variants of the same scene at its default timestep and integrator, under the "combined" manoeuvre's command
+Five variants of the same scene at its default timestep and integrator, under the "combined" manoeuvre's command
 (every control surface and the propeller), stepped by ``mj_step(m, d, N)`` (one C loop), interleaved over repeats
 so that machine noise hits all alike:
 
 * ``engine``: MuJoCo alone, the reference of every ratio: no fluid model, no hydrodynamics, gravity 0 (the hull
   would otherwise sink through the scene);
 * ``fluid``: the scene as shipped, MuJoCo's own ellipsoid fluid model;
-* ``python``: :func:`auv_mujoco.hydro.attach` on the plain model (the Python plant in a passive callback);
+* ``callback``: :func:`auv_mujoco.hydro.attach` on the plain model, the quick start's path: MuJoCo's passive
+  callback, its terms by the compiled kernels (``evaluator="kernels"``);
+* ``reference``: the same with ``reference=True``: the readable Python plant evaluates every term;
 * ``plugin``: the model with the compiled engine plugin (:func:`auv_mujoco.hydro.add_plugin`).
 
 Medians over repeats with the spread of the per-repeat ratios; the plugin's real-time factor is dt / its step.
@@ -27,7 +29,7 @@ import mujoco
 import auv_mujoco
 from auv_mujoco import hydro, validation
 
-VARIANTS = ("engine", "fluid", "python", "plugin")
+VARIANTS = ("engine", "fluid", "callback", "reference", "plugin")
 
 
 def _model(vehicle: str, variant: str) -> mujoco.MjModel:
@@ -40,11 +42,13 @@ def _model(vehicle: str, variant: str) -> mujoco.MjModel:
     return spec.compile()
 
 
-def _time(m, d, man, steps, attach):
+def _time(m, d, man, steps, variant):
     mujoco.mj_resetDataKeyframe(m, d, 0)
     d.qvel[0] = man.nu0[0]
     d.ctrl[:] = man.ctrl
-    h = hydro.attach(m, d) if attach else None
+    h = hydro.attach(m, d, reference=variant == "reference") if variant not in ("engine", "fluid") else None
+    if h is not None and variant != "plugin" and h.evaluator != {"callback": "kernels", "reference": "plant"}[variant]:
+        raise RuntimeError(f"the {variant} variant got the {h.evaluator!r} evaluator (see the warning above)")
     mujoco.mj_forward(m, d)
     t0 = time.perf_counter()
     mujoco.mj_step(m, d, steps)
@@ -60,7 +64,7 @@ def bench(vehicle: str, steps: int, repeats: int) -> dict:
     times = {v: [] for v in VARIANTS}
     for _ in range(repeats):
         for v, (m, d) in pairs.items():
-            times[v].append(_time(m, d, man, steps, attach=v in ("python", "plugin")))
+            times[v].append(_time(m, d, man, steps, v))
     m = pairs["plugin"][0]
     row = dict(vehicle=vehicle, timestep_s=m.opt.timestep, integrator=mujoco.mjtIntegrator(m.opt.integrator).name)
     for v in VARIANTS:
@@ -72,11 +76,11 @@ def bench(vehicle: str, steps: int, repeats: int) -> dict:
 
 
 def print_rows(rows) -> None:
-    print(f"{'vehicle':8s} {'variant':8s} {'dt s':>6s} {'us/step':>8s} {'x engine':>9s} {'[min, max]':>14s}")
+    print(f"{'vehicle':8s} {'variant':9s} {'dt s':>6s} {'us/step':>8s} {'x engine':>9s} {'[min, max]':>14s}")
     for r in rows:
         for v in VARIANTS:
             x = r[v]
-            print(f"{r['vehicle']:8s} {v:8s} {r['timestep_s']:6.3f} {x['us']:8.2f} {x['ratio']:9.2f} "
+            print(f"{r['vehicle']:8s} {v:9s} {r['timestep_s']:6.3f} {x['us']:8.2f} {x['ratio']:9.2f} "
                   f"[{x['ratio_min']:5.2f}, {x['ratio_max']:5.2f}]")
         print(f"{r['vehicle']:8s} plugin real-time factor on one core: {r['realtime_factor']:.0f}")
 

@@ -6,8 +6,8 @@ default timestep, with the implicit damping (today) and with it switched off (th
 Each run starts at ``k`` times top speed relative to the water, rolling at 0.2 rad/s, with the rudder (yaw fins)
 and planes (pitch fins) held over and full thrust, so every fast mode is excited; it is stable when MuJoCo raises
 no warning, the state stays finite and the angular rates stay below 10 rad/s for the whole run. The explicit
-column runs the Python path with ``hook.IMPLICIT_DAMPING = False`` (the plugin compiles the damping in). The model
-READMEs' "Stability" tables are this script's ``--markdown`` output.
+column runs the passive callback with ``callback.damping.IMPLICIT_DAMPING = False`` (the plugin compiles the damping
+in). The model READMEs' "Stability" tables are this script's ``--markdown`` output.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from auv_mujoco import hydro, vehicles  # noqa: E402
-from auv_mujoco.hydro import hook  # noqa: E402
+from auv_mujoco.hydro.callback import damping as callback_damping  # noqa: E402
 
 
 def top_speed(vehicle: str) -> float:
@@ -79,12 +79,12 @@ def sweep(seconds: float) -> list[dict]:
                                multiple=k)
                     row["implicit"] = stress_run(vehicle, k, seconds=seconds, current=current, timestep=h0 * step,
                                                  compiled=hydro.available())
-                    hook.IMPLICIT_DAMPING = False
+                    callback_damping.IMPLICIT_DAMPING = False
                     try:
                         row["explicit"] = stress_run(vehicle, k, seconds=seconds, current=current,
                                                      timestep=h0 * step, compiled=False)
                     finally:
-                        hook.IMPLICIT_DAMPING = True
+                        callback_damping.IMPLICIT_DAMPING = True
                     rows.append(row)
                     print(json.dumps(row), flush=True)
     return rows

@@ -29,7 +29,7 @@ def equivalence(domain: str, task: str, seconds: float = 10.0, seed: int = 0) ->
     """One task's row; see the module docstring."""
     import warp as wp
 
-    from auv_mujoco.hydro.warp_hydro import WarpHydrodynamics
+    from auv_mujoco.hydro.mjwarp.handle import WarpHydrodynamics
 
     env, plain = load_with_plain_model(domain, task, {"random": seed})
     physics = env.physics

@@ -18,7 +18,7 @@ from dm_control.suite import base
 from dm_env import specs
 
 from auv_mujoco import hydro
-from auv_mujoco.hydro.fossen import euler
+from auv_mujoco.hydro.model.fossen import euler
 from auv_mujoco.sensors.schedule import disable_sensors, enable_sensors
 from auv_mujoco.tasks.hull import Hull
 from auv_mujoco.vehicles import PHYSICS_RENDER_FLAGS, VIS_FLAGS_OFF

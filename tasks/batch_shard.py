@@ -16,9 +16,9 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from auv_mujoco.hydro import plugin_abi as abi
-from auv_mujoco.hydro.current import OceanCurrent
-from auv_mujoco.hydro.plugin_handle import CurrentFeeds
+from auv_mujoco.hydro.model.current import OceanCurrent
+from auv_mujoco.hydro.plugin import abi
+from auv_mujoco.hydro.plugin.handle import CurrentFeeds
 from auv_mujoco.tasks.hull import Hull
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # a batch's state rows
@@ -166,7 +166,7 @@ class Shard:
 
 
 class _Currents:
-    """Every world's ocean current in the plugin state of its batch row (:class:`~auv_mujoco.hydro.plugin_handle.
+    """Every world's ocean current in the plugin state of its batch row (:class:`~auv_mujoco.hydro.plugin.handle.
     CurrentFeeds`, as a single env's handle feeds its one): the velocities the terms read, and the Gauss-Markov draws
     of the stochastic ones, each from its world's generator."""
 

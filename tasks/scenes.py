@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 
 import auv_mujoco
-from auv_mujoco.hydro.fossen import attitude_quaternion
+from auv_mujoco.hydro.model.fossen import attitude_quaternion
 from auv_mujoco.sensors.sonar_scenes import add_heightfield
 
 

@@ -38,7 +38,7 @@ class WarpVectorEnv(VectorEnv):
                  task_kwargs: dict | None = None):
         import warp as wp
 
-        from auv_mujoco.hydro.warp_hydro import WarpHydrodynamics
+        from auv_mujoco.hydro.mjwarp.handle import WarpHydrodynamics
 
         if (domain, task) not in WARP_TASKS:
             raise ValueError(f"no Warp backend for {domain}/{task}; it has: "

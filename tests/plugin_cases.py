@@ -69,8 +69,8 @@ def set_config(xml, key, value):
 
 
 def entry(name):
-    from auv_mujoco.hydro import kernels
-    return getattr(kernels, name)
+    from auv_mujoco.hydro.model import packed
+    return getattr(packed, name)
 
 
 def _replace(index, value):
@@ -146,8 +146,8 @@ for _name, _index, _value, _what in (
         ("nan-added-mass", "M_A", "nan", "the added mass M_A (6x6, FRD)"),
         ("inf-added-mass", "M_A", "inf", "the added mass M_A (6x6, FRD)"),
         ("huge-added-mass", "M_A", 1e300, "the added mass M_A (6x6, FRD)"),
-        ("nan-coefficient", "HEALEY_K", "nan", "a pre-scaled Healey coefficient"),
-        ("inf-coefficient", "HEALEY_K", "inf", "a pre-scaled Healey coefficient"),
+        ("nan-coefficient", "HEALEY_Xvv", "nan", "a pre-scaled Healey coefficient"),
+        ("inf-coefficient", "HEALEY_Xvv", "inf", "a pre-scaled Healey coefficient"),
         ("nan-buoyancy", "B", "nan", "the buoyancy B (N)"), ("huge-buoyancy", "B", 1e300, "the buoyancy B (N)")):
     case(_name, "nps_auv", f"{_index} entry {_value}", f"{_what} must be")(
         lambda xml, i=_index, x=_value: set_params(xml, _replace(entry(i), float(x))))
@@ -171,7 +171,7 @@ for _name, _key, _value, _says in (
 
 
 @case("params-wrong-numeric", "nps_auv", "config params names another numeric (3 values)",
-      "the vector is shorter than its 40-entry header: <numeric> 'hydro_cob'")
+      "the vector is shorter than its 44-entry header: <numeric> 'hydro_cob'")
 def _(xml):
     return set_config(xml, "params", "hydro_cob")
 
@@ -218,7 +218,7 @@ def _tamper(name, state):
     if isinstance(index, int):
         state[index] = value
         return
-    from auv_mujoco.hydro import plugin_abi as abi
+    from auv_mujoco.hydro.plugin import abi
     state[abi.S_SIGMA:abi.S_SIGMA + 3], state[abi.S_MU], state[abi.S_AVAIL] = 0.1, 0.1, 5.0
     state[getattr(abi, index)] = value
 

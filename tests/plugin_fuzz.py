@@ -49,9 +49,9 @@ def _names(xml, tag):
 
 
 def _mutate_params(xml, rng):
-    from auv_mujoco.hydro import kernels
-    hot = [kernels.KIND, kernels.VERSION, kernels.N_ACT, kernels.LENGTH, kernels.HEALEY_N_STRIPS, kernels.B,
-           kernels.M_A, kernels.UUV_STALL, kernels.UUV_FINS]
+    from auv_mujoco.hydro.model import packed
+    hot = [packed.KIND, packed.VERSION, packed.N_ACT, packed.LENGTH, packed.HEALEY_N_STRIPS, packed.B,
+           packed.M_A, packed.UUV_STALL, packed.UUV_FINS]
 
     def edit(v):
         for _ in range(int(rng.integers(1, 4))):
@@ -62,13 +62,13 @@ def _mutate_params(xml, rng):
 
 
 def _mutate_length(xml, rng):
-    from auv_mujoco.hydro import kernels
+    from auv_mujoco.hydro.model import packed
 
     def edit(v):
         n = int(rng.integers(0, len(v) + 40))
         out = v[:n] + [_value(rng) for _ in range(max(0, n - len(v)))]
-        if out and rng.random() < 0.6 and len(out) > kernels.LENGTH:
-            out[kernels.LENGTH] = float(len(out))  # a consistent-looking header
+        if out and rng.random() < 0.6 and len(out) > packed.LENGTH:
+            out[packed.LENGTH] = float(len(out))  # a consistent-looking header
         return out or [0.0]
     return plugin_cases.set_params(xml, edit)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import auv_mujoco  # noqa: F401  (registers the Gymnasium ids)
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.model.fossen import wrap_angle
 from auv_mujoco.train import baselines, metrics
 from auv_mujoco.train.evaluate import run_episode
 

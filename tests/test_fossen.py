@@ -8,8 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import auv_mujoco
-from auv_mujoco.hydro import OceanCurrent, build_plant, fossen
-from auv_mujoco.hydro.healey import HealeyPlant
+from auv_mujoco.hydro import OceanCurrent, build_plant
+from auv_mujoco.hydro.model import fossen
+from auv_mujoco.hydro.model.healey import HealeyPlant
 
 vec6 = st.lists(st.floats(-3, 3, allow_nan=False), min_size=6, max_size=6)
 PLANTS = {v: build_plant(auv_mujoco.load_model(v), 1)[0] for v in auv_mujoco.VEHICLES}
@@ -164,7 +165,7 @@ def test_quaternion_rotation_and_attitude_quaternion_are_mujocos():
     import mujoco
     import torch
 
-    from auv_mujoco.hydro.fossen import attitude_quaternion, euler, quaternion_rotation
+    from auv_mujoco.hydro.model.fossen import attitude_quaternion, euler, quaternion_rotation
 
     rng = np.random.default_rng(5)
     quat = rng.normal(size=(200, 4))

@@ -13,7 +13,7 @@ import pytest
 
 import auv_mujoco
 from auv_mujoco import hydro
-from auv_mujoco.hydro import hook
+from auv_mujoco.hydro.callback import handle as hook
 
 
 def _make(vehicle="eca_a9"):
@@ -373,20 +373,28 @@ def test_current_is_written_to_wind_and_relative_velocity_uses_it():
     assert np.allclose(m.opt.wind, 0)
 
 
+@pytest.mark.parametrize("reference", [True, False], ids=["plant", "kernels"])
 @pytest.mark.parametrize("vehicle", ["eca_a9", "nps_auv"])
-def test_the_hot_path_relative_velocity_is_the_reference_one(vehicle):
-    from auv_mujoco.hydro import fossen
+def test_the_hot_path_relative_velocity_is_the_reference_one(vehicle, reference):
+    """Both evaluators' unrolled ``nu_r`` (FRD) is ``fossen.body_velocity``'s: the plant's as ``tau`` receives it, the
+    kernels' as their scratch holds it after the evaluation."""
+    from auv_mujoco.hydro.model import fossen
 
     m, d = _make(vehicle)
     d.qvel[3:6] = [0.05, -0.1, 0.2]
-    with hydro.attach(m, d, hydro.OceanCurrent(mean=(0.3, -0.2, 0.05))) as h:
+    with hydro.attach(m, d, hydro.OceanCurrent(mean=(0.3, -0.2, 0.05)), reference=reference) as h:
+        assert h.evaluator == ("plant" if reference else "kernels")
         mujoco.mj_forward(m, d)
         seen = []
-        tau = h.plant.tau
-        h.plant.tau = lambda nu_r, *args: seen.append(nu_r) or tau(nu_r, *args)
+        if reference:
+            tau = h.plant.tau
+            h.plant.tau = lambda nu_r, *args: seen.append(nu_r) or tau(nu_r, *args)
         expected = fossen.flu_to_frd(h.body_velocity_relative())
         mujoco.mj_forward(m, d)
-        del h.plant.tau
+        if reference:
+            del h.plant.tau
+        else:
+            seen.append(h._evaluate._work[:6].copy())
         assert np.allclose(seen[-1], expected, rtol=0, atol=1e-12)
         R = d.xmat[h.body_id].reshape(3, 3)
         assert np.array_equal(h.body_velocity(), np.r_[R.T @ d.qvel[:3], d.qvel[3:6]])

@@ -8,8 +8,11 @@ import pytest
 
 import auv_mujoco
 from auv_mujoco import hydro, vehicles
-from auv_mujoco.hydro import damping_kernels, hook, kernels
-from auv_mujoco.hydro.params import ParameterError
+from auv_mujoco.hydro.callback import damping as callback_damping
+from auv_mujoco.hydro.model import packed
+from auv_mujoco.hydro.model.params import ParameterError
+from auv_mujoco.hydro.plugin import damping as damping_kernels
+from auv_mujoco.hydro.plugin import tau as kernels
 from benchmarks.stability_sweep import TOP_SPEED, stress_run
 from tests.test_kernels import PLANTS, RANGES, SEEDS, _states
 
@@ -22,7 +25,7 @@ def _mss_plant():
 @pytest.mark.parametrize("vehicle", sorted(PLANTS))
 def test_damping_kernel_matches_plant(vehicle):
     plant = PLANTS[vehicle]
-    params = kernels.pack(plant)
+    params = packed.pack(plant)
     nu, _, act, _ = _states(np.random.default_rng(SEEDS[vehicle]), 1200, len(plant.controls), *RANGES[vehicle])
     out = np.empty(6)
     for k in range(len(nu)):
@@ -76,7 +79,7 @@ def test_damping_diagonal_estimates_the_jacobian(vehicle):
 
 def test_mss_form_kernel_matches_plant():
     plant = _mss_plant()
-    params = kernels.pack(plant)
+    params = packed.pack(plant)
     nu, down, act, dVc = _states(np.random.default_rng(5), 600, 5, *RANGES["nps_auv"])
     out = np.empty(6)
     for k in range(len(nu)):
@@ -122,7 +125,7 @@ def test_stable_at_three_times_top_speed_in_a_two_metre_current(vehicle, compile
 def test_explicit_damping_diverges_where_the_implicit_term_holds(monkeypatch):
     """The same ECA A9 run with the damping explicit on the Python path (as before) diverges within a second;
     measured: BADQACC at 0.06-0.11 s from 2.5x top speed on (benchmarks/stability.json)."""
-    monkeypatch.setattr(hook, "IMPLICIT_DAMPING", False)
+    monkeypatch.setattr(callback_damping, "IMPLICIT_DAMPING", False)
     stable, t = stress_run("eca_a9", 3.0, seconds=2.0, compiled=False)
     assert not stable and t < 1.0
 
@@ -139,16 +142,16 @@ def test_cruise_keeps_the_explicit_damping():
     with hydro.attach(model, data):
         mujoco.mj_forward(model, data)
         acc = data.qacc.copy()
-        hook.IMPLICIT_DAMPING = False
+        callback_damping.IMPLICIT_DAMPING = False
         try:
             mujoco.mj_forward(model, data)
         finally:
-            hook.IMPLICIT_DAMPING = True
+            callback_damping.IMPLICIT_DAMPING = True
         np.testing.assert_array_equal(data.qacc, acc)
 
 
 def test_implicit_weight():
-    from auv_mujoco.hydro.plant import IMPLICIT_FROM, IMPLICIT_FULL, IMPLICIT_THETA, implicit_weight
+    from auv_mujoco.hydro.model.plant import IMPLICIT_FROM, IMPLICIT_FULL, IMPLICIT_THETA, implicit_weight
     assert implicit_weight(0.0) == implicit_weight(IMPLICIT_FROM) == implicit_weight(math.nan) == 0.0
     assert implicit_weight(IMPLICIT_FULL) == implicit_weight(1e9) == IMPLICIT_THETA
     xs = np.linspace(0.01, 50.0, 5000)

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 import auv_mujoco
-from auv_mujoco.hydro import build_plant, kernels
+from auv_mujoco.hydro import build_plant
 from auv_mujoco.hydro import jit as jit_module
-from auv_mujoco.hydro.params import text
+from auv_mujoco.hydro.model import packed
+from auv_mujoco.hydro.model.params import text
+from auv_mujoco.hydro.plugin import tau as kernels
 
 
 def _plant(vehicle):
@@ -61,7 +63,7 @@ def _compare(tau, vehicle, params, n):
 
 @pytest.mark.parametrize("vehicle", sorted(PLANTS))
 def test_kernel_matches_plant(vehicle):
-    rel = _compare(kernels.tau, vehicle, kernels.pack(PLANTS[vehicle]), 2400)
+    rel = _compare(kernels.tau, vehicle, packed.pack(PLANTS[vehicle]), 2400)
     assert rel.max() <= 1e-12, f"{vehicle}: relative differences per component {rel.tolist()}"
 
 
@@ -81,18 +83,18 @@ def test_kernel_runs_as_python_without_numba(monkeypatch):
     module = _fresh_module("kernels_without_numba", kernels.__file__)
     assert not hasattr(module.tau, "py_func")  # not a numba dispatcher
     for vehicle, plant in PLANTS.items():
-        assert _compare(module.tau, vehicle, module.pack(plant), 300).max() <= 1e-12
+        assert _compare(module.tau, vehicle, packed.pack(plant), 300).max() <= 1e-12
 
 
 @pytest.mark.parametrize("vehicle", sorted(PLANTS))
 def test_pack_header(vehicle):
     plant = PLANTS[vehicle]
-    params = kernels.pack(plant)
-    assert params.dtype == np.float64 and params.ndim == 1 and params[kernels.LENGTH] == len(params)
-    assert params[kernels.KIND] == {"nps_auv": kernels.KIND_HEALEY, "eca_a9": kernels.KIND_UUVSIM}[vehicle]
-    assert params[kernels.VERSION] == kernels.LAYOUT_VERSION and params[kernels.N_ACT] == 5
-    assert np.array_equal(params[kernels.M_A:kernels.HEADER].reshape(6, 6), plant.M_A)
-    assert params[kernels.B] == plant.B and tuple(params[kernels.R_BB:kernels.R_BB + 3]) == plant.r_bb
+    params = packed.pack(plant)
+    assert params.dtype == np.float64 and params.ndim == 1 and params[packed.LENGTH] == len(params)
+    assert params[packed.KIND] == {"nps_auv": packed.KIND_HEALEY, "eca_a9": packed.KIND_UUVSIM}[vehicle]
+    assert params[packed.VERSION] == packed.LAYOUT_VERSION and params[packed.N_ACT] == 5
+    assert np.array_equal(params[packed.M_A:packed.B].reshape(6, 6), plant.M_A)
+    assert params[packed.B] == plant.B and tuple(params[packed.R_BB:packed.R_BB + 3]) == plant.r_bb
 
 
 def test_pack_names_an_unknown_plant():
@@ -100,12 +102,12 @@ def test_pack_names_an_unknown_plant():
         pass
 
     with pytest.raises(TypeError, match="Submarine"):
-        kernels.pack(Submarine())
+        packed.pack(Submarine())
 
 
 def test_tau_flags_an_unknown_kind():
-    params = kernels.pack(PLANTS["eca_a9"])
-    params[kernels.KIND] = 7.0
+    params = packed.pack(PLANTS["eca_a9"])
+    params[packed.KIND] = 7.0
     out = np.zeros(6)
     assert kernels.tau(params, np.ones(6), np.array([0.0, 0.0, 1.0]), np.zeros(5), np.zeros(3), out) == -1
     assert np.all(np.isnan(out))
@@ -126,7 +128,7 @@ def test_tau_runs_inside_a_cfunc():
     c_double_p = ctypes.POINTER(ctypes.c_double)
     call = ctypes.CFUNCTYPE(ctypes.c_int, c_double_p, ctypes.c_int, c_double_p, c_double_p)(c_tau.address)
     for vehicle, plant in PLANTS.items():
-        params, state, out = kernels.pack(plant), np.random.default_rng(0).normal(size=17), np.empty(6)
+        params, state, out = packed.pack(plant), np.random.default_rng(0).normal(size=17), np.empty(6)
         assert call(params.ctypes.data_as(c_double_p), len(params),
                     state.ctypes.data_as(c_double_p), out.ctypes.data_as(c_double_p)) == 0
         want = plant.tau(state[:6].tolist(), state[6:9].tolist(), state[9:14].tolist(), state[14:].tolist())

@@ -1,7 +1,8 @@
 """The compiled engine plugin gives the Python plant's trajectories, everywhere MuJoCo steps a model.
 
-The Python path (``hydro.attach`` on a plain model) is the reference. Tolerances: 1e-9 relative over 60 s, the
-issue's bar; measured differences are ~1e-15 (sums in another order) and 0 where the arithmetic is the same.
+The Python plant in the passive callback (``hydro.attach(..., reference=True)`` on a plain model) is the reference.
+Tolerances: 1e-9 relative over 60 s, the issue's bar; measured differences are ~1e-15 (sums in another order) and 0
+where the arithmetic is the same.
 """
 
 import copy
@@ -18,7 +19,7 @@ from mujoco import batch, rollout
 
 import auv_mujoco
 from auv_mujoco import hydro, validation
-from auv_mujoco.hydro import compiled
+from auv_mujoco.hydro.plugin import spec as compiled
 
 pytestmark = pytest.mark.skipif(not hydro.available(), reason="the compiled plugin is unavailable here")
 INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -39,7 +40,8 @@ def _rel(a, b):
 @pytest.mark.parametrize("vehicle", sorted(auv_mujoco.VEHICLES))
 def test_every_validation_manoeuvre_matches_the_python_plant(vehicle, integrator):
     for man in validation.manoeuvres(vehicle):
-        ref = validation.run(vehicle, man, integrator=INTEGRATORS[integrator], model=auv_mujoco.load_model(vehicle))
+        ref = validation.run(vehicle, man, integrator=INTEGRATORS[integrator], model=auv_mujoco.load_model(vehicle),
+                             reference=True)
         got = validation.run(vehicle, man, integrator=INTEGRATORS[integrator], model=_plugin_model(vehicle))
         assert _rel(ref[1], got[1]) <= 1e-9 and _rel(ref[2], got[2]) <= 1e-9, man.name
         assert np.abs(ref[1][-1, :3] - ref[1][0, :3]).max() > 1.0  # it moved: the comparison is not vacuous
@@ -62,7 +64,7 @@ def test_a_gauss_markov_current_follows_the_same_draws(vehicle):
         d = mujoco.MjData(m)
         _start(m, d, CTRL[vehicle])
         current = hydro.OceanCurrent(mean=(0.3, -0.1, 0.0), sigma=0.2, mu=0.05, rng=7)
-        with hydro.attach(m, d, current) as h:
+        with hydro.attach(m, d, current, reference=True) as h:
             for n in (1, 7, 300, 129, 1000):  # block boundaries on both sides of NOISE_BLOCK
                 h.step(n)
             out.append((d.qpos.copy(), np.array(h.current.velocity)))
@@ -73,7 +75,7 @@ def test_a_gauss_markov_current_follows_the_same_draws(vehicle):
 def _reference(m, ctrl, n):
     d = mujoco.MjData(m)
     _start(m, d, ctrl)
-    with hydro.attach(m, d) as h:
+    with hydro.attach(m, d, reference=True) as h:
         h.step(n)
     return d
 
@@ -257,7 +259,8 @@ def test_the_jit_cache_is_the_users_and_an_unwritable_one_still_runs(tmp_path, m
 
 def test_an_offset_that_disagrees_with_the_bindings_is_caught(monkeypatch):
     """The plugin registers only after its header-derived offsets read what the bindings hold."""
-    from auv_mujoco.hydro import layout, plugin_abi
+    from auv_mujoco.hydro.plugin import abi as plugin_abi
+    from auv_mujoco.hydro.plugin import layout
 
     m = auv_mujoco.load_model("nps_auv")
     d = mujoco.MjData(m)
@@ -281,11 +284,11 @@ def test_the_jit_cache_key_covers_every_source_of_the_kernels(tmp_path):
     shutil.copytree(root, tree, ignore=shutil.ignore_patterns("__pycache__"))
     assert jit.sources_fingerprint(tree) == jit.fingerprint()
     keys = {jit.fingerprint()}
-    (tree / "kernels.py").write_text((tree / "kernels.py").read_text() + "\n# one more line\n")
+    for path in ("model/packed.py", "plugin/tau.py", "mjwarp/tau.py", "callback/tau.py"):  # the contract, each engine
+        (tree / path).write_text((tree / path).read_text() + "\n# one more line\n")
+        keys.add(jit.sources_fingerprint(tree))
+    (tree / "plugin" / "extra.py").write_text("OFFSET = 1\n")
     keys.add(jit.sources_fingerprint(tree))
-    (tree / "plugin").mkdir()
-    (tree / "plugin" / "layout.py").write_text("OFFSET = 1\n")
+    (tree / "plugin" / "extra.py").write_text("OFFSET = 2\n")
     keys.add(jit.sources_fingerprint(tree))
-    (tree / "plugin" / "layout.py").write_text("OFFSET = 2\n")
-    keys.add(jit.sources_fingerprint(tree))
-    assert len(keys) == 4
+    assert len(keys) == 7

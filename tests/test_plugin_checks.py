@@ -15,7 +15,7 @@ import pytest
 
 import auv_mujoco
 from auv_mujoco import hydro
-from auv_mujoco.hydro import kernels
+from auv_mujoco.hydro.model import packed
 
 sys.path.insert(0, os.path.dirname(__file__))
 import plugin_cases  # noqa: E402
@@ -70,10 +70,10 @@ def _vector(vehicle):
 @pytest.mark.parametrize("vehicle", sorted(auv_mujoco.VEHICLES))
 def test_the_python_side_refuses_with_the_plugins_own_sentence(vehicle):
     """One definition: the same check and words for ParameterError and for MuJoCo's compile error."""
-    from auv_mujoco.hydro import param_check
+    from auv_mujoco.hydro.model import param_check
     m, p = _vector(vehicle)
     assert param_check.check(p) == (0, 0)
-    p[kernels.B] = 1e300
+    p[packed.B] = 1e300
     code, entry = param_check.check(p)
     sentence = param_check.message(code, entry, p, "hydro_kernel_params", "hydrodynamics")
     assert "the buoyancy B (N) must be a number > 0 and <= 1e+12" in sentence and "1e+300" in sentence
@@ -138,7 +138,7 @@ def test_a_parameter_vector_edited_in_place_after_the_check_is_not_read():
     adr = m.numeric_adr[m.numeric("hydro_kernel_params").id]
     captured = _warnings()
     try:
-        m.numeric_data[adr + kernels.HEALEY_N_STRIPS] = 1e9
+        m.numeric_data[adr + packed.HEALEY_N_STRIPS] = 1e9
         assert _hull_force(m, d) == 0.0
         mujoco.mj_step(m, d, 5)
     finally:
@@ -153,7 +153,7 @@ def test_values_written_after_the_check_are_checked_again_and_a_valid_edit_is_us
     m, _ = _vector("nps_auv")
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
-    at = m.numeric_adr[m.numeric("hydro_kernel_params").id] + kernels.B
+    at = m.numeric_adr[m.numeric("hydro_kernel_params").id] + packed.B
     buoyancy = float(m.numeric_data[at])
     assert _hull_force(m, d) == buoyancy
     captured = _warnings()
@@ -198,7 +198,7 @@ def test_a_data_stepped_with_another_model_that_fails_the_check_is_refused_with_
     mujoco.mj_resetDataKeyframe(m, d, 0)
     other = copy.copy(m)
     adr = other.numeric_adr[other.numeric("hydro_kernel_params").id]
-    other.numeric_data[adr + kernels.B] = float("nan")  # same sizes: only the values fail
+    other.numeric_data[adr + packed.B] = float("nan")  # same sizes: only the values fail
     captured = _warnings()
     try:
         assert _hull_force(other, d) == 0.0

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco import validation
-from auv_mujoco.hydro.fossen import T3, T6
+from auv_mujoco.hydro.model.fossen import T3, T6
 from auv_mujoco.references import uuvsim_eca_a9 as uuvsim
 from auv_mujoco.vehicles import eca_fins
 

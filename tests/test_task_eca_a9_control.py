@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.model.fossen import wrap_angle
 from auv_mujoco.tasks.eca_a9 import task as eca
 from auv_mujoco.tasks.scenes import place_vehicle
 from auv_mujoco.vehicles import eca_fins

@@ -25,7 +25,8 @@ IDS = [f"{d}-{t}" for d, t in ALL]
 
 def attached_hydrodynamics_count() -> int:
     """Number of MjData with hydrodynamics attached in this process (for leak checks)."""
-    from auv_mujoco.hydro import hook, plugin_handle
+    from auv_mujoco.hydro.callback import handle as hook
+    from auv_mujoco.hydro.plugin import handle as plugin_handle
 
     return len(hook._HANDLES) + len(plugin_handle.ATTACHED)
 

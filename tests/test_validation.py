@@ -13,6 +13,7 @@ from scipy.linalg import eig
 
 import auv_mujoco
 from auv_mujoco import cli, hydro, validation
+from auv_mujoco.hydro.model import fossen
 from auv_mujoco.references import mss_npsauv
 from auv_mujoco.validation import ittc, table
 from tests.reference.fossen_reference import energy, simulate
@@ -70,7 +71,7 @@ def test_heave_acceleration_is_force_over_total_mass(vehicle):
             M[3:, 3:] = I_o
             S = np.array([[0, -r_g[2], r_g[1]], [r_g[2], 0, -r_g[0]], [-r_g[1], r_g[0], 0]])
             M[:3, 3:], M[3:, :3] = -mass * S, mass * S
-            M += hydro.fossen.T6 @ h.plant.M_A @ hydro.fossen.T6
+            M += fossen.T6 @ h.plant.M_A @ fossen.T6
             tau = np.zeros(6)
             tau[2] = net
             # xfrc_applied acts at the hull body's own centre of mass (identity attitude: world = body axes)

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from auv_mujoco import hydro
-from auv_mujoco.hydro import damping_kernels, kernels, params
+from auv_mujoco.hydro.model import packed, params
+from auv_mujoco.hydro.plugin import damping as damping_kernels
+from auv_mujoco.hydro.plugin import tau as kernels
 from auv_mujoco.vehicles import MODELS_DIR
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco_warp") is None,
@@ -52,7 +54,7 @@ def _start(vehicle, integrator=None, plugin=True, speed=1.0, timestep_scale=1.0)
 
 
 def _warp(plain, start, nworld=1, **kw):
-    from auv_mujoco.hydro.warp_hydro import WarpHydrodynamics
+    from auv_mujoco.hydro.mjwarp.handle import WarpHydrodynamics
 
     w = WarpHydrodynamics(plain, nworld=nworld, data=start, **kw)
     w.set_current(mean=(0.1, -0.2, 0.0), gm=(0.0, 0.0, 0.0))
@@ -63,8 +65,8 @@ def _warp(plain, start, nworld=1, **kw):
 def test_warp_kernels_equal_the_numba_kernels(wp, vehicle):
     """tau and the implicit damping of 500 random states (and the edge cases u = 0, u below U_MIN, reversing), in
     float64: equal to rounding (measured: bit for bit)."""
-    from auv_mujoco.hydro.warp_damping import damping
-    from auv_mujoco.hydro.warp_kernels import f64, tau, vec6d, vec8d
+    from auv_mujoco.hydro.mjwarp.damping import damping
+    from auv_mujoco.hydro.mjwarp.tau import f64, tau, vec6d, vec8d
 
     @wp.kernel
     def run(p: wp.array2d(dtype=f64), nu: wp.array2d(dtype=f64), down: wp.array2d(dtype=f64),
@@ -82,7 +84,7 @@ def test_warp_kernels_equal_the_numba_kernels(wp, vehicle):
 
     m = mujoco.MjModel.from_xml_path(str(MODELS_DIR / vehicle / f"{vehicle}.xml"))
     plant, ids = params.build_plant(m, params.hull(m).body_id)
-    p = kernels.pack(plant)
+    p = packed.pack(plant)
     rng = np.random.default_rng(7)
     n = 500
     nu = rng.normal(size=(n, 6)) * [1.5, 0.3, 0.3, 0.2, 0.2, 0.2] + [1.0, 0, 0, 0, 0, 0]
@@ -251,7 +253,7 @@ def test_worlds_are_isolated_and_a_diverging_one_is_flagged(wp):
 
 
 def test_bad_set_ups_are_refused_with_their_reason(wp):
-    from auv_mujoco.hydro.warp_hydro import WarpHydrodynamics
+    from auv_mujoco.hydro.mjwarp.handle import WarpHydrodynamics
 
     mc, _, handle, plain, start = _start("nps_auv")
     handle.detach()

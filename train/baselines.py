@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.model.fossen import wrap_angle
 from auv_mujoco.sensors import Multibeam
 from auv_mujoco.tasks.eca_a9.base import STEADY_ROTOR
 from auv_mujoco.vehicles import eca_fins

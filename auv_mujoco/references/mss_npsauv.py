@@ -21,7 +21,7 @@ The 2024 rewrite differs from the standard Newton-Euler form in two rigid-body t
 * pitch, ``M_h``: ``-(Iz - Ix) p r``; Euler's equation gives ``+(Iz - Ix) p r`` (so do paper 001 and the 2019 file).
   It vanishes in the vertical plane (p = r = 0). ``pitch_rigid_body = "mss" | "standard"``.
 
-Our plant's documented choices (``auv_mujoco/hydro/healey.py``, ``models/nps_auv/README.md``), also as options:
+Our plant's documented choices (``auv_mujoco/hydro/model/healey.py``, ``models/nps_auv/README.md``), also as options:
 ``propulsion = "mss" | "plant"`` (``r2 u_r^2 Xprop`` or ``r2 Cd0 (a|a| - u|u|)``, a = 0.012 n), ``u_min = "mss" |
 "plant"`` (``u + 1e-10`` or ``|u| >= 1e-9`` in ``prop`` and ``epsilon``, no 1e-10 in its denominator, ``Ct + 1``
 clamped at 0), ``crossflow_pitch = "mss" | "strip_moment"`` (``-Cm`` with ``(w_r + xL q)`` or the moment of the strip
@@ -48,7 +48,7 @@ OPTIONS = {
     "crossflow_pitch": ("mss", "strip_moment"),
     "crossflow_heave": ("2025-06-05", "2024-06-03"),
 }
-#: Our plant's form: the standard rigid body and every documented choice of ``auv_mujoco/hydro/healey.py``.
+#: Our plant's form: the standard rigid body and every documented choice of ``auv_mujoco/hydro/model/healey.py``.
 PLANT_FORM = {"heave_rigid_body": "standard", "pitch_rigid_body": "standard", "propulsion": "plant",
               "u_min": "plant", "crossflow_pitch": "strip_moment"}
 

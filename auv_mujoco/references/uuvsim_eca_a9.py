@@ -16,7 +16,7 @@ Gazebo artefacts not reproduced: [HM] applies ``-M_A a_f``, ``a_f`` a filtered (
 [W]; [FP] uses the previous update's fin pose; the fin (1e-4 kg [CU]), thruster (1e-3 kg [TS]) and sensor links are
 left out. Near the surface [BO] reads the bounding box Gazebo computes from the mesh (no number in the source).
 
-Interface: ``eta`` = [x, y, z, phi, theta, psi] in the project's NED (``auv_mujoco.hydro.fossen``: ENU turned by pi
+Interface: ``eta`` = [x, y, z, phi, theta, psi] in the project's NED (``hydro.model.fossen``: ENU turned by pi
 about x; geographic NED would also swap x and y), ZYX angles of FRD -> NED, continuous; ``nu`` = ``T6 nu_FLU`` (FRD, of
 O). ``command(t, eta, nu)`` gives the source's inputs: fins 0..3 (order and rpy of [B]; rad, + turning each about its
 joint z axis [FS], clamped to +-80 deg [S, FP]), then the rotor speed command (rad/s) into the rotor dynamics [TS];

@@ -12,7 +12,7 @@ import math
 import mujoco
 import numpy as np
 
-from auv_mujoco.hydro.fossen import wrap_angle
+from auv_mujoco.hydro.model.fossen import wrap_angle
 
 SMOOTH = "chase"
 MODEL_PREFIX = "model:"

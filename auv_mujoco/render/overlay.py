@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from auv_mujoco.hydro import params
+from auv_mujoco.hydro.model import params
 
 #: Rotor-speed unit of each hydrodynamic model (``hydro_model`` in the MJCF).
 ROTOR_UNITS = {"healey1993": "rpm", "uuvsim": "rad/s"}

@@ -27,7 +27,7 @@ from dataclasses import dataclass, fields
 import mujoco
 import numpy as np
 
-from auv_mujoco.hydro.params import ParameterError, text
+from auv_mujoco.hydro.model.params import ParameterError, text
 from auv_mujoco.sensors import clearance
 from auv_mujoco.sensors.beam_geometry import beam_angles, beam_directions, beam_frame_quat, cone_offsets, mount_quat
 from auv_mujoco.sensors.limits import check_rays, finite, positive_int

@@ -2,7 +2,7 @@
 
 The one place that spells the separator. Models written before the rename used ``<name>/<suffix>``, which PyMJCF
 (``dm_control.mjcf``) refuses: it reserves ``/`` for attachment prefixes (issue #17, as the ``hydro_`` customs of
-:mod:`auv_mujoco.hydro.params`). Readers that find no sensor call :func:`check_not_renamed`, so such a model gets an
+:mod:`hydro.model.params`). Readers that find no sensor call :func:`check_not_renamed`, so such a model gets an
 error naming the rename rather than "no sensor".
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import mujoco
 
-from auv_mujoco.hydro.params import ParameterError
+from auv_mujoco.hydro.model.params import ParameterError
 
 SEPARATOR = "_"
 OLD_SEPARATOR = "/"

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from auv_mujoco.hydro.fossen import euler, quaternion_rotation, wrap_angle
+from auv_mujoco.hydro.model.fossen import euler, quaternion_rotation, wrap_angle
 from auv_mujoco.sensors import clearance
 from auv_mujoco.sensors.limits import finite
 from auv_mujoco.sensors.multibeam import _site_names

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from auv_mujoco import hydro
-from auv_mujoco.hydro.fossen import T3, T6, body_velocity
+from auv_mujoco.hydro.model.fossen import T3, T6, body_velocity
 from auv_mujoco.vehicles import eca_fins, load_model
 
 CRUISE = {"eca_a9": 808.0, "nps_auv": 1000.0}  # rad/s (32 N, 2 m/s) and rpm (1.257 m/s)
@@ -57,14 +57,15 @@ def _start(vehicle, model, timestep, integrator):
     return m, d
 
 
-def run(vehicle: str, man: Manoeuvre, *, timestep=None, integrator=None, sample_dt: float = 1.0, model=None):
-    """Simulate a manoeuvre (``model``: default the plain scene, Python path); returns
-    ``(t, qpos of the hull (N,7), body nu FLU (N,6))``."""
+def run(vehicle: str, man: Manoeuvre, *, timestep=None, integrator=None, sample_dt: float = 1.0, model=None,
+        reference: bool = False):
+    """Simulate a manoeuvre (``model``: default the plain scene, in the passive callback; ``reference``: its Python
+    plant, :func:`auv_mujoco.hydro.attach`); returns ``(t, qpos of the hull (N,7), body nu FLU (N,6))``."""
     m, d = _start(vehicle, model, timestep, integrator)
     R = d.xmat[1].reshape(3, 3)
     d.qvel[:3] = R @ np.asarray(man.nu0[:3], dtype=float)
     d.qvel[3:6] = man.nu0[3:]
-    with hydro.attach(m, d, hydro.OceanCurrent(mean=man.current)) as h:
+    with hydro.attach(m, d, hydro.OceanCurrent(mean=man.current), reference=reference) as h:
         d.ctrl[:] = man.ctrl
         n = int(round(man.seconds / m.opt.timestep))
         every = max(1, int(round(sample_dt / m.opt.timestep)))
@@ -92,7 +93,7 @@ def ned_state(d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
     return np.array([*(T3 @ d.qpos[:3]), phi, theta, psi]), T6 @ body_velocity(R, d.qvel[:6])
 
 
-def trajectory(vehicle: str, command, *, seconds: float, nu0, model=None, timestep=None):
+def trajectory(vehicle: str, command, *, seconds: float, nu0, model=None, timestep=None, reference: bool = False):
     """Closed loop from the ``home`` keyframe with FRD body velocity ``nu0`` and the actuators at zero:
     ``command(t, eta, nu) -> ctrl`` (NED/FRD state, the model's controls) before every step.
 
@@ -105,7 +106,7 @@ def trajectory(vehicle: str, command, *, seconds: float, nu0, model=None, timest
     d.qvel[3:6] = nu0[3:]
     n = int(round(seconds / m.opt.timestep))
     t, eta, nu = np.empty(n + 1), np.empty((n + 1, 6)), np.empty((n + 1, 6))
-    with hydro.attach(m, d) as h:
+    with hydro.attach(m, d, reference=reference) as h:
         h.check_ready()
         for i in range(n + 1):
             t[i] = d.time

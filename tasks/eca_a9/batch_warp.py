@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import torch
 
-from auv_mujoco.hydro.fossen import quaternion_rotation
+from auv_mujoco.hydro.model.fossen import quaternion_rotation
 from auv_mujoco.tasks.eca_a9 import terms
 from auv_mujoco.tasks.eca_a9.base import ECATask
 from auv_mujoco.tasks.eca_a9.paths import LEMNISCATE_T, path_frame

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.hydro.fossen import euler, wrap_angle
+from auv_mujoco.hydro.model.fossen import euler, wrap_angle
 
 HALF_LENGTH = 0.99  # m: CO this close to the surface or the seafloor and the nose or tail touches it
 SEAFLOOR_Z = -100.0  # m, the eca_a9 scene

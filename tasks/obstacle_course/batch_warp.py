@@ -13,7 +13,7 @@ import math
 
 import torch
 
-from auv_mujoco.hydro.fossen import quaternion_rotation
+from auv_mujoco.hydro.model.fossen import quaternion_rotation
 from auv_mujoco.sensors import processing
 from auv_mujoco.tasks.obstacle_course import terms
 from auv_mujoco.tasks.obstacle_course.scene import beam_weights

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.hydro.fossen import euler, wrap_angle
+from auv_mujoco.hydro.model.fossen import euler, wrap_angle
 from auv_mujoco.sensors import processing
 
 HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115

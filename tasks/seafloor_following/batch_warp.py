@@ -13,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import torch
 
-from auv_mujoco.hydro.fossen import attitude_quaternion, quaternion_rotation
+from auv_mujoco.hydro.model.fossen import attitude_quaternion, quaternion_rotation
 from auv_mujoco.tasks.hull import Hull
 from auv_mujoco.tasks.seafloor_following import terms
 from auv_mujoco.tasks.seafloor_following.task import SeafloorFollowing

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.hydro.fossen import euler, wrap_angle
+from auv_mujoco.hydro.model.fossen import euler, wrap_angle
 from auv_mujoco.tasks.hull import Hull
 
 ALTITUDE = 10.0  # m

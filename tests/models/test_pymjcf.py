@@ -17,7 +17,10 @@ from dm_control import mjcf
 
 import auv_mujoco
 from auv_mujoco import hydro
-from auv_mujoco.hydro import compiled, hook, params, plugin_handle
+from auv_mujoco.hydro.callback import handle as hook
+from auv_mujoco.hydro.model import params
+from auv_mujoco.hydro.plugin import handle as plugin_handle
+from auv_mujoco.hydro.plugin import spec as compiled
 from auv_mujoco.vehicles import MODELS_DIR, mjcf_model
 
 VEHICLES = sorted(auv_mujoco.VEHICLES)
