@@ -23,8 +23,9 @@ CASES = {("seafloor_following", "fast"): {"time_limit": 2.0},
          ("seafloor_following", "terrain"): {"time_limit": 6.0},
          ("obstacle_course", "paper"): {"time_limit": 1.5, "sonar": TINY_SONAR},
          ("obstacle_course", "dense"): {"time_limit": 1.5, "sonar": TINY_SONAR},
-         ("obstacle_course", "current"): {"time_limit": 1.5, "sonar": {**TINY_SONAR, "range_noise": 0.02,
-                                                                        "dropout": 0.1}},
+         # the whole echo model on (sonar/echo.py): noise, detection by incidence and range, clutter, quantisation
+         ("obstacle_course", "current"): {"time_limit": 1.5, "sonar": {**TINY_SONAR, "preset": "typical",
+                                                                        "dropout": 0.1, "clutter_rate": 2.0}},
          ("eca_a9", "posture"): {"time_limit": 1.0},
          ("eca_a9", "position"): {"time_limit": 1.0},
          ("eca_a9", "trajectory"): {"time_limit": 1.0, "max_path_error": 2.5}}  # some starts lose the reference

@@ -15,10 +15,10 @@ from auv_mujoco.sensors import (
     SensorSchedule,
     add_multibeam,
     add_navigation_sensors,
-    add_range_noise,
     beam_influence,
     compute_sensors,
     disable_sensors,
+    echo,
     max_pool,
     normalise,
     pooled_size,
@@ -483,7 +483,8 @@ def test_dropout_rate_and_clipping():
     scans = np.array([reader.ranges(d, np.random.default_rng(s)) for s in range(40)])
     assert np.all(np.isclose(scans, 20.0, atol=1e-6) | (scans == 40.0))
     assert abs((scans == 40.0).mean() - 0.1) < 4 * math.sqrt(0.09 / scans.size)
-    wild = add_range_noise(np.array([1.0, 39.0, 40.0]), 40.0, 5.0, 0.0, np.random.default_rng(0))
+    wild_sonar = Multibeam(3, 1, max_range=40.0, range_noise=5.0)
+    wild = echo.apply(wild_sonar, np.array([1.0, 39.0, 40.0]), None, echo.draw(wild_sonar, np.random.default_rng(0), 3))
     assert ((wild >= 0) & (wild <= 40)).all() and wild[2] == 40.0  # no echo stays no echo
 
 
@@ -626,7 +627,12 @@ def test_a_sonar_given_as_a_mapping_of_its_fields():
     assert Multibeam.of(dataclasses.asdict(Multibeam(cone_rays=7))) == Multibeam(cone_rays=7)
     env = tasks.load("obstacle_course", "paper", task_kwargs={"sonar": {"cone_rays": 7}, "random": 1})
     assert env.physics.sonar.sonar.cone_rays == 7
-    with pytest.raises(ValueError, match=r"unknown sonar field\(s\) \['cone'\]; valid: n_horizontal"):
+    with pytest.raises(ValueError, match=r"unknown sonar field\(s\) \['cone'\]; valid: preset, n_horizontal"):
         Multibeam.of({"cone": 7})
-    with pytest.raises(ValueError, match="sonar must be a Multibeam or a mapping of its fields, got int"):
+    with pytest.raises(ValueError, match="sonar must be a Multibeam, a preset's name or a mapping of its fields, got "
+                                         "int"):
         Multibeam.of(7)
+    env = tasks.load("obstacle_course", "paper", task_kwargs={"sonar": "typical", "random": 1})
+    assert env.physics.sonar.sonar.incidence_exponent == 2.0
+    env.reset()
+    assert np.isfinite(env.step(np.zeros(env.action_spec().shape)).observation["sonar"]).all()

@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -223,7 +224,8 @@ def _free_port() -> int:
 
 @pytest.fixture
 def ray_cluster(monkeypatch):
-    """A real two-node Ray cluster on loopback (head + one worker node, one CPU each), stopped afterwards."""
+    """A real two-node Ray cluster on loopback (head + one worker node, one CPU each), stopped afterwards: its own
+    processes only (``ray stop`` would stop every Ray of the machine, another test session's among them)."""
     ray = pytest.importorskip("ray")
     pytest.importorskip("ray.tune")
     exe = Path(sys.executable).with_name("ray")
@@ -235,8 +237,9 @@ def ray_cluster(monkeypatch):
     monkeypatch.setenv("RAY_AUTH_TOKEN", token)
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
     env = dict(os.environ, RAY_AUTH_TOKEN=token, RAY_USAGE_STATS_ENABLED="0")
+    temp = Path(tempfile.mkdtemp(prefix="ray-", dir="/tmp"))  # short: Ray's socket paths must fit 107 bytes
     node = ["--node-ip-address", LOOPBACK, "--num-cpus", "1", "--disable-usage-stats",
-            "--object-store-memory", str(100 * 2**20)]
+            "--object-store-memory", str(100 * 2**20), f"--temp-dir={temp}"]
     try:
         subprocess.run([exe, "start", "--head", "--port", str(port), "--include-dashboard=false"] + node, env=env,
                        check=True, timeout=120, capture_output=True)
@@ -252,7 +255,8 @@ def ray_cluster(monkeypatch):
     finally:
         if ray.is_initialized():
             ray.shutdown()
-        subprocess.run([exe, "stop", "--force"], env=env, timeout=120, capture_output=True)
+        subprocess.run(["pkill", "-9", "-f", str(temp)], timeout=60, capture_output=True)  # this cluster's
+        shutil.rmtree(temp, ignore_errors=True)
 
 
 @pytest.mark.ray

@@ -206,7 +206,7 @@ def test_closing_frees_the_host_side(make):
 
 
 def test_the_obstacle_course_refuses_a_noisy_sonar(make):
-    with pytest.raises(ValueError, match="sonar has no noise yet"):
+    with pytest.raises(ValueError, match="sonar has no echo model yet"):
         _course(1, sonar={"range_noise": 0.01})
     with pytest.raises(ValueError, match="bad task_kwargs for obstacle_course/paper: .*'speed_of_light'"):
         _course(1, speed_of_light=1.0)

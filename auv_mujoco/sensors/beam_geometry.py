@@ -52,3 +52,18 @@ def mount_quat(mount, frame_quat) -> np.ndarray:
     q = np.zeros(4)
     mujoco.mju_mulQuat(q, mount, frame_quat)
     return q
+
+
+def bow(model: mujoco.MjModel, body_id: int) -> float:
+    """Forward-most x (m, body frame) of the body's geoms, from their axis-aligned boxes in the geom frame."""
+    xs = []
+    for g in np.flatnonzero(model.geom_bodyid == body_id):
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, model.geom_quat[g])
+        row = R.reshape(3, 3)[0]
+        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        xs.append(model.geom_pos[g, 0] + row @ centre + np.abs(row) @ half)
+    if not xs:
+        raise ValueError(f"body '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body_id)}' has no geoms to find "
+                         "its bow; give the sonar a mounting site")
+    return float(max(xs))

@@ -13,8 +13,12 @@ are 7 m apart at 40 m: a 2 m sphere passes between them). Each beam then also ca
 ``beam_opening / 2`` off its axis (sites and rangefinders ``<name>_beam_RR_CC_K``, K = 1..), evenly spaced around
 it starting in the beam's vertical plane; the beam reads the nearest echo among its rays.
 
+The echo model (range noise, detection against incidence and range, clutter, quantisation) is
+:mod:`auv_mujoco.sensors.echo`; its presets (``"ideal"``, ``"typical"``, ``"harsh"``) are ``Multibeam.of(name)``.
+
 The description is also stored in the model (custom numerics ``<name>_beams``, ``<name>_fov``, ``<name>_range``,
-``<name>_noise``, ``<name>_cone`` (only when the cone is not the default) and text ``<name>_mount``), so any MuJoCo
+``<name>_noise``, ``<name>_cone`` and ``<name>_echo`` (these two only when not the default) and text ``<name>_mount``),
+so any MuJoCo
 tool sees the sensor and :class:`MultibeamReader` rebuilds it from a compiled model alone. Names follow
 :mod:`auv_mujoco.sensors.naming` (no '/': PyMJCF loads them).
 """
@@ -28,11 +32,11 @@ import mujoco
 import numpy as np
 
 from auv_mujoco.hydro.model.params import ParameterError, text
-from auv_mujoco.sensors import clearance
-from auv_mujoco.sensors.beam_geometry import beam_angles, beam_directions, beam_frame_quat, cone_offsets, mount_quat
+from auv_mujoco.sensors import beam_geometry as geometry
+from auv_mujoco.sensors import clearance, echo
+from auv_mujoco.sensors.beam_geometry import beam_angles, beam_directions
 from auv_mujoco.sensors.limits import check_rays, finite, positive_int
 from auv_mujoco.sensors.naming import check_name, check_not_renamed, element_name
-from auv_mujoco.sensors.processing import add_range_noise
 
 #: Site group of the beam sites: hidden in the viewer by default (groups 0-2 are shown), 225 sites would clutter it.
 BEAM_SITE_GROUP = 5
@@ -53,6 +57,8 @@ class Multibeam:
     body: the body carrying the default mount (ignored when ``site`` is given).
     range_noise: standard deviation of the Gaussian range noise as a fraction of the range (dimensionless, >= 0).
     dropout: probability that a beam returns no echo and reads ``max_range`` (in [0, 1]).
+    range_sigma (m), incidence_exponent, attenuation (1/m), clutter_rate (false echoes per scan), range_resolution
+        (m): the echo model's further terms (:mod:`auv_mujoco.sensors.echo`), all 0 (off) by default.
     name: prefix of every element the sonar adds to the model (``<name>_<suffix>``; no '/').
     cone_rays: rays per beam (positive integer): 1 = the beam axis alone (as released); n >= 4 adds a ring of
         n - 1 rays around the axis and the beam reads the nearest echo (2 and 3 give no ring around the axis).
@@ -71,6 +77,11 @@ class Multibeam:
     name: str = "sonar"
     cone_rays: int = 1
     beam_opening: float = BEAM_OPENING
+    range_sigma: float = 0.0
+    incidence_exponent: float = 0.0
+    attenuation: float = 0.0
+    clutter_rate: float = 0.0
+    range_resolution: float = 0.0
 
     def __post_init__(self):
         positive_int("n_horizontal", self.n_horizontal)
@@ -86,19 +97,26 @@ class Multibeam:
                              f"more around the axis), got {self.cone_rays!r}")
         finite("beam_opening (deg)", self.beam_opening, 0.0, 90.0, low_open=True, high_open=True)
         check_rays(self.n_vertical, self.n_horizontal, self.cone_rays)
+        echo.check(self)
 
     @classmethod
     def of(cls, value) -> Multibeam:
-        """``value`` as a Multibeam: one already, ``None`` (the defaults) or a mapping of its fields (a JSON or
-        YAML ``task_kwargs``: ``{"cone_rays": 7}``). ValueError naming an unknown field."""
+        """``value`` as a Multibeam: one already, ``None`` (the defaults), a preset's name (``"typical"``,
+        :data:`echo.PRESETS`) or a mapping of its fields (a JSON or YAML ``task_kwargs``: ``{"cone_rays": 7}``), which
+        may name a ``"preset"`` that its other fields then change. ValueError naming an unknown field or preset."""
         if value is None or isinstance(value, cls):
             return value or cls()
+        if isinstance(value, str):
+            value = {"preset": value}
         if not isinstance(value, dict):
-            raise ValueError(f"sonar must be a Multibeam or a mapping of its fields, got {type(value).__name__}")
+            raise ValueError(f"sonar must be a Multibeam, a preset's name or a mapping of its fields, got "
+                             f"{type(value).__name__}")
+        value = dict(value)
         valid = [f.name for f in fields(cls)]
-        if set(value) - set(valid):
-            raise ValueError(f"unknown sonar field(s) {sorted(set(value) - set(valid))}; valid: {', '.join(valid)}")
-        return cls(**value)
+        if set(value) - set(valid) - {"preset"}:
+            raise ValueError(f"unknown sonar field(s) {sorted(set(value) - set(valid) - {'preset'})}; valid: preset, "
+                             f"{', '.join(valid)}")
+        return cls(**{**(echo.preset(value.pop("preset")) if "preset" in value else {}), **value})
 
     # -- geometry ----------------------------------------------------------------------------------------------
     @property
@@ -155,26 +173,11 @@ class Multibeam:
         cone_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, element_name(name, "cone"))
         cone = model.numeric(cone_id).data if cone_id >= 0 else (1, BEAM_OPENING)  # absent: single ray, as released
         return cls(int(nh), int(nv), float(fh), float(fv), float(rng), mount, body, float(noise), float(dropout), name,
-                   int(cone[0]), float(cone[1]))
+                   int(cone[0]), float(cone[1]), *echo.stored(model, element_name(name, "echo")))
 
 
 def _site_names(spec: mujoco.MjSpec) -> list[str]:
     return sorted(s.name for s in spec.sites if s.name)
-
-
-def _bow(model: mujoco.MjModel, body_id: int) -> float:
-    """Forward-most x (m, body frame) of the body's geoms, from their axis-aligned boxes in the geom frame."""
-    xs = []
-    for g in np.flatnonzero(model.geom_bodyid == body_id):
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, model.geom_quat[g])
-        row = R.reshape(3, 3)[0]
-        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        xs.append(model.geom_pos[g, 0] + row @ centre + np.abs(row) @ half)
-    if not xs:
-        raise ValueError(f"body '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body_id)}' has no geoms to find "
-                         "its bow; give the sonar a mounting site")
-    return float(max(xs))
 
 
 def add_multibeam(spec: mujoco.MjSpec, sonar: Multibeam | None = None) -> mujoco.MjSpec:
@@ -198,32 +201,36 @@ def add_multibeam(spec: mujoco.MjSpec, sonar: Multibeam | None = None) -> mujoco
             raise ValueError(f"unknown body '{sonar.body}' for the sonar mount; bodies: "
                              f"{', '.join(sorted(b.name for b in spec.bodies if b.name))}")
         body_id = compiled.body(sonar.body).id
-        pos, quat = np.array([_bow(compiled, body_id), 0.0, 0.0]), np.array([1.0, 0.0, 0.0, 0.0])
+        pos, quat = np.array([geometry.bow(compiled, body_id), 0.0, 0.0]), np.array([1.0, 0.0, 0.0, 0.0])
     body = spec.body(compiled.body(body_id).name)
     if sonar.site is None:
         body.add_site(name=sonar.mount_name, pos=pos, quat=quat, size=[0.02, 0, 0], group=BEAM_SITE_GROUP)
     dirs = sonar.directions()
-    dist_only = [1 << int(mujoco.mjtRayDataField.mjRAYDATA_DIST), 0, 0]  # rangefinder output: distance alone
-    offsets = cone_offsets(sonar.cone_rays, sonar.beam_opening)
+    fields_out = ("DIST", "DIR", "NORMAL") if echo.needs_incidence(sonar) else ("DIST",)  # what each ray reports
+    dataspec = [sum(1 << int(getattr(mujoco.mjtRayDataField, f"mjRAYDATA_{f}")) for f in fields_out), 0, 0]
+    offsets = geometry.cone_offsets(sonar.cone_rays, sonar.beam_opening)
     R_beam = np.zeros(9)
     for r in range(sonar.n_vertical):
         for c in range(sonar.n_horizontal):
-            q_beam = beam_frame_quat(dirs[r, c])
+            q_beam = geometry.beam_frame_quat(dirs[r, c])
             mujoco.mju_quat2Mat(R_beam, q_beam)
             for k, offset in enumerate(offsets):
                 # The axis keeps the single-ray frame exactly (k = 0): the released sonar is unchanged.
-                q = mount_quat(quat, q_beam if k == 0 else beam_frame_quat(R_beam.reshape(3, 3) @ offset))
+                ring = q_beam if k == 0 else geometry.beam_frame_quat(R_beam.reshape(3, 3) @ offset)
+                q = geometry.mount_quat(quat, ring)
                 name = sonar.beam_name(r, c, k)
                 body.add_site(name=name, pos=pos, quat=q, size=[0.005, 0, 0], group=BEAM_SITE_GROUP)
                 spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=name, cutoff=sonar.max_range,
-                                intprm=dist_only)
+                                intprm=dataspec)
     spec.add_numeric(name=element_name(sonar.name, "beams"), data=[sonar.n_horizontal, sonar.n_vertical])
     spec.add_numeric(name=element_name(sonar.name, "fov"), data=[sonar.fov_horizontal, sonar.fov_vertical])
     spec.add_numeric(name=element_name(sonar.name, "range"), data=[sonar.max_range])
     spec.add_numeric(name=element_name(sonar.name, "noise"), data=[sonar.range_noise, sonar.dropout])
     if not sonar.has_default_cone:  # written only when set, so the released single-ray model stays as it was
         spec.add_numeric(name=element_name(sonar.name, "cone"), data=[sonar.cone_rays, sonar.beam_opening])
+    if echo.is_set(sonar):
+        spec.add_numeric(name=element_name(sonar.name, "echo"), data=echo.values(sonar))
     spec.add_text(name=element_name(sonar.name, "mount"), data=sonar.mount_name)
     return spec
 
@@ -245,6 +252,8 @@ class MultibeamReader:
         self.ray_adr = np.array([model.sensor(n).adr[0] for n in names]).reshape(nv * nh, k)
         ray_sites = np.array([model.site(n).id for n in names])
         self.sensor_adr, self.site_ids = self.ray_adr[:, 0].copy(), ray_sites.reshape(nv * nh, k)[:, 0].copy()
+        if echo.needs_incidence(self.sonar) and not (model.sensor_dim[model.sensor(names[0]).id] == 7):
+            raise ValueError(f"sonar '{name}' needs its rangefinders' incidence (dist dir normal): rebuild the model")
         if data is None:
             data = clearance.reference_data(model)
         clearance.check(model, data, ray_sites, np.full(len(names), self.sonar.max_range), names)
@@ -261,20 +270,28 @@ class MultibeamReader:
         """Range image ``(n_vertical, n_horizontal)`` in metres from ``data.sensordata``; misses read ``max_range``.
 
         The sensors must have been computed for this state (see :mod:`auv_mujoco.sensors.schedule`). With noise in
-        the description, ``rng`` is required and is the only source of randomness.
+        the description (:mod:`auv_mujoco.sensors.echo`), ``rng`` is required and is the only source of randomness.
         """
-        r = self.echo_ranges(data)
-        if self.sonar.range_noise > 0.0 or self.sonar.dropout > 0.0:
-            if not isinstance(rng, np.random.Generator):
-                raise ValueError(f"sonar '{self.sonar.name}' has noise; pass a numpy.random.Generator, got {rng!r}")
-            r = add_range_noise(r, self.sonar.max_range, self.sonar.range_noise, self.sonar.dropout, rng)
-        return r
+        s = self.sonar
+        if not echo.is_noisy(s):
+            return self.echo_ranges(data)
+        d = echo.draw(s, rng, self.shape)
+        return echo.apply(s, *self.echoes(data.sensordata[None]), echo.stack([d]))[0]
+
+    def echoes(self, sensordata: np.ndarray):
+        """``(ranges, incidence cosines)`` of worlds' ``sensordata`` (N, nsensordata), each (N, n_vertical,
+        n_horizontal): every beam's nearest echo among its rays, misses at ``max_range``, and the cosine of that ray's
+        incidence (None where the description needs none)."""
+        raw = sensordata[:, self.ray_adr]
+        r = echo.nearest(raw, self.max_range, np)
+        cos = echo.incidence_cosines(sensordata, self.ray_adr, echo.nearest_ray(raw)) \
+            if echo.needs_incidence(self.sonar) else None
+        n = len(sensordata)
+        return r.reshape(n, *self.shape), None if cos is None else cos.reshape(n, *self.shape)
 
     def echo_ranges(self, data: mujoco.MjData) -> np.ndarray:
         """Noise-free range image ``(n_vertical, n_horizontal)`` (m): each beam's nearest echo among its rays."""
-        raw = data.sensordata[self.ray_adr]
-        nearest = np.where(raw < 0.0, np.inf, raw).min(axis=1)  # MuJoCo reads -1 for a miss
-        return np.minimum(nearest, self.sonar.max_range).reshape(self.shape)
+        return self.echoes(data.sensordata[None])[0][0]
 
     def rays(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """World origins and unit directions of the beam axes, each ``(n_vertical * n_horizontal, 3)``, row-major."""

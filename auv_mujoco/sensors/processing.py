@@ -88,22 +88,3 @@ def beam_influence(azimuths_deg, elevations_deg, max_azimuth: float = 70.0, max_
     if not math.isfinite(xi) or xi < 0:
         raise ValueError(f"xi must be non-negative, got {xi!r}")
     return np.outer(1.0 - el / max_elevation, 1.0 - az / max_azimuth) + xi
-
-
-def add_range_noise(ranges, max_range: float, range_noise: float, dropout: float,
-                    rng: np.random.Generator) -> np.ndarray:
-    """Noisy copy of a range image: echoes get Gaussian noise of std ``range_noise * R``; each beam drops out
-    (reads ``max_range``) with probability ``dropout``. Beams at ``max_range`` had no echo and stay there.
-
-    Results are clipped to ``[0, max_range]``. Every call draws the same number of variates from ``rng``, so a
-    seed fixes the whole sequence of scans.
-    """
-    m = _range(max_range)
-    r = np.asarray(ranges, dtype=float)
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
-    gauss = rng.standard_normal(r.shape)
-    drop = rng.random(r.shape) < dropout
-    echo = r < m
-    noisy = np.where(echo, r * (1.0 + range_noise * gauss), m)
-    return np.where(drop, m, np.clip(noisy, 0.0, m))

@@ -14,7 +14,7 @@ import math
 import torch
 
 from auv_mujoco.hydro.model.fossen import quaternion_rotation
-from auv_mujoco.sensors import processing
+from auv_mujoco.sensors import echo, processing
 from auv_mujoco.tasks.obstacle_course import terms
 from auv_mujoco.tasks.obstacle_course.scene import beam_weights
 from auv_mujoco.tasks.obstacle_course.task import EPISODE_S, ObstacleCourse
@@ -37,8 +37,9 @@ class BatchedObstacleCourse(HostEpisodes):
     # -- the env's interface ----------------------------------------------------------------------------------
     def prepare(self, env, plain) -> None:
         sonar = env.physics.sonar.sonar
-        if sonar.range_noise > 0 or sonar.dropout > 0:
-            raise ValueError("the warp backend's sonar has no noise yet: range_noise and dropout must be 0")
+        if echo.is_noisy(sonar):
+            noisy = [f for f in ("range_noise", "dropout", *echo.FIELDS) if getattr(sonar, f)]
+            raise ValueError(f"the warp backend's sonar has no echo model yet: {', '.join(noisy)} must be 0")
         task = env.task
         self.const = task
         self.shape = sonar.shape

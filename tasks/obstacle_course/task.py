@@ -88,8 +88,7 @@ import numpy as np
 from dm_env import specs
 
 from auv_mujoco.hydro import OceanCurrent
-from auv_mujoco.sensors import pooled_size, processing
-from auv_mujoco.sensors.processing import add_range_noise
+from auv_mujoco.sensors import echo, pooled_size, processing
 from auv_mujoco.tasks import base, environment, scenes
 from auv_mujoco.tasks.obstacle_course import terms
 from auv_mujoco.tasks.obstacle_course.scene import START, Physics, beam_weights, layout_obstacles, make_physics
@@ -229,12 +228,12 @@ class ObstacleCourse(base.AUVTask):
 
 def sense(sonar, sensordata, rngs):
     """The normalised range images (N, V, H) of the worlds' ``sensordata`` (N, nsensordata): each beam's nearest echo,
-    its noise drawn from the world's generator of ``rngs`` where the sonar has noise, then Eq. 5."""
+    through the sonar's echo model (:mod:`auv_mujoco.sensors.echo`) on draws from the world's generator of ``rngs``
+    where the sonar has noise, then Eq. 5."""
     s = sonar.sonar
-    ranges = terms.echo_ranges(sensordata[:, sonar.ray_adr], s.max_range, sonar.shape, np)
-    if s.range_noise > 0.0 or s.dropout > 0.0:
-        ranges = np.stack([add_range_noise(r, s.max_range, s.range_noise, s.dropout, rng)
-                           for r, rng in zip(ranges, rngs)])
+    ranges, cosines = sonar.echoes(sensordata)
+    if echo.is_noisy(s):
+        ranges = echo.apply(s, ranges, cosines, echo.stack([echo.draw(s, rng, sonar.shape) for rng in rngs]))
     return processing.normalised(ranges, s.max_range)
 
 

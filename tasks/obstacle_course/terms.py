@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from auv_mujoco.hydro.model.fossen import euler, wrap_angle
-from auv_mujoco.sensors import processing
+from auv_mujoco.sensors import echo, processing
 
 HULL_RADIUS, HULL_HALF_AXIS = 0.115, 0.99 - 0.115  # m: capsule containing the hull ellipsoid 0.99 x 0.115
 EPISODE_S = 400.0
@@ -23,7 +23,7 @@ FIN_MAX = math.radians(30.0)  # rudder, elevator and each fin (Table VI)
 def echo_ranges(raw, max_range: float, shape, xp):
     """Each beam's nearest echo among its rays (m), misses at ``max_range``: ``raw`` (N, beams, rays) rangefinder
     readings (a miss reads -1) -> (N, *shape)."""
-    return xp.clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range).reshape(-1, *shape)
+    return echo.nearest(raw, max_range, xp).reshape(-1, *shape)
 
 
 def clearance(pos, axis, centres, radii, xp):

@@ -89,8 +89,8 @@ def _connect(address, workers, cpus) -> bool:
     if ray.is_initialized():
         return False
     quiet = dict(log_to_driver=False, logging_level="warning")
-    if address == "local":  # a private Ray instance for this command
-        ray.init(num_cpus=int((workers or 1) * cpus + 0.999), include_dashboard=False, **quiet)
+    if address == "local":  # a private Ray instance for this command, even where another Ray runs
+        ray.init(address="local", num_cpus=int((workers or 1) * cpus + 0.999), include_dashboard=False, **quiet)
         return True
     address = address or os.environ.get("RAY_ADDRESS") or "auto"
     try:

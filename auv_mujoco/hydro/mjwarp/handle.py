@@ -7,8 +7,12 @@
 
 The model is any plain model carrying the vehicles' ``<custom>`` hydrodynamic parameters (a model compiled with the
 ``auv_mujoco.fossen`` plugin is refused: MuJoCo Warp cannot load it). MuJoCo Warp gets a copy with what the plant
-replaces switched off, as the CPU hook does (MuJoCo's fluid model and wind, the hull subtrees' buoyancy
-``gravcomp``, the site thrusters' gains). Kernels: :mod:`auv_mujoco.hydro.mjwarp.passive`.
+replaces switched off, as the CPU callback does (MuJoCo's fluid model and wind, the hull subtrees' buoyancy
+``gravcomp``, the site thrusters' gains). Kernels: :mod:`auv_mujoco.hydro.mjwarp.passive`. The current of each
+(world, vehicle) draws from ``noise="device"`` (Warp's per-thread generator, keyed by the world's seed and a counter:
+reproducible and independent of the number of worlds) or ``noise="host"`` (triples uploaded before each control
+step, e.g. from each world's :class:`OceanCurrent` generator, for sequence-exact comparison with the CPU). The
+handle follows :class:`auv_mujoco.hydro.HydrodynamicsHandle` (``step`` = :meth:`control_step`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The Fossen plant inside MuJoCo Warp's step, batched over worlds: ``WarpHydrodynamics(model, nworld)``.
+"""One evaluation of the hydrodynamics inside MuJoCo Warp's step, for every (world, vehicle) at once.
 
 MuJoCo Warp calls ``Model.callback.passive`` at the end of its passive stage, after ``qfrc_passive`` is assembled
 and before ``fwd_acceleration`` factorises ``d.M`` (``docs/design/warp_backend.md``, section 1). The plant kernel
@@ -7,12 +7,9 @@ damping ``h J^T diag(theta d) J`` off RK4) into the hull's block of ``d.M``, whi
 itself; the CPU path has to call ``mj_factorM`` because C factorised earlier. Parameters come from the model, read
 by the CPU path's own readers (:func:`params.build_plant`, :func:`packed.pack`, :func:`handles.block_addresses`).
 
-The ocean current of each (world, vehicle) advances once per physics step, as :meth:`OceanCurrent.step`: between
-MuJoCo Warp steps in :meth:`WarpHydrodynamics.control_step` (RK4's four passive calls per step see one current).
-Its standard-normal draws come from ``noise="device"`` (Warp's per-thread generator, keyed by the world's seed and
-a counter: reproducible and independent of the number of worlds) or ``noise="host"`` (triples uploaded before each
-control step, e.g. from each world's :class:`OceanCurrent` generator, for sequence-exact comparison with the CPU).
-A non-finite control or state flags its world in :attr:`diverged`; worlds never read each other's state.
+The ocean current it reads advances once per physics step, between MuJoCo Warp steps (:mod:`current`; RK4's four
+passive calls per step see one current). A non-finite control or state flags its world in ``diverged``; worlds
+never read each other's state.
 """
 
 from __future__ import annotations

@@ -1,0 +1,166 @@
+"""The multibeam's echo model: what a real sonar does to the ideal ranges of its beams, from seeded draws.
+
+Per beam, from the range ``r`` (m) of its nearest ray and the cosine ``c = |dir . normal|`` of that ray's incidence
+on the surface it hit (MuJoCo's rangefinder gives both; ``c = 1`` where the model asks for no incidence):
+
+* **detection**: the echo is heard with probability ``P_d = (1 - dropout) c^k exp(-attenuation r)``
+  (``k`` = ``incidence_exponent``: Lambert's law of seabed backscatter, intensity ~ cos^2, at ``k = 2``; the
+  exponential is the two-way absorption, as OceanSim's ``exp(-0.1 d)``); a beam that hears none reads ``max_range``;
+* **range noise**: a heard echo reads ``r (1 + range_noise xi) + range_sigma xi``, ``xi ~ N(0, 1)``: a standard
+  deviation ``sigma(r) = range_sigma + range_noise r`` (m);
+* **clutter**: each beam, with probability ``clutter_rate / n_beams``, also hears a false echo at a range uniform in
+  ``[0, max_range)``, and reads the nearer of the two (a sonar reports the first return): ``clutter_rate`` false
+  echoes per scan on average;
+* **quantisation**: every reading rounded to a multiple of ``range_resolution`` (m), at most ``max_range``.
+
+Readings are clipped to ``[0, max_range]``. The draws of a scan come from the env's generator in a fixed order
+(:func:`draw`): the normal deviates and the detection uniforms of every beam, then, with clutter, two uniforms per
+beam; a seed gives the same scan, and with only ``range_noise`` and ``dropout`` set the readings are bit for bit those
+of the sonar before this model (``tests/test_echo.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from auv_mujoco.sensors.limits import finite
+
+#: The echo model's own fields of :class:`~auv_mujoco.sensors.multibeam.Multibeam` (beside ``range_noise`` and
+#: ``dropout``), stored in a model as the numeric ``<name>_echo`` when any is set; units in :data:`UNITS`.
+FIELDS = ("range_sigma", "incidence_exponent", "attenuation", "clutter_rate", "range_resolution")
+UNITS = {"range_sigma": "m", "incidence_exponent": "dimensionless", "attenuation": "1/m",
+         "clutter_rate": "false echoes per scan", "range_resolution": "m"}
+
+#: Named settings of every noise field. "typical": Stonefish's multibeam range noise (sigma = 0.1 m), Lambert's law
+#: (k = 2), a commercial multibeam's 5 cm range resolution; its absorption (a third of the echoes lost at 40 m) and
+#: clutter (one false echo a scan) are ours. "harsh": OceanSim's absorption exp(-0.1 d) and 0.2 multiplicative
+#: noise scale (here 2 % of range), a steeper incidence loss, 5 % dropout, ten false echoes a scan, 20 cm bins.
+PRESETS = {
+    "ideal": dict(range_noise=0.0, dropout=0.0, range_sigma=0.0, incidence_exponent=0.0, attenuation=0.0,
+                  clutter_rate=0.0, range_resolution=0.0),
+    "typical": dict(range_noise=0.002, dropout=0.0, range_sigma=0.1, incidence_exponent=2.0, attenuation=0.01,
+                    clutter_rate=1.0, range_resolution=0.05),
+    "harsh": dict(range_noise=0.02, dropout=0.05, range_sigma=0.2, incidence_exponent=4.0, attenuation=0.1,
+                  clutter_rate=10.0, range_resolution=0.2),
+}
+
+
+def check(sonar) -> None:
+    """ValueError naming the first echo field of ``sonar`` out of its range."""
+    finite("range_sigma (m)", sonar.range_sigma, 0.0, math.inf, high_open=True)
+    finite("incidence_exponent", sonar.incidence_exponent, 0.0, 100.0)
+    finite("attenuation (1/m)", sonar.attenuation, 0.0, math.inf, high_open=True)
+    n_beams = sonar.n_horizontal * sonar.n_vertical
+    finite(f"clutter_rate (false echoes per scan, at most one a beam: {n_beams})", sonar.clutter_rate, 0.0,
+           float(n_beams))
+    finite("range_resolution (m)", sonar.range_resolution, 0.0, sonar.max_range, high_open=True)
+
+
+def preset(name: str) -> dict:
+    """The noise fields of preset ``name``; ValueError listing the presets."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown sonar preset {name!r}; presets: {', '.join(PRESETS)}")
+    return dict(PRESETS[name])
+
+
+def values(sonar) -> list[float]:
+    return [float(getattr(sonar, f)) for f in FIELDS]
+
+
+def stored(model, numeric: str) -> list[float]:
+    """The echo fields a compiled model stores in ``numeric`` (all 0 where it has none); ValueError for a wrong size."""
+    import mujoco
+
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, numeric)
+    if i < 0:
+        return [0.0] * len(FIELDS)
+    terms = [float(x) for x in model.numeric(i).data]
+    if len(terms) != len(FIELDS):
+        raise ValueError(f"numeric '{numeric}' holds {len(terms)} values, expected {len(FIELDS)} ({', '.join(FIELDS)})")
+    return terms
+
+
+def is_set(sonar) -> bool:
+    """Whether any echo field is set (the model then stores them)."""
+    return any(values(sonar))
+
+
+def is_noisy(sonar) -> bool:
+    """Whether readings need draws at all."""
+    return sonar.range_noise > 0.0 or sonar.dropout > 0.0 or is_set(sonar)
+
+
+def needs_incidence(sonar) -> bool:
+    """Whether the rangefinders must report the ray's direction and the surface normal."""
+    return sonar.incidence_exponent > 0.0
+
+
+class Draws(NamedTuple):
+    """One scan's draws, arrays of the range image's shape (None where the model needs none)."""
+
+    normal: np.ndarray
+    detect: np.ndarray
+    clutter: np.ndarray | None = None
+    clutter_range: np.ndarray | None = None
+
+
+def draw(sonar, rng: np.random.Generator, shape) -> Draws:
+    """The draws of one scan of ``shape`` from ``rng`` (see the module docstring for their order)."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"sonar '{sonar.name}' has noise; pass a numpy.random.Generator, got {rng!r}")
+    normal, detect = rng.standard_normal(shape), rng.random(shape)
+    if sonar.clutter_rate > 0.0:
+        return Draws(normal, detect, rng.random(shape), rng.random(shape))
+    return Draws(normal, detect)
+
+
+def stack(draws) -> Draws:
+    """The draws of several worlds' scans as one batch (leading axis: the world)."""
+    return Draws(*(None if parts[0] is None else np.stack(parts) for parts in zip(*draws)))
+
+
+def nearest(raw, max_range: float, xp):
+    """Each beam's nearest echo among its rays: ``raw`` (..., rays) rangefinder distances (a miss reads -1), numpy or
+    torch (``xp``) -> ranges (...) in ``[0, max_range]``, misses at ``max_range``."""
+    return xp.clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range)
+
+
+def nearest_ray(raw):
+    """Which ray of each beam gave :func:`nearest` 's echo (...), from the same ``raw`` (numpy)."""
+    return np.argmin(np.where(raw < 0, math.inf, raw), axis=-1)
+
+
+def incidence_cosines(sensordata, ray_adr, ray):
+    """``|dir . normal|`` of ray ``ray`` (N, beams) of each beam, from rangefinders reporting ``dist dir normal``:
+    ``sensordata`` (N, nsensordata), ``ray_adr`` (beams, rays) the rays' sensor addresses. A miss reads 0."""
+    adr = ray_adr[np.arange(ray_adr.shape[0]), ray]  # (N, beams): the address of each beam's nearest ray
+
+    def vector(first):  # (N, beams, 3): the three numbers from ``first`` after each ray's distance
+        return np.stack([np.take_along_axis(sensordata, adr + first + k, axis=-1) for k in range(3)], axis=-1)
+    return np.abs((vector(1) * vector(4)).sum(-1))
+
+
+def apply(sonar, ranges, cosines, d: Draws, xp=np):
+    """The readings (m) of ideal ``ranges`` (misses at ``max_range``) with incidence cosines ``cosines`` (None: 1)
+    and the scan's draws ``d``, all of one shape (any leading axes); see the module docstring."""
+    m = sonar.max_range
+    gain = 1.0
+    if sonar.incidence_exponent > 0.0:
+        gain = xp.clip(cosines, 0.0, 1.0) ** sonar.incidence_exponent
+    if sonar.attenuation > 0.0:
+        gain = gain * xp.exp(-sonar.attenuation * ranges)
+    # the chance of no echo, written so that gain 1 gives exactly ``dropout`` (the sonar before this model)
+    lost = d.detect < sonar.dropout + (1.0 - sonar.dropout) * (1.0 - gain)
+    heard = ranges * (1.0 + sonar.range_noise * d.normal)
+    if sonar.range_sigma > 0.0:
+        heard = heard + sonar.range_sigma * d.normal
+    out = xp.where(lost, m, xp.clip(xp.where(ranges < m, heard, m), 0.0, m))
+    if sonar.clutter_rate > 0.0:
+        n_beams = sonar.n_horizontal * sonar.n_vertical
+        out = xp.where(d.clutter < sonar.clutter_rate / n_beams, xp.minimum(out, d.clutter_range * m), out)
+    if sonar.range_resolution > 0.0:
+        out = xp.clip(xp.round(out / sonar.range_resolution) * sonar.range_resolution, 0.0, m)
+    return out

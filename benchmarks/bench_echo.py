@@ -1,0 +1,93 @@
+"""What the sonar's echo model costs: env steps per second of the obstacle course with the model off and on.
+
+    python benchmarks/bench_echo.py [--steps N] [--repeats R] [--worlds W] [--before PYTHON] [--json FILE]
+
+One env of ``obstacle_course/paper`` (225 beams, the released sonar) with the sonar ``ideal`` (the model off),
+``typical`` and ``harsh`` (:data:`auv_mujoco.sensors.echo.PRESETS`), and the batched CPU env of ``W`` worlds on 2
+threads, off and ``typical``; with ``--before``, one env of the previous code (an install of it, in a persistent
+interpreter, :class:`bench_batch.Before`). Uniform random actions from a seeded generator; the repeats of every
+variant are interleaved, so that load on a shared machine slows all alike; medians with the min and max.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_batch import Before, _env_rate  # noqa: E402
+
+from auv_mujoco import tasks  # noqa: E402
+from auv_mujoco.tasks.batch_env import BatchVectorEnv  # noqa: E402
+
+DOMAIN, TASK = "obstacle_course", "paper"
+PRESETS = ("ideal", "typical", "harsh")
+
+
+def _one_rate(env, actions) -> float:
+    t0 = time.perf_counter()
+    for a in actions:
+        if env.step(a).last():
+            env.reset()
+    return len(actions) / (time.perf_counter() - t0)
+
+
+def run(steps: int, repeats: int, worlds: int, before: str | None) -> dict:
+    ones = {p: tasks.load(DOMAIN, TASK, {"random": 0, "sonar": p}) for p in PRESETS}
+    batched = {p: BatchVectorEnv(worlds, DOMAIN, TASK, {"random": 0, "sonar": p}, nthread=2)
+               for p in ("ideal", "typical")}
+    previous = Before(before) if before else None
+    spec = ones["ideal"].action_spec()
+    rng = np.random.default_rng(0)
+    rates: dict[str, list[float]] = {}
+    try:
+        for env in ones.values():
+            env.reset()
+        for v in batched.values():
+            v.reset(seed=0)
+        for _ in range(repeats):
+            actions = rng.uniform(spec.minimum, spec.maximum, size=(steps, *spec.shape))
+            if previous is not None:
+                rates.setdefault("one_before", []).append(previous.rate(DOMAIN, TASK, steps))
+            for p, env in ones.items():
+                rates.setdefault(f"one_{p}", []).append(_one_rate(env, actions))
+            many = rng.uniform(-1, 1, size=(steps, *batched["ideal"].action_space.shape))
+            for p, v in batched.items():
+                rates.setdefault(f"batched_{p}", []).append(_env_rate(v, many))
+    finally:
+        for v in batched.values():
+            v.close()
+        if previous is not None:
+            previous.close()
+    out = {k: dict(steps_per_s=statistics.median(r), min=min(r), max=max(r)) for k, r in rates.items()}
+    for k in list(out):
+        base = "one_ideal" if k.startswith("one_") else "batched_ideal"
+        out[k]["x_off"] = statistics.median([a / b for a, b in zip(rates[k], rates[base])])
+    return dict(domain=DOMAIN, task=TASK, steps=steps, repeats=repeats, worlds=worlds, rates=out)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--steps", type=int, default=300)
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--worlds", type=int, default=64)
+    p.add_argument("--before", metavar="PYTHON")
+    p.add_argument("--json", metavar="FILE")
+    args = p.parse_args(argv)
+    res = run(args.steps, args.repeats, args.worlds, args.before)
+    print(f"{'variant':16s} {'steps/s':>9s} {'[min, max]':>20s} {'x off':>7s}")
+    for k, r in res["rates"].items():
+        print(f"{k:16s} {r['steps_per_s']:9.0f} [{r['min']:8.0f}, {r['max']:8.0f}] {r['x_off']:7.3f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

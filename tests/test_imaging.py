@@ -1,0 +1,97 @@
+"""The imaging sonar on analytic cases (issue #30): a tilted plane at a known distance puts each beam's intensity in
+the range bins its rays' geometry gives, with the intensity the model defines; seeded noise; refusals."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import auv_mujoco
+from auv_mujoco.sensors.imaging import ImagingSonar, ImagingSonarReader, add_imaging_sonar
+
+
+def _scene(sonar, distance=15.0, tilt_deg=25.0, plane_name="wall"):
+    """The ECA A9 at its keyframe facing a vertical plane ``distance`` m ahead of the mount, its normal turned by
+    ``tilt_deg`` about z; returns the reader, the data and, per ray (ray-major), the analytic range and cosine."""
+    spec = auv_mujoco.load_spec("eca_a9")
+    spec.delete(spec.geom("seafloor"))
+    probe = spec.copy()  # where the mount lands, before the plane exists (reflectivity names it)
+    add_imaging_sonar(probe, ImagingSonar(**{**sonar.__dict__, "reflectivity": ()}))
+    m0 = probe.compile()
+    d0 = mujoco.MjData(m0)
+    mujoco.mj_resetDataKeyframe(m0, d0, 0)
+    mujoco.mj_forward(m0, d0)
+    site = m0.site(f"{sonar.name}_mount").id
+    origin, R = d0.site_xpos[site].copy(), d0.site_xmat[site].reshape(3, 3).copy()
+    t = math.radians(tilt_deg)
+    n = np.array([-math.cos(t), -math.sin(t), 0.0])
+    point = origin + distance * R[:, 0]
+    quat = np.zeros(4)
+    mujoco.mju_quatZ2Vec(quat, n)
+    spec.worldbody.add_geom(name=plane_name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], pos=point, quat=quat)
+    add_imaging_sonar(spec, sonar)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    dirs = sonar.directions().reshape(-1, 3) @ R.T
+    facing = dirs @ n
+    r = np.where(facing < 0, ((point - origin) @ n) / np.where(facing < 0, facing, -1.0), np.inf)
+    return ImagingSonarReader(m, sonar.name), d, r, np.abs(facing)
+
+
+def test_a_tilted_plane_puts_each_beams_ridge_in_the_bins_its_geometry_gives():
+    sonar = ImagingSonar(n_beams=64, rays_per_beam=16, max_range=40.0, n_bins=200)
+    reader, d, r, cos = _scene(sonar)
+    img = reader.image(d)
+    assert img.shape == (200, 64)
+    r, cos = r.reshape(16, 64), cos.reshape(16, 64)
+    seen = (r < sonar.max_range).all(0)
+    assert seen.sum() > 30  # the plane fills most of the fan
+    for b in np.flatnonzero(seen):
+        bins = np.unique((r[:, b] / sonar.bin_size).astype(int))
+        assert set(np.flatnonzero(img[:, b])) == set(bins), b  # intensity exactly where the rays land
+        assert int(np.argmax(img[:, b])) in bins
+        expected = (cos[:, b] * np.exp(-sonar.attenuation * r[:, b])).sum() / 16
+        assert img[:, b].sum() == pytest.approx(expected, rel=1e-9)
+    nearest = np.argmin(np.where(seen, r.min(0), np.inf))  # the beam closest to the plane's normal
+    assert abs(sonar.bearings[nearest] - 25.0) <= 130.0 / 63  # the plane's normal points at bearing +25 deg (port)
+    assert not img[:, ~seen & ~(r < sonar.max_range).any(0)].any()  # beams whose rays all miss stay dark
+
+
+def test_reflectivity_is_read_per_geom_from_the_model():
+    plain = _scene(ImagingSonar(n_beams=32, rays_per_beam=4))
+    bright = _scene(ImagingSonar(n_beams=32, rays_per_beam=4, reflectivity={"wall": 2.5}))
+    assert bright[0].sonar.reflectivity == (("wall", 2.5),)
+    np.testing.assert_allclose(bright[0].image(bright[1]), 2.5 * plain[0].image(plain[1]), rtol=1e-12)
+
+
+def test_noise_is_seeded_and_speckle_keeps_the_mean():
+    sonar = ImagingSonar(n_beams=32, rays_per_beam=8, speckle=1.0, multiplicative_sigma=0.1, additive_sigma=0.0)
+    reader, d, _, _ = _scene(sonar)
+    a = reader.image(d, np.random.default_rng(1))
+    assert np.array_equal(a, reader.image(d, np.random.default_rng(1)))
+    assert not np.array_equal(a, reader.image(d, np.random.default_rng(2)))
+    frames = np.array([reader.image(d, np.random.default_rng(s)) for s in range(300)])
+    clean = ImagingSonarReader(reader.model, "fls")
+    clean.sonar = ImagingSonar(n_beams=32, rays_per_beam=8)
+    ideal = clean.image(d)
+    lit = ideal > 0
+    ratio = frames[:, lit] / ideal[lit]
+    assert abs(ratio.mean() - 1.0) <= 3 * ratio.std() / math.sqrt(ratio.size)
+    with pytest.raises(ValueError, match="Generator"):
+        reader.image(d)
+
+
+def test_bad_descriptions_name_the_problem():
+    for kw, words in (({"n_beams": 0}, "n_beams"), ({"fov_horizontal": 200.0}, "fov_horizontal"),
+                      ({"n_beams": 2048, "rays_per_beam": 16}, "at most 16384 rays"),
+                      ({"attenuation": -1.0}, "attenuation"), ({"reflectivity": {"wall": -1.0}}, "wall")):
+        with pytest.raises(ValueError, match=words):
+            ImagingSonar(**kw)
+    spec = auv_mujoco.load_spec("eca_a9")
+    with pytest.raises(ValueError, match=r"geoms the model does not have: \['rock'\]"):
+        add_imaging_sonar(spec, ImagingSonar(reflectivity={"rock": 0.5}))
+    with pytest.raises(ValueError, match="no imaging sonar named 'fls'"):
+        ImagingSonarReader(auv_mujoco.load_model("eca_a9"))
