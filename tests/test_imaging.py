@@ -95,3 +95,17 @@ def test_bad_descriptions_name_the_problem():
         add_imaging_sonar(spec, ImagingSonar(reflectivity={"rock": 0.5}))
     with pytest.raises(ValueError, match="no imaging sonar named 'fls'"):
         ImagingSonarReader(auv_mujoco.load_model("eca_a9"))
+
+
+def test_the_obstacle_course_observes_the_imaging_sonar_on_request_and_the_batched_envs_refuse_it():
+    from auv_mujoco import tasks
+    from auv_mujoco.tasks.batch_env import BatchVectorEnv
+
+    plain = tasks.load("obstacle_course", "paper", {"random": 0})
+    assert "imaging" not in plain.observation_spec() and plain.physics.imaging is None
+    env = tasks.load("obstacle_course", "paper", {"random": 0, "imaging": {"n_beams": 32, "n_bins": 50}})
+    assert env.observation_spec()["imaging"].shape == (50, 32)
+    ts = env.reset()
+    assert ts.observation["imaging"].shape == (50, 32) and np.all(ts.observation["imaging"] >= 0)
+    with pytest.raises(ValueError, match="batched env has no imaging sonar yet"):
+        BatchVectorEnv(2, "obstacle_course", "paper", {"random": 0, "imaging": True})

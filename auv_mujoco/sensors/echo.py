@@ -133,14 +133,14 @@ def nearest_ray(raw):
     return np.argmin(np.where(raw < 0, math.inf, raw), axis=-1)
 
 
-def incidence_cosines(sensordata, ray_adr, ray):
+def incidence_cosines(sensordata, ray_adr, ray, xp):
     """``|dir . normal|`` of ray ``ray`` (N, beams) of each beam, from rangefinders reporting ``dist dir normal``:
-    ``sensordata`` (N, nsensordata), ``ray_adr`` (beams, rays) the rays' sensor addresses. A miss reads 0."""
-    adr = ray_adr[np.arange(ray_adr.shape[0]), ray]  # (N, beams): the address of each beam's nearest ray
-
-    def vector(first):  # (N, beams, 3): the three numbers from ``first`` after each ray's distance
-        return np.stack([np.take_along_axis(sensordata, adr + first + k, axis=-1) for k in range(3)], axis=-1)
-    return np.abs((vector(1) * vector(4)).sum(-1))
+    ``sensordata`` (N, nsensordata) and ``ray_adr`` (beams, rays), the rays' sensor addresses; numpy or torch. A miss
+    reads 0."""
+    adr = ray_adr[xp.arange(ray_adr.shape[0]), ray]  # (N, beams): the address of each beam's nearest ray
+    rows = xp.arange(sensordata.shape[0])[:, None]
+    dot = sum(sensordata[rows, adr + 1 + k] * sensordata[rows, adr + 4 + k] for k in range(3))  # dir . normal
+    return xp.abs(dot)
 
 
 def apply(sonar, ranges, cosines, d: Draws, xp=np):

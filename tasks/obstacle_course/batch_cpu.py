@@ -24,6 +24,8 @@ class BatchTerms:
 
     def __init__(self, env, num_envs: int):
         self.task, physics = env.task, env.physics
+        if physics.imaging is not None:
+            raise ValueError("the batched env has no imaging sonar yet: use one env per world (task_kwargs imaging)")
         self.sonar, self.weights = physics.sonar, beam_weights(physics)
         self.k_rotor = physics.hydro.plant.rotor_constant
         n, k = num_envs, len(physics.obstacle_ids)

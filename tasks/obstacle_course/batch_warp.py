@@ -37,6 +37,8 @@ class BatchedObstacleCourse(HostEpisodes):
     # -- the env's interface ----------------------------------------------------------------------------------
     def prepare(self, env, plain) -> None:
         sonar = env.physics.sonar.sonar
+        if env.physics.imaging is not None:
+            raise ValueError("the warp backend has no imaging sonar yet: leave task_kwargs imaging unset")
         if echo.is_noisy(sonar):
             noisy = [f for f in ("range_noise", "dropout", *echo.FIELDS) if getattr(sonar, f)]
             raise ValueError(f"the warp backend's sonar has no echo model yet: {', '.join(noisy)} must be 0")

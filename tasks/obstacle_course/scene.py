@@ -12,6 +12,7 @@ from dm_control.mujoco import wrapper
 import auv_mujoco
 from auv_mujoco import hydro
 from auv_mujoco.sensors import Multibeam, MultibeamReader, add_multibeam, beam_influence
+from auv_mujoco.sensors.imaging import ImagingSonar, ImagingSonarReader, add_imaging_sonar
 from auv_mujoco.sensors.sonar_scenes import OBSTACLE_RGBA
 from auv_mujoco.tasks import base
 from auv_mujoco.tasks.obstacle_course import terms
@@ -56,6 +57,8 @@ class Physics(base.AUVPhysics):
         physics.obstacle_ids = np.array([g for g in range(m.ngeom) if m.geom(g).name.startswith("obstacle_")])
         physics.target_id = m.site("target").id
         physics.sonar = MultibeamReader(m)
+        has_imaging = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, "fls_fan") >= 0
+        physics.imaging = ImagingSonarReader(m) if has_imaging else None  # the task's ``imaging`` option
         return physics
 
     def set_obstacles(self, centres, radii):
@@ -89,10 +92,13 @@ def beam_weights(physics):
     return beam_influence(s.azimuths, s.elevations, s.fov_horizontal / 2, s.fov_vertical / 2)
 
 
-def make_physics(n_obstacles: int, sonar: Multibeam | dict | None) -> Physics:
+def make_physics(n_obstacles: int, sonar: Multibeam | dict | str | None, imaging=None) -> Physics:
+    """``imaging``: None (no imaging sonar), True (the default :class:`ImagingSonar`) or a mapping of its fields."""
     spec = auv_mujoco.load_spec("eca_a9")
     spec.delete(spec.geom("seafloor"))  # the paper's course has spheres only; the plane also costs ray casts
     add_multibeam(spec, Multibeam.of(sonar))
+    if imaging:
+        add_imaging_sonar(spec, ImagingSonar(**(imaging if isinstance(imaging, dict) else {})))
     for i in range(n_obstacles):  # placeholders far above the surface, re-laid every episode; rays only, no contacts
         spec.worldbody.add_geom(name=f"obstacle_{i:02d}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.0, 0, 0],
                                 pos=[0.0, 0.0, 1e4 + 3.0 * i], contype=0, conaffinity=0, rgba=OBSTACLE_RGBA)

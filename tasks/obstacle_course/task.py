@@ -104,9 +104,9 @@ class ObstacleCourse(base.AUVTask):
 
     ACTUATED = ("fin0", "fin1", "fin2", "fin3", "thruster")
     OBS_BOUNDS = {"velocity": (-4.0, 4.0), "angular_velocity": (-math.pi, math.pi),
-                  "angle_errors": (-math.pi, math.pi), "sonar": (0.0, 1.0)}
+                  "angle_errors": (-math.pi, math.pi), "sonar": (0.0, 1.0), "imaging": (0.0, math.inf)}
     #: Observations that can stay constant over a random rollout: sonar cells that see nothing read 0 (a miss).
-    SPARSE_OBSERVATIONS = ("sonar",)
+    SPARSE_OBSERVATIONS = ("sonar", "imaging")
 
     def __init__(self, target_distance=400.0, target_elevation=0.1, heading_offset=math.pi / 6, radius=(2.0, 8.0),
                  spread=15.0, gap=3.0, start_clearance=20.0, target_radius=5.0, target_clearance=5.0,
@@ -167,11 +167,15 @@ class ObstacleCourse(base.AUVTask):
         self._d_last, self._d_now = self._d_now, physics.target_distance()
         self._clearance = physics.clearance()
         self._normalised = sense(physics.sonar, physics.data.sensordata[None], [self._sonar_rng])[0]
+        if physics.imaging is not None:  # drawn after the multibeam's scan, from the same generator
+            self._image = physics.imaging.image(physics.data.ptr, self._sonar_rng)
 
     def observation_spec(self, physics):
         """Known before the first reset (the sonar image is sensed in episodes only)."""
         shapes = dict(velocity=(3,), angular_velocity=(3,), angle_errors=(2,),
                       sonar=tuple(pooled_size(n) for n in physics.sonar.shape))
+        if physics.imaging is not None:
+            shapes["imaging"] = physics.imaging.shape
         return {k: specs.Array(v, np.float64, name=k) for k, v in shapes.items()}
 
     @staticmethod
@@ -188,8 +192,11 @@ class ObstacleCourse(base.AUVTask):
     def features(self, physics):
         nu_r = self._nu_r(physics)
         omega = physics.data.qvel[physics.hydro.dof + 3:physics.hydro.dof + 6]
-        return {"velocity": nu_r[0], "angular_velocity": omega.copy(), "angle_errors": self.angle_errors(physics),
-                "sonar": processing.pooled(self._normalised, np)}
+        out = {"velocity": nu_r[0], "angular_velocity": omega.copy(), "angle_errors": self.angle_errors(physics),
+               "sonar": processing.pooled(self._normalised, np)}
+        if physics.imaging is not None:
+            out["imaging"] = self._image.copy()
+        return out
 
     def signals(self, physics):
         """Distance to the target and hull clearance to the nearest sphere (m), angle errors (rad), and the flags
@@ -241,13 +248,16 @@ def sense(sonar, sensordata, rngs):
 
 
 def _environment(n_obstacles, time_limit, random, environment_kwargs, sonar, task_kwargs):
+    imaging = task_kwargs.pop("imaging", None)
     task = ObstacleCourse(random=random, **task_kwargs)
-    return environment.make_environment(make_physics(n_obstacles, sonar), task, time_limit, task.dt, environment_kwargs)
+    return environment.make_environment(make_physics(n_obstacles, sonar, imaging), task, time_limit, task.dt,
+                                        environment_kwargs)
 
 
 def paper(time_limit=EPISODE_S, random=None, environment_kwargs=None, n_obstacles=10, sonar=None, **task_kwargs):
-    """Paper 002: 10 spheres, 400 m, weak current, 0.1 s control step. ``sonar``: a :class:`Multibeam` or a
-    mapping of its fields (e.g. ``{"cone_rays": 7}``)."""
+    """Paper 002: 10 spheres, 400 m, weak current, 0.1 s control step. ``sonar``: a :class:`Multibeam`, a preset's
+    name (``"typical"``) or a mapping of its fields (e.g. ``{"cone_rays": 7}``); ``imaging=True`` (or a mapping of
+    :class:`~auv_mujoco.sensors.imaging.ImagingSonar` fields) adds the imaging sonar's frame to the observation."""
     return _environment(n_obstacles, time_limit, random, environment_kwargs, sonar, task_kwargs)
 
 
