@@ -88,7 +88,7 @@ ENV_WORLDS = {("eca_a9", "trajectory"): (5, 1)}  # seeds 1-5: a circle, a line, 
 GENTLE = {("seafloor_following", "terrain"): 0.2}  # the CPU's heightfield pushes back a hull that Warp's lets pass
 
 
-def env_equivalence(domain: str, task: str, seconds: float = 10.0) -> dict:
+def env_equivalence(domain: str, task: str, seconds: float = 10.0, task_kwargs: dict | None = None) -> dict:
     """The Warp env against ``AUVEnv`` s seeded ``seed + i``: from the same episode starts (the seafloor's fixed
     variants start from the CPU's, copied in), the same seeded actions: the largest observation difference relative
     to 1 + |value|, the largest reward difference, and whether every termination and truncation agreed."""
@@ -97,7 +97,7 @@ def env_equivalence(domain: str, task: str, seconds: float = 10.0) -> dict:
     from auv_mujoco.tasks.gym_env import AUVEnv
     from auv_mujoco.tasks.warp_env import WarpVectorEnv
 
-    kw = ENV_KWARGS.get((domain, task), {})
+    kw = {**ENV_KWARGS.get((domain, task), {}), **(task_kwargs or {})}
     n, seed = ENV_WORLDS.get((domain, task), (3, 5))
     cpu = [AUVEnv(domain, task, task_kwargs=kw) for _ in range(n)]
     warp = WarpVectorEnv(n, domain, task, device="cpu", task_kwargs=kw)

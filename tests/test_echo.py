@@ -146,3 +146,18 @@ def test_presets_and_bad_values_name_the_problem():
                                 ("incidence_exponent", -1.0, "incidence_exponent")):
         with pytest.raises(ValueError, match=words):
             Multibeam(**{field: value})
+
+
+def test_evaluate_takes_a_sonar_preset_on_every_obstacle_course_task_and_names_a_bad_one(tmp_path, capsys):
+    import json
+
+    from auv_mujoco import cli
+
+    for task in ("paper", "dense", "current"):
+        out = tmp_path / f"{task}.json"
+        assert cli.main(["evaluate", "--policy", "pid", "--task", f"obstacle_course/{task}", "--episodes", "1",
+                         "--task-kwarg", "sonar=harsh", "--task-kwarg", "time_limit=3", "--json", str(out)]) == 0
+        assert json.loads(out.read_text())["task_kwargs"]["sonar"] == "harsh"
+    assert cli.main(["evaluate", "--policy", "pid", "--task", "obstacle_course/paper", "--episodes", "1",
+                     "--task-kwarg", "sonar=loud"]) == 2
+    assert "unknown sonar preset 'loud'" in capsys.readouterr().err

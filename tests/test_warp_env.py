@@ -205,8 +205,20 @@ def test_closing_frees_the_host_side(make):
     assert warp.task._cpu is None and not cpu.physics.hydro.attached
 
 
-def test_the_obstacle_course_refuses_a_noisy_sonar(make):
-    with pytest.raises(ValueError, match="sonar has no echo model yet"):
-        _course(1, sonar={"range_noise": 0.01})
+def test_the_echo_model_on_warp_is_the_cpu_ones_on_the_same_host_drawn_noise(make):
+    """The ``typical`` echo model with more clutter: each world's scans draw from its CPU episode's generator, so 10 s
+    of the same actions give the CPU env's observations (its sonar through the model), rewards and ends. (Range
+    bins off: a float32 range within 1e-5 m of a bin edge may round to the other bin.)"""
+    from benchmarks.warp_equivalence import env_equivalence
+
+    sonar = {"preset": "typical", "clutter_rate": 3.0, "range_resolution": 0.0}
+    row = env_equivalence("obstacle_course", "paper", task_kwargs={"sonar": sonar})
+    assert row["ends_agree"] and row["seconds"] > 0 and row["sphere_in_view"], row
+    assert row["reset_obs"] < 1e-5 and row["obs"] < 1e-3 and row["reward"] < REWARD_ATOL, row
+
+
+def test_the_obstacle_course_refuses_an_imaging_sonar_and_a_bad_argument(make):
+    with pytest.raises(ValueError, match="warp backend has no imaging sonar yet"):
+        _course(1, imaging=True)
     with pytest.raises(ValueError, match="bad task_kwargs for obstacle_course/paper: .*'speed_of_light'"):
         _course(1, speed_of_light=1.0)

@@ -128,9 +128,9 @@ def nearest(raw, max_range: float, xp):
     return xp.clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range)
 
 
-def nearest_ray(raw):
-    """Which ray of each beam gave :func:`nearest` 's echo (...), from the same ``raw`` (numpy)."""
-    return np.argmin(np.where(raw < 0, math.inf, raw), axis=-1)
+def nearest_ray(raw, xp):
+    """Which ray of each beam gave :func:`nearest` 's echo (...), from the same ``raw`` (numpy or torch)."""
+    return xp.argmin(xp.where(raw < 0, math.inf, raw), axis=-1)
 
 
 def incidence_cosines(sensordata, ray_adr, ray, xp):

@@ -284,7 +284,7 @@ class MultibeamReader:
         incidence (None where the description needs none)."""
         raw = sensordata[:, self.ray_adr]
         r = echo.nearest(raw, self.max_range, np)
-        cos = echo.incidence_cosines(sensordata, self.ray_adr, echo.nearest_ray(raw), np) \
+        cos = echo.incidence_cosines(sensordata, self.ray_adr, echo.nearest_ray(raw, np), np) \
             if echo.needs_incidence(self.sonar) else None
         n = len(sensordata)
         return r.reshape(n, *self.shape), None if cos is None else cos.reshape(n, *self.shape)

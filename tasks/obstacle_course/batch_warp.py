@@ -4,7 +4,10 @@ written once more on ``(nworld,)`` tensors; the sonar is MuJoCo Warp's rangefind
 
 Episodes are drawn on the host by the CPU task itself (:class:`~auv_mujoco.tasks.warp_episodes.HostEpisodes`):
 layout, target, heading, current and the first scan, so world ``i``'s episodes are the CPU env's of seed ``seed +
-i``. The current's Gauss-Markov part then runs on the device's draws (its start is the CPU's).
+i``. The current's Gauss-Markov part then runs on the device's draws (its start is the CPU's). The sonar's echo model
+(:mod:`auv_mujoco.sensors.echo`) runs on the device on draws taken on the host from each world's own generator, the
+CPU task's of that episode, so its scans are the CPU env's (one host synchronisation per control step, and only
+where the sonar has noise).
 """
 
 from __future__ import annotations
@@ -39,10 +42,8 @@ class BatchedObstacleCourse(HostEpisodes):
         sonar = env.physics.sonar.sonar
         if env.physics.imaging is not None:
             raise ValueError("the warp backend has no imaging sonar yet: leave task_kwargs imaging unset")
-        if echo.is_noisy(sonar):
-            noisy = [f for f in ("range_noise", "dropout", *echo.FIELDS) if getattr(sonar, f)]
-            raise ValueError(f"the warp backend's sonar has no echo model yet: {', '.join(noisy)} must be 0")
         task = env.task
+        self.sonar = sonar  # its echo model draws on the host, from each world's CPU-task generator
         self.const = task
         self.shape = sonar.shape
         self.max_range = float(sonar.max_range)
@@ -56,6 +57,7 @@ class BatchedObstacleCourse(HostEpisodes):
         import warp as wp
 
         k = len(self.obstacle_ids)
+        self._rng, self._next_rng = [None] * venv.num_envs, [None] * venv.num_envs  # each world's sonar generator
         self.FIELDS = {"centres": (k, 3), "radii": (k,), "target": (3,), "mean": (3,), "sigma": (3,), "mu": (),
                        "gm": (3,), "normalised": self.shape, "d": ()}
         super().bind(venv)
@@ -83,14 +85,25 @@ class BatchedObstacleCourse(HostEpisodes):
     def pooled_cells(self) -> int:
         return math.prod((n + 1) // 2 for n in self.shape)
 
+    def refill(self) -> None:
+        worlds = torch.nonzero(~self.full).flatten().tolist()
+        self._read_rngs = []
+        super().refill()
+        for w, rng in zip(worlds, self._read_rngs):  # each next episode's sonar generator, taken on its start
+            self._next_rng[w] = rng
+
     def read(self, cpu_env) -> dict:
         p, task = cpu_env.physics, cpu_env.task
+        self._read_rngs.append(task._sonar_rng)
         c = p.hydro.current
         centres, radii = p.obstacles()
         return {"centres": centres, "radii": radii, "target": p.target(), "mean": c.mean, "sigma": c.sigma,
                 "mu": c.mu, "gm": c.gm, "normalised": task._normalised, "d": task._d_now}
 
     def started(self, mask: torch.Tensor) -> None:
+        if echo.is_noisy(self.sonar):
+            for w in torch.nonzero(mask).flatten().tolist():
+                self._rng[w] = self._next_rng[w]
         live, m = self.live, mask[:, None]
         g = self.obstacle_ids
         self.geom_pos[:, g] = torch.where(mask[:, None, None], live["centres"], self.geom_pos[:, g])
@@ -132,8 +145,18 @@ class BatchedObstacleCourse(HostEpisodes):
         return terms.clearance(pos, axis, self.live["centres"], self.live["radii"], torch)
 
     def _scan(self) -> torch.Tensor:
-        raw = self.env.sensordata[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
-        return processing.normalised(terms.echo_ranges(raw, self.max_range, self.shape, torch), self.max_range)
+        data = self.env.sensordata
+        raw = data[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
+        ranges = terms.echo_ranges(raw, self.max_range, self.shape, torch)
+        s = self.sonar
+        if echo.is_noisy(s):
+            cos = echo.incidence_cosines(data, self.ray_adr, echo.nearest_ray(raw, torch), torch).reshape(
+                ranges.shape) if echo.needs_incidence(s) else None
+            draws = echo.stack([echo.draw(s, rng, self.shape) for rng in self._rng])
+            on = dict(dtype=torch.float64, device=ranges.device)  # the model's arithmetic in the CPU's precision
+            draws = echo.Draws(*(None if a is None else torch.as_tensor(a, **on) for a in draws))
+            ranges = echo.apply(s, ranges.double(), None if cos is None else cos.double(), draws, torch).float()
+        return processing.normalised(ranges, self.max_range)
 
     def observation(self) -> torch.Tensor:
         pos, quat, vel, omega = self.env.hull()
