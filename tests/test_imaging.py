@@ -109,3 +109,18 @@ def test_the_obstacle_course_observes_the_imaging_sonar_on_request_and_the_batch
     assert ts.observation["imaging"].shape == (50, 32) and np.all(ts.observation["imaging"] >= 0)
     with pytest.raises(ValueError, match="batched env has no imaging sonar yet"):
         BatchVectorEnv(2, "obstacle_course", "paper", {"random": 0, "imaging": True})
+
+
+def test_the_video_overlay_draws_the_fan_inset_where_its_cells_are():
+    from auv_mujoco.render.overlay import draw_imaging
+
+    frame = np.full((360, 640, 3), 40, np.uint8)
+    image = np.zeros((50, 32))
+    image[45, 0] = 1.0  # far, at the port edge: the inset's upper left
+    out = draw_imaging(frame.copy(), image, 130.0)
+    x0, width = int(0.985 * 640) - int(0.3 * 640), int(0.3 * 640)
+    changed = np.argwhere((out != 40).any(-1))
+    assert len(changed) and changed[:, 1].min() >= x0 and changed[:, 0].min() >= 360 // 2  # the bottom-right inset
+    bright = np.argwhere(out[..., 0] > 150)
+    assert len(bright) and (bright[:, 1] - x0).mean() < 0.3 * width  # the port side: the inset's left
+    assert np.array_equal(draw_imaging(frame.copy(), np.zeros((50, 32)), 130.0)[:200], frame[:200])

@@ -29,6 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    help="load a run directory's pickled model (model.zip, vecnormalize.pkl) even though this machine "
                         "did not write it: it can run any code it holds (released folders never need this)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (then seed + 1, ...)")
+    p.add_argument("--task-kwarg", action="append", metavar="KEY=VALUE", dest="task_kwarg",
+                   help="a task argument (YAML value), e.g. sonar=typical or imaging=true (its fan drawn with "
+                        "--overlay); repeatable")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--seconds", type=float, help="video length in simulated seconds, over episodes (default 20)")
     g.add_argument("--episodes", type=int, help="whole episodes instead")
@@ -129,7 +132,10 @@ def run(args) -> int:
     source_kind(args.policy)  # a bad policy name fails before the task is built
     check_out(args.out, "--out")
     outputs.check_file(args.json, "--json")
-    env = AUVEnv(*_task_of(args))
+    from auv_mujoco.train.config import parse_override
+
+    task_kwargs = dict(parse_override(item, "--task-kwarg") for item in args.task_kwarg or ()) or None
+    env = AUVEnv(*_task_of(args), task_kwargs=task_kwargs)
     try:
         policy = load_policy(args.policy, env, trust=args.trust, seed=args.seed)
         summary = render_video(env, policy, args.out, seconds=args.seconds, episodes=args.episodes,

@@ -1,4 +1,5 @@
-"""``--overlay``: the sonar beams drawn into the 3-D scene and a HUD drawn onto the frame.
+"""``--overlay``: the sonar beams drawn into the 3-D scene, a HUD drawn onto the frame, and the imaging sonar's fan
+inset where the task has one (``task_kwargs`` ``imaging``).
 
 HUD lines: simulated time, depth, altitude (when the physics has ``altitude()``), speed through the water, each
 hydrodynamic actuator's lagged state (control surfaces in deg, rotor speed in the model's unit) and the reward
@@ -165,4 +166,41 @@ def draw_hud(frame: np.ndarray, lines, corner=(0.015, 0.02)) -> np.ndarray:
     box = frame[y0:y1, x0:x1].astype(np.float32) * 0.4
     a = alpha[..., None]
     frame[y0:y1, x0:x1] = (box * (1.0 - a) + TEXT_RGB * a).astype(np.uint8)
+    return frame
+
+
+@lru_cache(maxsize=8)
+def _fan_cells(n_bins: int, n_beams: int, fov_deg: float, width: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """For an inset ``width`` px wide showing a fan of ``fov_deg``: the cell (bin * n_beams + beam) under each pixel,
+    -1 outside the fan, as a flat array, and the inset's height."""
+    half = math.radians(fov_deg) / 2
+    radius = width / (2 * math.sin(half)) if half < math.pi / 2 else width / 2
+    height = int(math.ceil(radius))
+    y, x = np.mgrid[0:height, 0:width]
+    dx, dy = x + 0.5 - width / 2, height - (y + 0.5)  # the apex at the bottom centre, range upwards
+    r, bearing = np.hypot(dx, dy) / radius, np.arctan2(-dx, dy)  # + bearing: port, to the left
+    inside = (r < 1.0) & (np.abs(bearing) <= half)
+    beam = np.clip(((half - bearing) / (2 * half) * n_beams).astype(int), 0, n_beams - 1)
+    cell = np.where(inside, np.clip((r * n_bins).astype(int), 0, n_bins - 1) * n_beams + beam, -1)
+    return cell.ravel(), inside.ravel(), height
+
+
+def draw_imaging(frame: np.ndarray, image: np.ndarray, fov_deg: float, corner=(0.985, 0.98),
+                 size: float = 0.3) -> np.ndarray:
+    """The imaging sonar's frame ``image`` (n_bins, n_beams) as its fan, in decibels below its brightest cell (40 dB
+    shown), inset at the bottom-right of ``frame`` (uint8 RGB, edited in place and returned)."""
+    h, w = frame.shape[:2]
+    width = max(16, int(size * w))
+    cell, inside, height = _fan_cells(image.shape[0], image.shape[1], float(fov_deg), width)
+    x1, y1 = int(corner[0] * w), int(corner[1] * h)
+    x0, y0 = x1 - width, y1 - height
+    if x0 < 0 or y0 < 0:
+        return frame
+    top = max(float(image.max()), 1e-12)
+    level = np.clip(1.0 + np.log10(np.maximum(image.ravel(), top * 1e-4) / top) / 4.0, 0.0, 1.0)  # 0 at -40 dB
+    v = np.where(inside, level[np.maximum(cell, 0)], 0.0)
+    rgb = np.stack([v, 0.63 * v, 0.4 * v], -1).reshape(height, width, 3) * 255.0  # a copper ramp
+    region = frame[y0:y1, x0:x1].astype(np.float32)
+    a = inside.reshape(height, width, 1) * 0.85
+    frame[y0:y1, x0:x1] = (region * (1.0 - a) + rgb * a).astype(np.uint8)
     return frame

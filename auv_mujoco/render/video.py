@@ -121,6 +121,8 @@ class Recorder:
             lines = overlay_mod.hud_lines(ph, self.next_time - self.t0, self.reward, self.episode_return,
                                           self._labels, self.title)
             overlay_mod.draw_hud(frame, lines)
+            if getattr(ph, "imaging", None) is not None:  # the scan of the last control step, noise-free
+                overlay_mod.draw_imaging(frame, ph.imaging.image(self.data), ph.imaging.sonar.fov_horizontal)
         self.sink(frame)
         self.k += 1
         self.count += 1
