@@ -63,7 +63,7 @@ def test_detection_falls_with_incidence_and_range_as_configured():
     sonar = Multibeam(max_range=80.0, incidence_exponent=2.0, attenuation=0.02, dropout=0.1)
     reader, d, ideal, cosines = _plane_scene(sonar, 15.0, 35.0)
     hit = ideal < sonar.max_range
-    measured = reader.echoes(d.sensordata[None])[1][0]
+    measured = reader.echoes(d.sensordata[None]).cosines[0]
     np.testing.assert_allclose(measured[hit], cosines[hit], atol=1e-9)  # MuJoCo's normals give the geometry's angle
     p = (1 - sonar.dropout) * cosines ** 2 * np.exp(-sonar.attenuation * ideal)
     heard = (_scans(reader, d, n=700) < sonar.max_range)[:, hit]
@@ -89,6 +89,31 @@ def test_clutter_has_the_configured_rate_and_uniform_ranges():
     per_scan = false.reshape(SCANS, -1).sum(1)
     assert abs(per_scan.mean() - sonar.clutter_rate) <= 3 * math.sqrt(n_beams * p * (1 - p) / SCANS)
     assert abs(scans[false].mean() - 20.0) <= 3 * 40.0 / math.sqrt(12 * false.sum())
+
+
+def test_a_lost_echo_comes_back_off_the_multipath_plane_at_the_two_leg_range():
+    """Half the direct echoes lost; 40 % of those return as the ghost off a plane 5 m above the sonar, at the
+    two-leg range ``(r + |P - O'|) / 2`` computed here from the geometry."""
+    probe, d0, _, _ = _plane_scene(Multibeam(max_range=80.0), 15.0, 20.0)
+    origins, dirs = probe.rays(d0)
+    plane = float(origins[0, 2]) + 5.0
+    sonar = Multibeam(max_range=80.0, dropout=0.5, multipath=0.4, multipath_plane=plane)
+    reader, d, ideal, _ = _plane_scene(sonar, 15.0, 20.0)
+    points = origins + np.minimum(ideal, 1e3).reshape(-1, 1) * dirs
+    hit = (ideal < sonar.max_range).ravel() & (points[:, 2] < plane)  # the plane bounds the water: below it
+    mirror = origins * [1, 1, -1] + [0, 0, 2 * plane]
+    ghost = 0.5 * (ideal.ravel() + np.linalg.norm(points - mirror, axis=1))
+    assert (ghost[hit] >= ideal.ravel()[hit]).all()  # the long way round
+    hit &= ghost > ideal.ravel() + 0.01  # a ghost told apart from the direct echo
+    ghost = ghost[hit]
+    assert hit.sum() > 100 and (ghost < sonar.max_range).all()
+    np.testing.assert_allclose(reader.echoes(d.sensordata[None]).ghosts[0].ravel()[hit], ghost, rtol=1e-12)
+    scans = _scans(reader, d, n=1000).reshape(1000, -1)[:, hit]
+    direct, ghosted = (np.isclose(scans, x, rtol=0, atol=1e-9) for x in (ideal.ravel()[hit], ghost))
+    n = scans.size
+    assert n > 1e5 and not (direct & ghosted).any()
+    for got, p in ((direct.mean(), 0.5), (ghosted.mean(), 0.2), ((scans == sonar.max_range).mean(), 0.3)):
+        assert abs(got - p) <= 3 * math.sqrt(p * (1 - p) / n), (got, p)
 
 
 def test_quantised_readings_sit_on_the_resolution_grid():

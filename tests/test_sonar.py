@@ -484,7 +484,8 @@ def test_dropout_rate_and_clipping():
     assert np.all(np.isclose(scans, 20.0, atol=1e-6) | (scans == 40.0))
     assert abs((scans == 40.0).mean() - 0.1) < 4 * math.sqrt(0.09 / scans.size)
     wild_sonar = Multibeam(3, 1, max_range=40.0, range_noise=5.0)
-    wild = echo.apply(wild_sonar, np.array([1.0, 39.0, 40.0]), None, echo.draw(wild_sonar, np.random.default_rng(0), 3))
+    draws = echo.draw(wild_sonar, np.random.default_rng(0), 3)
+    wild = echo.apply(wild_sonar, echo.Echoes(np.array([1.0, 39.0, 40.0])), draws)
     assert ((wild >= 0) & (wild <= 40)).all() and wild[2] == 40.0  # no echo stays no echo
 
 

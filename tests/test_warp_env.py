@@ -206,12 +206,13 @@ def test_closing_frees_the_host_side(make):
 
 
 def test_the_echo_model_on_warp_is_the_cpu_ones_on_the_same_host_drawn_noise(make):
-    """The ``typical`` echo model with more clutter: each world's scans draw from its CPU episode's generator, so 10 s
-    of the same actions give the CPU env's observations (its sonar through the model), rewards and ends. (Range
-    bins off: a float32 range within 1e-5 m of a bin edge may round to the other bin.)"""
+    """The ``typical`` echo model with more clutter, dropout and multipath: each world's scans draw from its CPU
+    episode's generator, so 10 s of the same actions give the CPU env's observations (its sonar through the model),
+    rewards and ends. (Range bins off: a float32 range within 1e-5 m of a bin edge may round to the other bin.)"""
     from benchmarks.warp_equivalence import env_equivalence
 
-    sonar = {"preset": "typical", "clutter_rate": 3.0, "range_resolution": 0.0}
+    sonar = {"preset": "typical", "clutter_rate": 3.0, "range_resolution": 0.0, "dropout": 0.3, "multipath": 0.5,
+             "multipath_plane": -40.0}  # the course runs at 50 m depth: a plane 10 m above
     row = env_equivalence("obstacle_course", "paper", task_kwargs={"sonar": sonar})
     assert row["ends_agree"] and row["seconds"] > 0 and row["sphere_in_view"], row
     assert row["reset_obs"] < 1e-5 and row["obs"] < 1e-3 and row["reward"] < REWARD_ATOL, row

@@ -8,6 +8,10 @@ on the surface it hit (MuJoCo's rangefinder gives both; ``c = 1`` where the mode
   exponential is the two-way absorption, as OceanSim's ``exp(-0.1 d)``); a beam that hears none reads ``max_range``;
 * **range noise**: a heard echo reads ``r (1 + range_noise xi) + range_sigma xi``, ``xi ~ N(0, 1)``: a standard
   deviation ``sigma(r) = range_sigma + range_noise r`` (m);
+* **multipath**: a beam that hears no direct echo hears, with probability ``multipath``, the ghost of its hit point
+  reflected off the horizontal plane at world height ``multipath_plane`` (m; the sea surface at 0, or a seabed): the
+  two-leg range ``(r + |P - O'|) / 2`` of the hit point ``P`` and the sonar's mirror image ``O'``, with the same noise
+  (none for a point beyond the plane, which bounds the water);
 * **clutter**: each beam, with probability ``clutter_rate / n_beams``, also hears a false echo at a range uniform in
   ``[0, max_range)``, and reads the nearer of the two (a sonar reports the first return): ``clutter_rate`` false
   echoes per scan on average;
@@ -15,8 +19,8 @@ on the surface it hit (MuJoCo's rangefinder gives both; ``c = 1`` where the mode
 
 Readings are clipped to ``[0, max_range]``. The draws of a scan come from the env's generator in a fixed order
 (:func:`draw`): the normal deviates and the detection uniforms of every beam, then, with clutter, two uniforms per
-beam; a seed gives the same scan, and with only ``range_noise`` and ``dropout`` set the readings are bit for bit those
-of the sonar before this model (``tests/test_echo.py``).
+beam, then, with multipath, one; a seed gives the same scan, and with only ``range_noise`` and ``dropout`` set the
+readings are bit for bit those of the sonar before this model (``tests/test_echo.py``).
 """
 
 from __future__ import annotations
@@ -30,9 +34,11 @@ from auv_mujoco.sensors.limits import finite
 
 #: The echo model's own fields of :class:`~auv_mujoco.sensors.multibeam.Multibeam` (beside ``range_noise`` and
 #: ``dropout``), stored in a model as the numeric ``<name>_echo`` when any is set; units in :data:`UNITS`.
-FIELDS = ("range_sigma", "incidence_exponent", "attenuation", "clutter_rate", "range_resolution")
+FIELDS = ("range_sigma", "incidence_exponent", "attenuation", "clutter_rate", "range_resolution", "multipath",
+          "multipath_plane")
 UNITS = {"range_sigma": "m", "incidence_exponent": "dimensionless", "attenuation": "1/m",
-         "clutter_rate": "false echoes per scan", "range_resolution": "m"}
+         "clutter_rate": "false echoes per scan", "range_resolution": "m", "multipath": "probability",
+         "multipath_plane": "m (world z)"}
 
 #: Named settings of every noise field. "typical": Stonefish's multibeam range noise (sigma = 0.1 m), Lambert's law
 #: (k = 2), a commercial multibeam's 5 cm range resolution; its absorption (a third of the echoes lost at 40 m) and
@@ -40,12 +46,14 @@ UNITS = {"range_sigma": "m", "incidence_exponent": "dimensionless", "attenuation
 #: noise scale (here 2 % of range), a steeper incidence loss, 5 % dropout, ten false echoes a scan, 20 cm bins.
 PRESETS = {
     "ideal": dict(range_noise=0.0, dropout=0.0, range_sigma=0.0, incidence_exponent=0.0, attenuation=0.0,
-                  clutter_rate=0.0, range_resolution=0.0),
+                  clutter_rate=0.0, range_resolution=0.0, multipath=0.0),
     "typical": dict(range_noise=0.002, dropout=0.0, range_sigma=0.1, incidence_exponent=2.0, attenuation=0.01,
-                    clutter_rate=1.0, range_resolution=0.05),
+                    clutter_rate=1.0, range_resolution=0.05, multipath=0.0),
     "harsh": dict(range_noise=0.02, dropout=0.05, range_sigma=0.2, incidence_exponent=4.0, attenuation=0.1,
-                  clutter_rate=10.0, range_resolution=0.2),
+                  clutter_rate=10.0, range_resolution=0.2, multipath=0.0),
 }
+#: what each rangefinder reports, by MuJoCo's ``mjtRayDataField`` (in that order), and its size
+RAY_FIELDS = (("DIST", 1), ("DIR", 3), ("ORIGIN", 3), ("POINT", 3), ("NORMAL", 3))
 
 
 def check(sonar) -> None:
@@ -57,6 +65,8 @@ def check(sonar) -> None:
     finite(f"clutter_rate (false echoes per scan, at most one a beam: {n_beams})", sonar.clutter_rate, 0.0,
            float(n_beams))
     finite("range_resolution (m)", sonar.range_resolution, 0.0, sonar.max_range, high_open=True)
+    finite("multipath (probability)", sonar.multipath, 0.0, 1.0)
+    finite("multipath_plane (m, world z)", sonar.multipath_plane, -1e6, 1e6)
 
 
 def preset(name: str) -> dict:
@@ -98,6 +108,24 @@ def needs_incidence(sonar) -> bool:
     return sonar.incidence_exponent > 0.0
 
 
+def ray_fields(sonar) -> tuple[str, ...]:
+    """The ``mjtRayDataField`` names each ray of ``sonar`` reports (the distance alone without incidence or
+    multipath: the released model)."""
+    want = {"DIST"} | ({"DIR", "NORMAL"} if needs_incidence(sonar) else set()) | \
+        ({"DIR", "ORIGIN"} if sonar.multipath > 0.0 else set())
+    return tuple(name for name, _ in RAY_FIELDS if name in want)
+
+
+def ray_offsets(sonar) -> dict[str, int]:
+    """Each reported field's offset after a ray's sensor address; its ``sum`` of sizes is the sensor's dim."""
+    out, at = {}, 0
+    for name, size in RAY_FIELDS:
+        if name in ray_fields(sonar):
+            out[name], at = at, at + size
+    out["dim"] = at
+    return out
+
+
 class Draws(NamedTuple):
     """One scan's draws, arrays of the range image's shape (None where the model needs none)."""
 
@@ -105,6 +133,16 @@ class Draws(NamedTuple):
     detect: np.ndarray
     clutter: np.ndarray | None = None
     clutter_range: np.ndarray | None = None
+    ghost: np.ndarray | None = None
+
+
+class Echoes(NamedTuple):
+    """What the model reads of a scan, each of the range image's shape: every beam's nearest range (misses at
+    ``max_range``), the cosine of its incidence (None without), its multipath ghost's range (None without)."""
+
+    ranges: object
+    cosines: object = None
+    ghosts: object = None
 
 
 def draw(sonar, rng: np.random.Generator, shape) -> Draws:
@@ -112,9 +150,8 @@ def draw(sonar, rng: np.random.Generator, shape) -> Draws:
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"sonar '{sonar.name}' has noise; pass a numpy.random.Generator, got {rng!r}")
     normal, detect = rng.standard_normal(shape), rng.random(shape)
-    if sonar.clutter_rate > 0.0:
-        return Draws(normal, detect, rng.random(shape), rng.random(shape))
-    return Draws(normal, detect)
+    clutter = (rng.random(shape), rng.random(shape)) if sonar.clutter_rate > 0.0 else (None, None)
+    return Draws(normal, detect, *clutter, rng.random(shape) if sonar.multipath > 0.0 else None)
 
 
 def stack(draws) -> Draws:
@@ -133,20 +170,35 @@ def nearest_ray(raw, xp):
     return xp.argmin(xp.where(raw < 0, math.inf, raw), axis=-1)
 
 
-def incidence_cosines(sensordata, ray_adr, ray, xp):
-    """``|dir . normal|`` of ray ``ray`` (N, beams) of each beam, from rangefinders reporting ``dist dir normal``:
-    ``sensordata`` (N, nsensordata) and ``ray_adr`` (beams, rays), the rays' sensor addresses; numpy or torch. A miss
-    reads 0."""
-    adr = ray_adr[xp.arange(ray_adr.shape[0]), ray]  # (N, beams): the address of each beam's nearest ray
-    rows = xp.arange(sensordata.shape[0])[:, None]
-    dot = sum(sensordata[rows, adr + 1 + k] * sensordata[rows, adr + 4 + k] for k in range(3))  # dir . normal
-    return xp.abs(dot)
+def read(sonar, sensordata, ray_adr, shape, xp) -> Echoes:
+    """The :class:`Echoes` of worlds' ``sensordata`` (N, nsensordata), numpy or torch; ``ray_adr`` (beams, rays): the
+    rays' sensor addresses. Reads each beam's nearest ray: its incidence ``|dir . normal|`` (0 for a miss) and the
+    two-leg range of its ghost off the multipath plane."""
+    raw = sensordata[:, ray_adr]
+    ranges = nearest(raw, sonar.max_range, xp)
+    cosines = ghosts = None
+    if needs_incidence(sonar) or sonar.multipath > 0.0:
+        adr = ray_adr[xp.arange(ray_adr.shape[0]), nearest_ray(raw, xp)]  # (N, beams): each beam's nearest ray
+        rows, at = xp.arange(sensordata.shape[0])[:, None], ray_offsets(sonar)
+
+        def vector(field):
+            return [sensordata[rows, adr + at[field] + k] for k in range(3)]
+        if needs_incidence(sonar):
+            cosines = xp.abs(sum(a * b for a, b in zip(vector("DIR"), vector("NORMAL")))).reshape(-1, *shape)
+        if sonar.multipath > 0.0:
+            (_, _, oz), (dx, dy, dz) = vector("ORIGIN"), vector("DIR")
+            r, zp = ranges, sonar.multipath_plane
+            mirror_z = 2.0 * zp - oz  # the sonar's image in the plane
+            leg = xp.sqrt((r * dx) ** 2 + (r * dy) ** 2 + (oz + r * dz - mirror_z) ** 2)
+            near_side = (oz + r * dz - zp) * (oz - zp) > 0  # the plane bounds the water: no path to a point beyond
+            ghosts = xp.where((r < sonar.max_range) & near_side, 0.5 * (r + leg), sonar.max_range).reshape(-1, *shape)
+    return Echoes(ranges.reshape(-1, *shape), cosines, ghosts)
 
 
-def apply(sonar, ranges, cosines, d: Draws, xp=np):
-    """The readings (m) of ideal ``ranges`` (misses at ``max_range``) with incidence cosines ``cosines`` (None: 1)
-    and the scan's draws ``d``, all of one shape (any leading axes); see the module docstring."""
-    m = sonar.max_range
+def apply(sonar, e: Echoes, d: Draws, xp=np):
+    """The readings (m) of a scan's :class:`Echoes` ``e`` on its draws ``d``, all of one shape (any leading axes); see
+    the module docstring."""
+    m, ranges, cosines = sonar.max_range, e.ranges, e.cosines
     gain = 1.0
     if sonar.incidence_exponent > 0.0:
         gain = xp.clip(cosines, 0.0, 1.0) ** sonar.incidence_exponent
@@ -158,6 +210,10 @@ def apply(sonar, ranges, cosines, d: Draws, xp=np):
     if sonar.range_sigma > 0.0:
         heard = heard + sonar.range_sigma * d.normal
     out = xp.where(lost, m, xp.clip(xp.where(ranges < m, heard, m), 0.0, m))
+    if sonar.multipath > 0.0:  # a lost direct echo may come back the long way, off the plane, with the same noise
+        ghost = e.ghosts * (1.0 + sonar.range_noise * d.normal) + sonar.range_sigma * d.normal
+        heard_ghost = lost & (ranges < m) & (d.ghost < sonar.multipath) & (e.ghosts < m)
+        out = xp.where(heard_ghost, xp.clip(ghost, 0.0, m), out)
     if sonar.clutter_rate > 0.0:
         n_beams = sonar.n_horizontal * sonar.n_vertical
         out = xp.where(d.clutter < sonar.clutter_rate / n_beams, xp.minimum(out, d.clutter_range * m), out)

@@ -58,7 +58,8 @@ class Multibeam:
     range_noise: standard deviation of the Gaussian range noise as a fraction of the range (dimensionless, >= 0).
     dropout: probability that a beam returns no echo and reads ``max_range`` (in [0, 1]).
     range_sigma (m), incidence_exponent, attenuation (1/m), clutter_rate (false echoes per scan), range_resolution
-        (m): the echo model's further terms (:mod:`auv_mujoco.sensors.echo`), all 0 (off) by default.
+        (m), multipath (probability), multipath_plane (m, world z): the echo model's further terms
+        (:mod:`auv_mujoco.sensors.echo`), all 0 (off) by default.
     name: prefix of every element the sonar adds to the model (``<name>_<suffix>``; no '/').
     cone_rays: rays per beam (positive integer): 1 = the beam axis alone (as released); n >= 4 adds a ring of
         n - 1 rays around the axis and the beam reads the nearest echo (2 and 3 give no ring around the axis).
@@ -82,6 +83,8 @@ class Multibeam:
     attenuation: float = 0.0
     clutter_rate: float = 0.0
     range_resolution: float = 0.0
+    multipath: float = 0.0
+    multipath_plane: float = 0.0
 
     def __post_init__(self):
         positive_int("n_horizontal", self.n_horizontal)
@@ -206,8 +209,7 @@ def add_multibeam(spec: mujoco.MjSpec, sonar: Multibeam | None = None) -> mujoco
     if sonar.site is None:
         body.add_site(name=sonar.mount_name, pos=pos, quat=quat, size=[0.02, 0, 0], group=BEAM_SITE_GROUP)
     dirs = sonar.directions()
-    fields_out = ("DIST", "DIR", "NORMAL") if echo.needs_incidence(sonar) else ("DIST",)  # what each ray reports
-    dataspec = [sum(1 << int(getattr(mujoco.mjtRayDataField, f"mjRAYDATA_{f}")) for f in fields_out), 0, 0]
+    dataspec = [sum(1 << int(getattr(mujoco.mjtRayDataField, f"mjRAYDATA_{f}")) for f in echo.ray_fields(sonar)), 0, 0]
     offsets = geometry.cone_offsets(sonar.cone_rays, sonar.beam_opening)
     R_beam = np.zeros(9)
     for r in range(sonar.n_vertical):
@@ -252,8 +254,9 @@ class MultibeamReader:
         self.ray_adr = np.array([model.sensor(n).adr[0] for n in names]).reshape(nv * nh, k)
         ray_sites = np.array([model.site(n).id for n in names])
         self.sensor_adr, self.site_ids = self.ray_adr[:, 0].copy(), ray_sites.reshape(nv * nh, k)[:, 0].copy()
-        if echo.needs_incidence(self.sonar) and not (model.sensor_dim[model.sensor(names[0]).id] == 7):
-            raise ValueError(f"sonar '{name}' needs its rangefinders' incidence (dist dir normal): rebuild the model")
+        if model.sensor_dim[model.sensor(names[0]).id] != echo.ray_offsets(self.sonar)["dim"]:
+            raise ValueError(f"sonar '{name}': its rangefinders report other fields than its echo model reads "
+                             f"({', '.join(echo.ray_fields(self.sonar))}): rebuild the model")
         if data is None:
             data = clearance.reference_data(model)
         clearance.check(model, data, ray_sites, np.full(len(names), self.sonar.max_range), names)
@@ -276,22 +279,17 @@ class MultibeamReader:
         if not echo.is_noisy(s):
             return self.echo_ranges(data)
         d = echo.draw(s, rng, self.shape)
-        return echo.apply(s, *self.echoes(data.sensordata[None]), echo.stack([d]))[0]
+        return echo.apply(s, self.echoes(data.sensordata[None]), echo.stack([d]))[0]
 
-    def echoes(self, sensordata: np.ndarray):
-        """``(ranges, incidence cosines)`` of worlds' ``sensordata`` (N, nsensordata), each (N, n_vertical,
-        n_horizontal): every beam's nearest echo among its rays, misses at ``max_range``, and the cosine of that ray's
-        incidence (None where the description needs none)."""
-        raw = sensordata[:, self.ray_adr]
-        r = echo.nearest(raw, self.max_range, np)
-        cos = echo.incidence_cosines(sensordata, self.ray_adr, echo.nearest_ray(raw, np), np) \
-            if echo.needs_incidence(self.sonar) else None
-        n = len(sensordata)
-        return r.reshape(n, *self.shape), None if cos is None else cos.reshape(n, *self.shape)
+    def echoes(self, sensordata: np.ndarray) -> echo.Echoes:
+        """:func:`echo.read` of worlds' ``sensordata`` (N, nsensordata): each (N, n_vertical, n_horizontal), every
+        beam's nearest echo among its rays (misses at ``max_range``), its incidence cosine and its multipath ghost
+        (None where the description needs none)."""
+        return echo.read(self.sonar, sensordata, self.ray_adr, self.shape, np)
 
     def echo_ranges(self, data: mujoco.MjData) -> np.ndarray:
         """Noise-free range image ``(n_vertical, n_horizontal)`` (m): each beam's nearest echo among its rays."""
-        return self.echoes(data.sensordata[None])[0][0]
+        return self.echoes(data.sensordata[None]).ranges[0]
 
     def rays(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """World origins and unit directions of the beam axes, each ``(n_vertical * n_horizontal, 3)``, row-major."""

@@ -145,18 +145,16 @@ class BatchedObstacleCourse(HostEpisodes):
         return terms.clearance(pos, axis, self.live["centres"], self.live["radii"], torch)
 
     def _scan(self) -> torch.Tensor:
-        data = self.env.sensordata
-        raw = data[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
-        ranges = terms.echo_ranges(raw, self.max_range, self.shape, torch)
         s = self.sonar
-        if echo.is_noisy(s):
-            cos = echo.incidence_cosines(data, self.ray_adr, echo.nearest_ray(raw, torch), torch).reshape(
-                ranges.shape) if echo.needs_incidence(s) else None
-            draws = echo.stack([echo.draw(s, rng, self.shape) for rng in self._rng])
-            on = dict(dtype=torch.float64, device=ranges.device)  # the model's arithmetic in the CPU's precision
-            draws = echo.Draws(*(None if a is None else torch.as_tensor(a, **on) for a in draws))
-            ranges = echo.apply(s, ranges.double(), None if cos is None else cos.double(), draws, torch).float()
-        return processing.normalised(ranges, self.max_range)
+        if not echo.is_noisy(s):
+            raw = self.env.sensordata[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
+            return processing.normalised(terms.echo_ranges(raw, self.max_range, self.shape, torch), self.max_range)
+        # the model's arithmetic in the CPU's precision, on draws from each world's generator
+        e = echo.read(s, self.env.sensordata.double(), self.ray_adr, self.shape, torch)
+        draws = echo.stack([echo.draw(s, rng, self.shape) for rng in self._rng])
+        draws = echo.Draws(*(None if a is None else torch.as_tensor(a, dtype=torch.float64, device=e.ranges.device)
+                             for a in draws))
+        return processing.normalised(echo.apply(s, e, draws, torch), self.max_range).float()
 
     def observation(self) -> torch.Tensor:
         pos, quat, vel, omega = self.env.hull()

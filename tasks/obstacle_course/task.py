@@ -238,9 +238,10 @@ def sense(sonar, sensordata, rngs):
     through the sonar's echo model (:mod:`auv_mujoco.sensors.echo`) on draws from the world's generator of ``rngs``
     where the sonar has noise, then Eq. 5."""
     s = sonar.sonar
-    ranges, cosines = sonar.echoes(sensordata)
+    e = sonar.echoes(sensordata)
+    ranges = e.ranges
     if echo.is_noisy(s):
-        ranges = echo.apply(s, ranges, cosines, echo.stack([echo.draw(s, rng, sonar.shape) for rng in rngs]))
+        ranges = echo.apply(s, e, echo.stack([echo.draw(s, rng, sonar.shape) for rng in rngs]))
     return processing.normalised(ranges, s.max_range)
 
 
