@@ -106,7 +106,7 @@ class Hydrodynamics(VehicleHandle):
         self.current = current if current is not None else OceanCurrent()
         self._R = data.xmat[self.body_id].reshape(3, 3)
         self._qvel = data.qvel[self.dof:self.dof + 6]
-        # the compiled kernels where they run, unless the reference is asked for: the same terms (tests/test_hook.py)
+        # the compiled kernels where they run, unless the reference is asked for: the same terms (tests/test_engines.py)
         compiled = not reference and spec.available()
         self._evaluate = (tau.KernelEvaluation if compiled else tau.PlantEvaluation)(self)
         #: which evaluator computes the terms: "kernels" (compiled) or "plant" (the Python reference)
