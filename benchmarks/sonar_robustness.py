@@ -21,11 +21,12 @@ sys.path.insert(0, str(ROOT))
 
 POLICIES = ROOT / "experiments" / "policies"
 TASK, EPISODES, SEED_START = "obstacle_course/paper", 100, 300000
+EPISODE_S = 400.0  # the task's time limit (tasks/obstacle_course/terms.py)
 PRESETS = ("ideal", "typical", "harsh")
 #: row label -> (release folder the files live in, evaluated policy: that folder or a baseline, file label)
-WHO = {"PPO (selected on validation)": ("paper002-ppo-s0", "paper002-ppo-s0", "ppo"),
-       "PPO (final model)": ("paper002-ppo-s0-final", "paper002-ppo-s0-final", "ppo_final"),
-       "PID": ("paper002-ppo-s0", "pid", "pid")}
+WHO = {"paper002-ppo-s0 (PPO, selected on validation)": ("paper002-ppo-s0", "paper002-ppo-s0", "ppo"),
+       "paper002-ppo-s0-final (PPO, final model)": ("paper002-ppo-s0-final", "paper002-ppo-s0-final", "ppo_final"),
+       "pid (line of sight + sonar avoidance)": ("paper002-ppo-s0", "pid", "pid")}
 
 
 def path(who: str, preset: str) -> Path:
@@ -37,20 +38,27 @@ def path(who: str, preset: str) -> Path:
 
 
 def counts(result: dict) -> dict:
-    """Successes, collisions and time-outs (neither, the episode ran to its limit) of a stored evaluation."""
+    """Successes, collisions, time-outs (the episode ran to the task's 400 s) and the other ends (the return below the
+    task's ``min_reward`` of -500, or too far from the target) of a stored evaluation."""
     eps = result["per_episode"]
     success = sum(bool(e["success"]) for e in eps)
     collision = sum(bool(e["collision"]) for e in eps)
-    return dict(episodes=len(eps), success=success, collision=collision, timeout=len(eps) - success - collision)
+    limit = (result.get("task_kwargs") or {}).get("time_limit", EPISODE_S)
+    timeout = sum(not e["success"] and not e["collision"] and e["duration_s"] >= limit - 1e-6 for e in eps)
+    return dict(episodes=len(eps), success=success, collision=collision, timeout=timeout,
+                other=len(eps) - success - collision - timeout)
 
 
 def table(results: dict) -> list[str]:
     """Markdown rows: each policy at each preset (``results``: ``{(who, preset): stored evaluation}``)."""
-    rows = ["| policy | sonar | success | collisions | time-outs |", "|---|---|---|---|---|"]
+    rows = ["| policy | sonar | success | collisions | time-outs | return below -500 | return (mean ± std) |",
+            "|---|---|---|---|---|---|---|"]
     for who in WHO:
         for preset in PRESETS:
-            c = counts(results[who, preset])
-            rows.append(f"| {who} | {preset} | {c['success']} / {c['episodes']} | {c['collision']} | {c['timeout']} |")
+            r = results[who, preset]
+            c, ret = counts(r), r["summary"]["return"]
+            rows.append(f"| {who} | {preset} | {c['success']} / {c['episodes']} | {c['collision']} | {c['timeout']} | "
+                        f"{c['other']} | {ret['mean']:.0f} ± {ret['std']:.0f} |")
     return rows
 
 

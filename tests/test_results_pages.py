@@ -65,3 +65,20 @@ def test_paper000_ablation_table_is_the_stored_one():
     assert f"{round(pos['success_rate'] * 20)} of 20 reached" in page
     traj = data["configs"]["trajectory-fin015"]["ablation"]
     assert f"{round(traj['failure_rate'] * 20)} of 20 episodes leaving" in page
+
+
+def test_paper002_sonar_robustness_table_is_the_stored_evaluations():
+    """The page's table of the released policies and PID under the echo model's presets is
+    ``benchmarks/sonar_robustness.py``'s table of the release folders' evaluation files, each made on the 100 held-out
+    courses with the preset it is filed under."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sonar_robustness", ROOT / "benchmarks" / "sonar_robustness.py")
+    robustness = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(robustness)
+    results = robustness.stored()
+    for (who, preset), r in results.items():
+        assert (r["episodes"], r["seed_start"], r["task"]) == (100, 300000, "obstacle_course/paper"), (who, preset)
+        assert (r.get("task_kwargs") or {}).get("sonar") == (None if preset == "ideal" else preset), (who, preset)
+        assert [e["seed"] for e in r["per_episode"]] == list(range(300000, 300100))
+    assert "\n".join(robustness.table(results)) in (DOCS / "paper002.md").read_text()
