@@ -5,8 +5,10 @@
 One env of ``obstacle_course/paper`` (225 beams, the released sonar) with the sonar ``ideal`` (the model off),
 ``typical`` and ``harsh`` (:data:`auv_mujoco.sensors.echo.PRESETS`), and the batched CPU env of ``W`` worlds on 2
 threads, off and ``typical``; with ``--before``, one env of the previous code (an install of it, in a persistent
-interpreter, :class:`bench_batch.Before`). Uniform random actions from a seeded generator; the repeats of every
-variant are interleaved, so that load on a shared machine slows all alike; medians with the min and max.
+interpreter, :class:`bench_batch.Before`). Then the imaging sonar's frames per second (256 beams of 16 rays, 200
+bins: 4096 rays in one ``mj_multiRay``) on a state of the same course, the image alone and with the noise on.
+Uniform random actions from a seeded generator; the repeats of every variant are interleaved, so that load on a
+shared machine slows all alike; medians with the min and max.
 """
 
 from __future__ import annotations
@@ -66,10 +68,36 @@ def run(steps: int, repeats: int, worlds: int, before: str | None) -> dict:
         if previous is not None:
             previous.close()
     out = {k: dict(steps_per_s=statistics.median(r), min=min(r), max=max(r)) for k, r in rates.items()}
+    imaging = _imaging_rates(repeats)
     for k in list(out):
         base = "one_ideal" if k.startswith("one_") else "batched_ideal"
         out[k]["x_off"] = statistics.median([a / b for a, b in zip(rates[k], rates[base])])
-    return dict(domain=DOMAIN, task=TASK, steps=steps, repeats=repeats, worlds=worlds, rates=out)
+    return dict(domain=DOMAIN, task=TASK, steps=steps, repeats=repeats, worlds=worlds, rates=out, imaging=imaging)
+
+
+def _imaging_rates(repeats: int, frames: int = 200) -> dict:
+    """Frames/s of the imaging sonar (defaults: 256 x 16 rays, 200 bins) on the course after 300 cruise steps."""
+    from auv_mujoco.sensors.imaging import ImagingSonar
+
+    env = tasks.load(DOMAIN, TASK, {"random": 0, "imaging": {"tilt": 5.0}})
+    env.reset()
+    for _ in range(300):
+        env.step(np.zeros(env.action_spec().shape))
+    reader, data = env.physics.imaging, env.physics.data.ptr
+    noisy = type(reader)(reader.model, reader.sonar.name)
+    noisy.sonar = ImagingSonar(**{**reader.sonar.__dict__, "speckle": 1.0, "multiplicative_sigma": 0.2,
+                                  "additive_sigma": 0.01})
+    rng = np.random.default_rng(0)
+    rates: dict[str, list[float]] = {"ideal": [], "noisy": []}
+    for _ in range(repeats):
+        for key, r in (("ideal", reader), ("noisy", noisy)):
+            t0 = time.perf_counter()
+            for _ in range(frames):
+                r.image(data, rng)
+            rates[key].append(frames / (time.perf_counter() - t0))
+    s = reader.sonar
+    return {"beams": s.n_beams, "rays_per_beam": s.rays_per_beam, "bins": s.n_bins,
+            **{k: dict(frames_per_s=statistics.median(v), min=min(v), max=max(v)) for k, v in rates.items()}}
 
 
 def main(argv=None) -> int:
@@ -84,6 +112,9 @@ def main(argv=None) -> int:
     print(f"{'variant':16s} {'steps/s':>9s} {'[min, max]':>20s} {'x off':>7s}")
     for k, r in res["rates"].items():
         print(f"{k:16s} {r['steps_per_s']:9.0f} [{r['min']:8.0f}, {r['max']:8.0f}] {r['x_off']:7.3f}")
+    im = res["imaging"]
+    print(f"imaging sonar {im['beams']} beams x {im['rays_per_beam']} rays, {im['bins']} bins: "
+          f"{im['ideal']['frames_per_s']:.0f} frames/s, {im['noisy']['frames_per_s']:.0f} with noise")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
     return 0

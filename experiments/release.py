@@ -80,8 +80,10 @@ def _command(dest: Path, result: dict) -> str:
 
     who = f"--policy {result['policy']} --task {result['task']}" if result["policy"] in BASELINES \
         else f"{PUBLISHED}/{dest.name}"
-    args = "".join(f" --task-kwarg '{k}={yaml.safe_dump(v, default_flow_style=True).strip()}'"
-                   for k, v in (result.get("task_kwargs") or {}).items())
+    def value(v):  # YAML in one line: a plain scalar's dump ends its document with "...", not part of the value
+        text = yaml.safe_dump(v, default_flow_style=True).strip()
+        return text[:-3].strip() if text.endswith("\n...") else text
+    args = "".join(f" --task-kwarg '{k}={value(v)}'" for k, v in (result.get("task_kwargs") or {}).items())
     return f"auv-mujoco evaluate {who} --episodes {result['episodes']} --seed-start {result['seed_start']}{args}"
 
 

@@ -186,3 +186,15 @@ def test_evaluate_takes_a_sonar_preset_on_every_obstacle_course_task_and_names_a
     assert cli.main(["evaluate", "--policy", "pid", "--task", "obstacle_course/paper", "--episodes", "1",
                      "--task-kwarg", "sonar=loud"]) == 2
     assert "unknown sonar preset 'loud'" in capsys.readouterr().err
+
+
+def test_a_release_lists_a_preset_evaluation_as_the_command_a_user_types():
+    from pathlib import Path
+
+    from auv_mujoco.experiments import release
+
+    result = {"policy": "pid", "task": "obstacle_course/paper", "episodes": 100, "seed_start": 300000,
+              "task_kwargs": {"sonar": "typical", "imaging": {"tilt": 5.0}}}
+    assert release._command(Path("experiments/policies/paper002-ppo-s0"), result) == (
+        "auv-mujoco evaluate --policy pid --task obstacle_course/paper --episodes 100 --seed-start 300000 "
+        "--task-kwarg 'sonar=typical' --task-kwarg 'imaging={tilt: 5.0}'")
