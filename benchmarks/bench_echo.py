@@ -2,7 +2,8 @@
 
     python benchmarks/bench_echo.py [--steps N] [--repeats R] [--worlds W] [--before PYTHON] [--json FILE]
 
-One env of ``obstacle_course/paper`` (225 beams, the released sonar) with the sonar ``ideal`` (the model off),
+One env of ``obstacle_course/paper`` (225 beams, the released sonar; a new env every repeat, from its first reset, as
+:func:`bench_envs.bench` measures it) with the sonar ``ideal`` (the model off),
 ``typical`` and ``harsh`` (:data:`auv_mujoco.sensors.echo.PRESETS`), and the batched CPU env of ``W`` worlds on 2
 threads, off and ``typical``; with ``--before``, one env of the previous code (an install of it, in a persistent
 interpreter, :class:`bench_batch.Before`). Then the imaging sonar's frames per second (256 beams of 16 rays, 200
@@ -23,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
+import bench_envs  # noqa: E402
 from bench_batch import Before, _env_rate  # noqa: E402
 
 from auv_mujoco import tasks  # noqa: E402
@@ -32,33 +34,27 @@ DOMAIN, TASK = "obstacle_course", "paper"
 PRESETS = ("ideal", "typical", "harsh")
 
 
-def _one_rate(env, actions) -> float:
-    t0 = time.perf_counter()
-    for a in actions:
-        if env.step(a).last():
-            env.reset()
-    return len(actions) / (time.perf_counter() - t0)
+def _one_rate(preset: str, steps: int) -> float:
+    """One env's steps/s, as the previous code's is measured (:func:`bench_envs.bench`: a new env from its first
+    reset, the same seeded actions): every variant flies the same trajectory, the sonar changing no dynamics."""
+    return bench_envs.bench(DOMAIN, TASK, steps, 1, {"sonar": preset})["steps_per_s"]
 
 
 def run(steps: int, repeats: int, worlds: int, before: str | None) -> dict:
-    ones = {p: tasks.load(DOMAIN, TASK, {"random": 0, "sonar": p}) for p in PRESETS}
     batched = {p: BatchVectorEnv(worlds, DOMAIN, TASK, {"random": 0, "sonar": p}, nthread=2)
                for p in ("ideal", "typical")}
     previous = Before(before) if before else None
-    spec = ones["ideal"].action_spec()
     rng = np.random.default_rng(0)
     rates: dict[str, list[float]] = {}
     try:
-        for env in ones.values():
-            env.reset()
         for v in batched.values():
             v.reset(seed=0)
-        for _ in range(repeats):
-            actions = rng.uniform(spec.minimum, spec.maximum, size=(steps, *spec.shape))
-            if previous is not None:
-                rates.setdefault("one_before", []).append(previous.rate(DOMAIN, TASK, steps))
-            for p, env in ones.items():
-                rates.setdefault(f"one_{p}", []).append(_one_rate(env, actions))
+        for k in range(repeats):
+            # the order alternates: a variant measured first gains a few % on this machine (seen: before/after 4 %)
+            order = [("before", None)] * (previous is not None) + [(p, p) for p in PRESETS]
+            for name, p in order if k % 2 == 0 else order[::-1]:
+                rate = previous.rate(DOMAIN, TASK, steps) if p is None else _one_rate(p, steps)
+                rates.setdefault(f"one_{name}", []).append(rate)
             many = rng.uniform(-1, 1, size=(steps, *batched["ideal"].action_space.shape))
             for p, v in batched.items():
                 rates.setdefault(f"batched_{p}", []).append(_env_rate(v, many))

@@ -18,8 +18,8 @@ import numpy as np
 from auv_mujoco import tasks
 
 
-def bench(domain: str, task: str, steps: int, repeats: int) -> dict:
-    env = tasks.load(domain, task, {"random": 0})
+def bench(domain: str, task: str, steps: int, repeats: int, task_kwargs: dict | None = None) -> dict:
+    env = tasks.load(domain, task, {"random": 0, **(task_kwargs or {})})
     spec = env.action_spec()
     rng = np.random.default_rng(0)
     rates = []

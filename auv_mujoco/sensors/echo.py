@@ -25,6 +25,7 @@ readings are bit for bit those of the sonar before this model (``tests/test_echo
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -93,11 +94,13 @@ def stored(model, numeric: str) -> list[float]:
     return terms
 
 
+@functools.lru_cache(maxsize=64)  # a Multibeam is frozen: these read every scan, so once per description
 def is_set(sonar) -> bool:
     """Whether any echo field is set (the model then stores them)."""
     return any(values(sonar))
 
 
+@functools.lru_cache(maxsize=64)
 def is_noisy(sonar) -> bool:
     """Whether readings need draws at all."""
     return sonar.range_noise > 0.0 or sonar.dropout > 0.0 or is_set(sonar)
@@ -108,6 +111,7 @@ def needs_incidence(sonar) -> bool:
     return sonar.incidence_exponent > 0.0
 
 
+@functools.lru_cache(maxsize=64)
 def ray_fields(sonar) -> tuple[str, ...]:
     """The ``mjtRayDataField`` names each ray of ``sonar`` reports (the distance alone without incidence or
     multipath: the released model)."""
@@ -116,11 +120,13 @@ def ray_fields(sonar) -> tuple[str, ...]:
     return tuple(name for name, _ in RAY_FIELDS if name in want)
 
 
+@functools.lru_cache(maxsize=64)
 def ray_offsets(sonar) -> dict[str, int]:
-    """Each reported field's offset after a ray's sensor address; its ``sum`` of sizes is the sensor's dim."""
-    out, at = {}, 0
+    """Each reported field's offset after a ray's sensor address, and ``"dim"``, the sensor's dimension (do not
+    edit: cached)."""
+    out, at, fields = {}, 0, ray_fields(sonar)
     for name, size in RAY_FIELDS:
-        if name in ray_fields(sonar):
+        if name in fields:
             out[name], at = at, at + size
     out["dim"] = at
     return out
@@ -156,13 +162,23 @@ def draw(sonar, rng: np.random.Generator, shape) -> Draws:
 
 def stack(draws) -> Draws:
     """The draws of several worlds' scans as one batch (leading axis: the world)."""
+    if len(draws) == 1:  # one env's scan: views (np.stack costs microseconds a field, on every control step)
+        return Draws(*(None if a is None else a[None] for a in draws[0]))
     return Draws(*(None if parts[0] is None else np.stack(parts) for parts in zip(*draws)))
+
+
+def _clip(x, low, high, xp):
+    """``xp.clip``; numpy's is a slow Python wrapper for arrays this small, minimum and maximum are not."""
+    if xp is not np:
+        return xp.clip(x, low, high)
+    x = x if low is None else np.maximum(x, low)
+    return x if high is None else np.minimum(x, high)
 
 
 def nearest(raw, max_range: float, xp):
     """Each beam's nearest echo among its rays: ``raw`` (..., rays) rangefinder distances (a miss reads -1), numpy or
     torch (``xp``) -> ranges (...) in ``[0, max_range]``, misses at ``max_range``."""
-    return xp.clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range)
+    return _clip(xp.amin(xp.where(raw < 0, math.inf, raw), axis=-1), None, max_range, xp)
 
 
 def nearest_ray(raw, xp):
@@ -178,15 +194,20 @@ def read(sonar, sensordata, ray_adr, shape, xp) -> Echoes:
     ranges = nearest(raw, sonar.max_range, xp)
     cosines = ghosts = None
     if needs_incidence(sonar) or sonar.multipath > 0.0:
-        adr = ray_adr[xp.arange(ray_adr.shape[0]), nearest_ray(raw, xp)]  # (N, beams): each beam's nearest ray
-        rows, at = xp.arange(sensordata.shape[0])[:, None], ray_offsets(sonar)
-
-        def vector(field):
-            return [sensordata[rows, adr + at[field] + k] for k in range(3)]
+        at = ray_offsets(sonar)
+        names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in at]
+        offsets = xp.asarray([at[f] + k for f in names for k in range(3)])
+        vectors = sensordata[:, ray_adr[..., None] + offsets]  # (N, beams, rays, 3 per field): one gather
+        if ray_adr.shape[1] > 1:  # each beam's nearest ray (the axis alone: it)
+            n, beams = sensordata.shape[0], ray_adr.shape[0]
+            vectors = vectors[xp.arange(n)[:, None], xp.arange(beams)[None], nearest_ray(raw, xp)]
+        else:
+            vectors = vectors[:, :, 0]
+        field = {f: vectors[..., 3 * i:3 * i + 3] for i, f in enumerate(names)}  # (N, beams, 3) each
         if needs_incidence(sonar):
-            cosines = xp.abs(sum(a * b for a, b in zip(vector("DIR"), vector("NORMAL")))).reshape(-1, *shape)
+            cosines = xp.abs((field["DIR"] * field["NORMAL"]).sum(-1)).reshape(-1, *shape)
         if sonar.multipath > 0.0:
-            (_, _, oz), (dx, dy, dz) = vector("ORIGIN"), vector("DIR")
+            (oz, (dx, dy, dz)) = field["ORIGIN"][..., 2], (field["DIR"][..., k] for k in range(3))
             r, zp = ranges, sonar.multipath_plane
             mirror_z = 2.0 * zp - oz  # the sonar's image in the plane
             leg = xp.sqrt((r * dx) ** 2 + (r * dy) ** 2 + (oz + r * dz - mirror_z) ** 2)
@@ -201,7 +222,7 @@ def apply(sonar, e: Echoes, d: Draws, xp=np):
     m, ranges, cosines = sonar.max_range, e.ranges, e.cosines
     gain = 1.0
     if sonar.incidence_exponent > 0.0:
-        gain = xp.clip(cosines, 0.0, 1.0) ** sonar.incidence_exponent
+        gain = _clip(cosines, None, 1.0, xp) ** sonar.incidence_exponent  # |dir . normal| >= 0 already
     if sonar.attenuation > 0.0:
         gain = gain * xp.exp(-sonar.attenuation * ranges)
     # the chance of no echo, written so that gain 1 gives exactly ``dropout`` (the sonar before this model)
@@ -209,14 +230,14 @@ def apply(sonar, e: Echoes, d: Draws, xp=np):
     heard = ranges * (1.0 + sonar.range_noise * d.normal)
     if sonar.range_sigma > 0.0:
         heard = heard + sonar.range_sigma * d.normal
-    out = xp.where(lost, m, xp.clip(xp.where(ranges < m, heard, m), 0.0, m))
+    out = xp.where(lost, m, _clip(xp.where(ranges < m, heard, m), 0.0, m, xp))
     if sonar.multipath > 0.0:  # a lost direct echo may come back the long way, off the plane, with the same noise
         ghost = e.ghosts * (1.0 + sonar.range_noise * d.normal) + sonar.range_sigma * d.normal
         heard_ghost = lost & (ranges < m) & (d.ghost < sonar.multipath) & (e.ghosts < m)
-        out = xp.where(heard_ghost, xp.clip(ghost, 0.0, m), out)
+        out = xp.where(heard_ghost, _clip(ghost, 0.0, m, xp), out)
     if sonar.clutter_rate > 0.0:
         n_beams = sonar.n_horizontal * sonar.n_vertical
         out = xp.where(d.clutter < sonar.clutter_rate / n_beams, xp.minimum(out, d.clutter_range * m), out)
     if sonar.range_resolution > 0.0:
-        out = xp.clip(xp.round(out / sonar.range_resolution) * sonar.range_resolution, 0.0, m)
+        out = _clip(xp.round(out / sonar.range_resolution) * sonar.range_resolution, 0.0, m, xp)
     return out
