@@ -175,6 +175,11 @@ def _clip(x, low, high, xp):
     return x if high is None else np.minimum(x, high)
 
 
+def _arange(n: int, like, xp):
+    """``arange(n)`` on the device of ``like`` (numpy's arange has none)."""
+    return xp.arange(n) if xp is np else xp.arange(n, device=like.device)
+
+
 def nearest(raw, max_range: float, xp):
     """Each beam's nearest echo among its rays: ``raw`` (..., rays) rangefinder distances (a miss reads -1), numpy or
     torch (``xp``) -> ranges (...) in ``[0, max_range]``, misses at ``max_range``."""
@@ -196,11 +201,12 @@ def read(sonar, sensordata, ray_adr, shape, xp) -> Echoes:
     if needs_incidence(sonar) or sonar.multipath > 0.0:
         at = ray_offsets(sonar)
         names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in at]
-        offsets = xp.asarray([at[f] + k for f in names for k in range(3)])
-        vectors = sensordata[:, ray_adr[..., None] + offsets]  # (N, beams, rays, 3 per field): one gather
+        index = xp.concat([ray_adr[..., None] + (at[f] + k) for f in names for k in range(3)], axis=-1)
+        vectors = sensordata[:, index]  # (N, beams, rays, 3 per field): one gather, on the data's device
         if ray_adr.shape[1] > 1:  # each beam's nearest ray (the axis alone: it)
             n, beams = sensordata.shape[0], ray_adr.shape[0]
-            vectors = vectors[xp.arange(n)[:, None], xp.arange(beams)[None], nearest_ray(raw, xp)]
+            rows, cols = _arange(n, sensordata, xp)[:, None], _arange(beams, sensordata, xp)[None]
+            vectors = vectors[rows, cols, nearest_ray(raw, xp)]
         else:
             vectors = vectors[:, :, 0]
         field = {f: vectors[..., 3 * i:3 * i + 3] for i, f in enumerate(names)}  # (N, beams, 3) each
