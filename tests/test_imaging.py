@@ -124,3 +124,22 @@ def test_the_video_overlay_draws_the_fan_inset_where_its_cells_are():
     bright = np.argwhere(out[..., 0] > 150)
     assert len(bright) and (bright[:, 1] - x0).mean() < 0.3 * width  # the port side: the inset's left
     assert np.array_equal(draw_imaging(frame.copy(), np.zeros((50, 32)), 130.0)[:200], frame[:200])
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda m: m.numeric("fls_reflectivity").data.__setitem__(0, -1.0), r"\[geom id, value\] pairs with ids"),
+    (lambda m: m.numeric("fls_reflectivity").data.__setitem__(0, 1e6), r"ids in \[0, "),
+    (lambda m: m.numeric("fls_reflectivity").data.__setitem__(1, -2.0), "reflectivity of geom"),
+    (lambda m: m.numeric("fls_fan").data.__setitem__(0, 2.5), "entry 0 of 'fls_fan' must be an integer"),
+    (lambda m: m.numeric("fls_fan").data.__setitem__(4, 0.0), "max_range"),
+])
+def test_a_model_files_bad_description_is_refused_naming_it(edit, words):
+    """The reader takes its description from the model, which any file can hold: a bad entry is named, never
+    indexed with."""
+    spec = auv_mujoco.load_spec("eca_a9")
+    add_imaging_sonar(spec, ImagingSonar(reflectivity={"seafloor": 0.3}))
+    m = spec.compile()
+    ImagingSonarReader(m)  # as written: valid
+    edit(m)
+    with pytest.raises(ValueError, match=words):
+        ImagingSonarReader(m)

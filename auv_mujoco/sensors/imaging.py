@@ -135,14 +135,31 @@ class ImagingSonarReader:
         except (KeyError, ValueError):
             raise ValueError(f"the model has no imaging sonar named '{name}' (add one with add_imaging_sonar)") \
                 from None
-        self.model, self.site = model, model.site(mount).id
+        where = f"imaging sonar '{name}'"
+        if len(fan) != 8 or len(noise) != 3:
+            raise ValueError(f"{where}: numerics '{element_name(name, 'fan')}' and '{element_name(name, 'noise')}' "
+                             f"hold {len(fan)} and {len(noise)} values, expected 8 and 3")
+        for i in (0, 2, 5):  # n_beams, rays_per_beam, n_bins: whole numbers (the description checks their range)
+            if not float(fan[i]).is_integer():
+                raise ValueError(f"{where}: entry {i} of '{element_name(name, 'fan')}' must be an integer, "
+                                 f"got {fan[i]!r}")
+        self.site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, mount)
+        if self.site < 0:
+            raise ValueError(f"{where} is mounted on site '{mount}', which the model does not have")
+        self.model = model
         rid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, element_name(name, "reflectivity"))
-        pairs = model.numeric(rid).data.reshape(-1, 2) if rid >= 0 else np.zeros((0, 2))
+        data = model.numeric(rid).data if rid >= 0 else np.zeros(0)
+        pairs = data.reshape(-1, 2) if data.size % 2 == 0 else None
+        ids = None if pairs is None else pairs[:, 0]
+        if ids is None or not (np.isfinite(ids).all() and (ids == np.round(ids)).all() and (ids >= 0).all()
+                               and (ids < model.ngeom).all()):
+            raise ValueError(f"{where}: '{element_name(name, 'reflectivity')}' must hold [geom id, value] pairs with "
+                             f"ids in [0, {model.ngeom}), got {data.tolist()}")
         self.reflectivity = np.ones(model.ngeom)
-        self.reflectivity[pairs[:, 0].astype(int)] = pairs[:, 1]
+        self.reflectivity[ids.astype(int)] = pairs[:, 1]
         self.sonar = ImagingSonar(int(fan[0]), float(fan[1]), int(fan[2]), float(fan[3]), float(fan[4]), int(fan[5]),
                                   float(fan[6]), float(fan[7]), *map(float, noise),
-                                  tuple((model.geom(int(g)).name, float(v)) for g, v in pairs),
+                                  tuple((model.geom(int(g)).name or f"geom {int(g)}", float(v)) for g, v in pairs),
                                   model.body(int(model.site_bodyid[self.site])).name, name)
         self._local = self.sonar.directions().reshape(-1, 3)
         n = len(self._local)
