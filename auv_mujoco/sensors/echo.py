@@ -175,6 +175,11 @@ def _clip(x, low, high, xp):
     return x if high is None else np.minimum(x, high)
 
 
+def _rint(x, xp):
+    """Round half to even, as ``xp.round``; numpy's ``round`` is a Python wrapper of ``rint`` (microseconds a call)."""
+    return np.rint(x) if xp is np else xp.round(x)
+
+
 def _arange(n: int, like, xp):
     """``arange(n)`` on the device of ``like`` (numpy's arange has none)."""
     return xp.arange(n) if xp is np else xp.arange(n, device=like.device)
@@ -191,17 +196,27 @@ def nearest_ray(raw, xp):
     return xp.argmin(xp.where(raw < 0, math.inf, raw), axis=-1)
 
 
-def read(sonar, sensordata, ray_adr, shape, xp) -> Echoes:
+def vector_index(sonar, ray_adr, xp):
+    """The sensor addresses of the vectors :func:`read` gathers, (beams, rays, 3 per field: DIR, NORMAL, ORIGIN as
+    reported), numpy or torch like ``ray_adr``; None where the model reads none. Computed once per reader."""
+    if not (needs_incidence(sonar) or sonar.multipath > 0.0):
+        return None
+    at = ray_offsets(sonar)
+    names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in at]
+    return xp.concat([ray_adr[..., None] + (at[f] + k) for f in names for k in range(3)], axis=-1)
+
+
+def read(sonar, sensordata, ray_adr, shape, xp, index=None) -> Echoes:
     """The :class:`Echoes` of worlds' ``sensordata`` (N, nsensordata), numpy or torch; ``ray_adr`` (beams, rays): the
-    rays' sensor addresses. Reads each beam's nearest ray: its incidence ``|dir . normal|`` (0 for a miss) and the
-    two-leg range of its ghost off the multipath plane."""
+    rays' sensor addresses, ``index`` their :func:`vector_index` (computed here when not given). Reads each beam's
+    nearest ray: its incidence ``|dir . normal|`` (0 for a miss) and the two-leg range of its ghost off the multipath
+    plane."""
     raw = sensordata[:, ray_adr]
     ranges = nearest(raw, sonar.max_range, xp)
     cosines = ghosts = None
     if needs_incidence(sonar) or sonar.multipath > 0.0:
-        at = ray_offsets(sonar)
-        names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in at]
-        index = xp.concat([ray_adr[..., None] + (at[f] + k) for f in names for k in range(3)], axis=-1)
+        index = vector_index(sonar, ray_adr, xp) if index is None else index
+        names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in ray_offsets(sonar)]
         vectors = sensordata[:, index]  # (N, beams, rays, 3 per field): one gather, on the data's device
         if ray_adr.shape[1] > 1:  # each beam's nearest ray (the axis alone: it)
             n, beams = sensordata.shape[0], ray_adr.shape[0]
@@ -211,7 +226,7 @@ def read(sonar, sensordata, ray_adr, shape, xp) -> Echoes:
             vectors = vectors[:, :, 0]
         field = {f: vectors[..., 3 * i:3 * i + 3] for i, f in enumerate(names)}  # (N, beams, 3) each
         if needs_incidence(sonar):
-            cosines = xp.abs((field["DIR"] * field["NORMAL"]).sum(-1)).reshape(-1, *shape)
+            cosines = xp.abs(xp.einsum("...i,...i->...", field["DIR"], field["NORMAL"])).reshape(-1, *shape)
         if sonar.multipath > 0.0:
             (oz, (dx, dy, dz)) = field["ORIGIN"][..., 2], (field["DIR"][..., k] for k in range(3))
             r, zp = ranges, sonar.multipath_plane
@@ -244,6 +259,6 @@ def apply(sonar, e: Echoes, d: Draws, xp=np):
     if sonar.clutter_rate > 0.0:
         n_beams = sonar.n_horizontal * sonar.n_vertical
         out = xp.where(d.clutter < sonar.clutter_rate / n_beams, xp.minimum(out, d.clutter_range * m), out)
-    if sonar.range_resolution > 0.0:
-        out = _clip(xp.round(out / sonar.range_resolution) * sonar.range_resolution, 0.0, m, xp)
+    if sonar.range_resolution > 0.0:  # out >= 0 here, so are its multiples
+        out = _clip(_rint(out / sonar.range_resolution, xp) * sonar.range_resolution, None, m, xp)
     return out

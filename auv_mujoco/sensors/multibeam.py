@@ -257,6 +257,7 @@ class MultibeamReader:
         if model.sensor_dim[model.sensor(names[0]).id] != echo.ray_offsets(self.sonar)["dim"]:
             raise ValueError(f"sonar '{name}': its rangefinders report other fields than its echo model reads "
                              f"({', '.join(echo.ray_fields(self.sonar))}): rebuild the model")
+        self._vector_index = echo.vector_index(self.sonar, self.ray_adr, np)
         if data is None:
             data = clearance.reference_data(model)
         clearance.check(model, data, ray_sites, np.full(len(names), self.sonar.max_range), names)
@@ -285,7 +286,7 @@ class MultibeamReader:
         """:func:`echo.read` of worlds' ``sensordata`` (N, nsensordata): each (N, n_vertical, n_horizontal), every
         beam's nearest echo among its rays (misses at ``max_range``), its incidence cosine and its multipath ghost
         (None where the description needs none)."""
-        return echo.read(self.sonar, sensordata, self.ray_adr, self.shape, np)
+        return echo.read(self.sonar, sensordata, self.ray_adr, self.shape, np, self._vector_index)
 
     def echo_ranges(self, data: mujoco.MjData) -> np.ndarray:
         """Noise-free range image ``(n_vertical, n_horizontal)`` (m): each beam's nearest echo among its rays."""

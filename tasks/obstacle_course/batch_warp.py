@@ -64,6 +64,7 @@ class BatchedObstacleCourse(HostEpisodes):
         dev, n = venv.device, venv.num_envs
         for name in ("ray_adr", "obstacle_ids", "weights", "mix"):
             setattr(self, name, getattr(self, name).to(dev))
+        self.vector_index = echo.vector_index(self.sonar, self.ray_adr, torch)  # on the device, once
         m, h = venv.hydro.m, venv.hydro
         self.geom_pos, self.geom_size = wp.to_torch(m.geom_pos), wp.to_torch(m.geom_size)
         self.geom_rbound, self.geom_aabb = wp.to_torch(m.geom_rbound), wp.to_torch(m.geom_aabb)
@@ -150,7 +151,7 @@ class BatchedObstacleCourse(HostEpisodes):
             raw = self.env.sensordata[:, self.ray_adr]  # (N, beams, rays); a miss reads -1
             return processing.normalised(terms.echo_ranges(raw, self.max_range, self.shape, torch), self.max_range)
         # the model's arithmetic in the CPU's precision, on draws from each world's generator
-        e = echo.read(s, self.env.sensordata.double(), self.ray_adr, self.shape, torch)
+        e = echo.read(s, self.env.sensordata.double(), self.ray_adr, self.shape, torch, self.vector_index)
         draws = echo.stack([echo.draw(s, rng, self.shape) for rng in self._rng])
         draws = echo.Draws(*(None if a is None else torch.as_tensor(a, dtype=torch.float64, device=e.ranges.device)
                              for a in draws))

@@ -214,12 +214,12 @@ class CurrentFeeds:
         """At least ``n`` draws ready for the plugin in each of ``rows`` (stochastic currents): the pending ones first;
         a row with fewer is filled to the block's capacity from its generator, so that the generator is called once in
         many steps (the same stream: the draws left unused stay pending)."""
-        rows = np.asarray(rows, dtype=np.int64)
+        rows, ids = _index(rows)
         block, k = self._block, self.count
         most = int(k[rows].max(initial=0))
         if most:
             block[rows, :most] = self.pending[rows, :most]  # a row's cells beyond its count are not read
-        for j in rows[k[rows] < n]:
+        for j in ids[k[rows] < n]:
             kj = k[j]
             block[j, kj:] = self.currents[j].rng.standard_normal((abi.NOISE_BLOCK - kj, 3))
             k[j] = abi.NOISE_BLOCK
@@ -230,7 +230,7 @@ class CurrentFeeds:
     def pull(self, rows, update: bool = True) -> None:
         """After steps: the draws the plugin did not use kept as pending, a starved plugin warned of; ``update``: each
         current's Gauss-Markov state read back into its object (its ``velocity``)."""
-        s = self.state
+        s, (rows, ids) = self.state, _index(rows)
         starved = s[rows, abi.S_STARVED]
         if starved.any():
             warnings.warn(compiled.CompiledUnavailable(
@@ -244,11 +244,22 @@ class CurrentFeeds:
         if k:
             cells = read[:, None] + np.arange(k)  # within the block where avail reaches: the rest is not read
             cells = np.minimum(cells, abi.NOISE_BLOCK - 1)
-            self.pending[rows, :k] = np.take_along_axis(self._block[rows], cells[:, :, None], axis=1)
+            self.pending[rows, :k] = self._block[rows][np.arange(len(ids))[:, None], cells]
         self.count[rows] = avail
         s[rows, abi.S_AVAIL] = s[rows, abi.S_READ] = 0.0
         if update:
-            for j in rows:
+            for j in ids:
                 c = self.currents[j]
                 c.gm = s[j, abi.S_GM:abi.S_GM + 3].copy()
                 c._update()
+
+
+def _index(rows) -> tuple[slice | np.ndarray, np.ndarray]:
+    """Rows as an index of the first axis and as an array: a slice where they are one ascending run (one data's
+    row, a whole batch), whose views spare the copies of fancy indexing (tens of microseconds on every control step)."""
+    ids = np.asarray(rows, dtype=np.int64)
+    if len(ids) == 1:
+        return slice(int(ids[0]), int(ids[0]) + 1), ids
+    if len(ids) and (np.diff(ids) == 1).all():
+        return slice(int(ids[0]), int(ids[-1]) + 1), ids
+    return ids, ids
