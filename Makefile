@@ -2,22 +2,38 @@
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
-STAMP  := $(VENV)/.installed
+# Where the CPU build of torch comes from: empty = pip's own indexes (on the development machines a local CPU wheel of
+# torch 2.13.0 answers there); elsewhere, e.g. `make test TORCH_INDEX=https://download.pytorch.org/whl/cpu`, since
+# PyPI's torch for Linux is the multi-GB CUDA build.
+TORCH_INDEX ?=
+CORE   := $(VENV)/.installed-core
+FULL   := $(VENV)/.installed-test
 
-.PHONY: venv test demo bench lint clean
+.PHONY: venv test test-quick demo bench lint clean
 
-$(STAMP): pyproject.toml
+# The core package alone: what `make demo` (train, evaluate, render, validate) uses.
+$(CORE): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	# CPU build of torch first: an unpinned torch would pull a multi-GB CUDA build.
-	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
+	$(PY) -m pip install -q -e .
+	touch $(CORE)
+
+# Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray] and [warp].
+$(FULL): $(CORE)
 	$(PY) -m pip install -q -e '.[dev,ray,warp]'
-	touch $(STAMP)
+	touch $(FULL)
 
-venv: $(STAMP)
+venv: $(FULL)
 
-test: $(STAMP)
-	MUJOCO_GL=egl $(PY) -m pytest -q
+# The whole suite (what CI runs), on one worker per core.
+test: $(FULL)
+	MUJOCO_GL=egl $(PY) -m pytest -q -n auto
+
+# The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
+test-quick: $(FULL)
+	MUJOCO_GL=egl $(PY) -m pytest -q -n auto -m 'not slow and not heavy'
 
 # The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
 # then the released paper-001 policy (trained to the criterion), the PID baseline and the short run evaluated on
@@ -25,7 +41,7 @@ test: $(STAMP)
 DEMO_MINUTES ?= 5
 DEMO_TASK    := seafloor_following/fast
 RELEASED     := experiments/policies/paper001-ddpg-100-50-25-fast-s3
-demo: $(STAMP)
+demo: $(CORE)
 	mkdir -p demo
 	$(VENV)/bin/auv-mujoco list
 	rm -rf demo/run
@@ -46,10 +62,10 @@ demo: $(STAMP)
 BACKEND ?= cpu
 DEVICE ?= cpu
 BEFORE ?=
-bench: $(STAMP)
+bench: $(FULL)
 	MUJOCO_GL=egl $(PY) benchmarks/run_all.py --backend $(BACKEND) --device $(DEVICE) $(if $(BEFORE),--before $(BEFORE))
 
-lint: $(STAMP)
+lint: $(FULL)
 	$(VENV)/bin/ruff check .
 
 clean:

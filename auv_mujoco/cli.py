@@ -160,13 +160,22 @@ def _cmd_evaluate(args) -> int:
     return 0
 
 
+def _cmd_policies(args) -> int:
+    from auv_mujoco import policies
+
+    policies.print_catalog(as_json=args.json)
+    return 0
+
+
 def _cmd_compare(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
     from auv_mujoco.train import results as results_file
 
-    results = [results_file.read(path) for path in args.files]
+    from auv_mujoco import policies
+
+    results = [results_file.read(policies.evaluation_file(path)) for path in args.files]
     seeds = {(r["task"], r["seed_start"], r["episodes"]) for r in results}
     title = "; ".join(f"{t}, seeds {s}..{s + n - 1}" for t, s, n in sorted(seeds))
     t = Table(title=f"mean ± std over episodes ({title})")
@@ -246,11 +255,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="load a pickled model (SB3 zip, .pkl) that this machine did not write (it can run code)")
     _backend_arguments(p)
     p.set_defaults(func=_cmd_evaluate)
-    p = sub.add_parser("compare", help="evaluations side by side (auv-mujoco evaluate --json files)")
-    p.add_argument("files", nargs="+", metavar="EVAL.json")
+    p = sub.add_parser("compare", help="evaluations side by side (auv-mujoco evaluate --json files, or releases: "
+                                       "their stored held-out evaluations)")
+    p.add_argument("files", nargs="+", metavar="EVAL.json|RELEASE")
     p.add_argument("--all", action="store_true", help="every metric (default: return, MSEs, rates, criterion, "
                                                       "total variation, time to success)")
     p.set_defaults(func=_cmd_compare)
+    p = sub.add_parser("policies", help="the released policies, by name (auv-mujoco evaluate NAME, render --policy "
+                                        "NAME)")
+    p.add_argument("--json", action="store_true", help="print them as JSON")
+    p.set_defaults(func=_cmd_policies)
     from auv_mujoco.experiments import cli as experiments_cli
     from auv_mujoco.render import cli as render_cli
     from auv_mujoco.sensors import cli as sensors_cli

@@ -1,13 +1,14 @@
-"""``make bench``: every speed figure in one run, one table, ``benchmarks/results.json``.
+"""``make bench``: every speed figure in one run, one table, one JSON per benchmark in ``benchmarks/results/``.
 
 Medians over repeats with their spread (min, max), measured in this one process (and its worker processes),
-so that ratios compare like with like on a shared, noisy machine. ``--quick`` shortens every measurement.
+so that ratios compare like with like on a shared, noisy machine. Each file holds its machine and commit
+(:mod:`record`); README's Speed section quotes them. ``--quick`` shortens every measurement (into
+``benchmarks/results_quick/``, not committed); ``--only hydro,envs`` measures those alone.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import time
@@ -23,6 +24,7 @@ import bench_envs  # noqa: E402
 import bench_hydro  # noqa: E402
 import bench_sonar  # noqa: E402
 import bench_vector  # noqa: E402
+import record  # noqa: E402
 
 from auv_mujoco import tasks  # noqa: E402
 
@@ -124,10 +126,35 @@ def render_fps(width: int, height: int, frames: int, repeats: int) -> dict:
     return dict(median=statistics.median(rates), min=min(rates), max=max(rates))
 
 
+def _sonar(q, before, res) -> dict:
+    sonar = bench_sonar.bench("eca_a9", "plane", 50 if q else 200)
+    envs = res.get("envs") or [bench_envs.bench("obstacle_course", "paper", 200 if q else 600, 3)]
+    oc = next(r for r in envs if (r["domain"], r["task"]) == ("obstacle_course", "paper"))
+    sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
+    return sonar
+
+
+#: Every benchmark of ``make bench``, in the order it runs: name -> (quick, before, results so far) -> result.
+BENCHMARKS = {
+    "hydro": lambda q, b, r: [bench_hydro.bench(v, 1000 if q else 4000, 3 if q else 5) for v in ("eca_a9", "nps_auv")],
+    "cold_start": lambda q, b, r: cold_start(),
+    "envs": lambda q, b, r: [bench_envs.bench(d, t, 200 if q else 600, 3) for d, t in tasks.ALL_TASKS],
+    "vec_scaling": lambda q, b, r: {i: vec_scaling(i, 100 if q else 300, 3) for i in
+                                    ("auv_mujoco/SeafloorFollowingFast-v0", "auv_mujoco/ObstacleCourse-v0")},
+    "vector": lambda q, b, r: bench_vector.bench(50 if q else 200, 3 if q else 5),
+    "batch": lambda q, b, r: bench_batch.bench(64, 50 if q else 200, 3 if q else 5, b),
+    "sonar": lambda q, b, r: _sonar(q, b, r),
+    "render": lambda q, b, r: {f"{w}x{h}": render_fps(w, h, 20 if q else 60, 3) for w, h in ((640, 480), (1280, 720))},
+    "ppo_obstacle_course_8_envs": lambda q, b, r: ppo_obstacle_course(16384 if q else 32768),
+    "training": lambda q, b, r: {a: training_throughput(a, 500 if q else 2000, 3) for a in ("ppo", "ddpg")},
+}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
-    p.add_argument("--json", default=str(HERE / "results.json"))
+    p.add_argument("--out", help="folder of the JSONs (default benchmarks/results, or results_quick with --quick)")
+    p.add_argument("--only", help="comma-separated benchmarks to run (default all): " + ", ".join(BENCHMARKS))
     p.add_argument("--backend", choices=["cpu", "warp"], default="cpu",
                    help="warp: the MuJoCo Warp benchmark (bench_warp.py) instead, on --device")
     p.add_argument("--device", default="cpu", help="the Warp device of --backend warp (cpu, cuda:0)")
@@ -146,70 +173,70 @@ def main(argv=None) -> int:
     import torch
 
     torch.set_num_threads(1)
-    res = {"hydro": [bench_hydro.bench(v, 1000 if q else 4000, 3 if q else 5) for v in ("eca_a9", "nps_auv")]}
-    res["cold_start"] = cold_start()
-    res["envs"] = [bench_envs.bench(d, t, 200 if q else 600, 3) for d, t in tasks.ALL_TASKS]
-    res["vec_scaling"] = {i: vec_scaling(i, 100 if q else 300, 3) for i in
-                          ("auv_mujoco/SeafloorFollowingFast-v0", "auv_mujoco/ObstacleCourse-v0")}
-    res["vector"] = bench_vector.bench(50 if q else 200, 3 if q else 5)
-    res["batch"] = bench_batch.bench(64, 50 if q else 200, 3 if q else 5, args.before)
-    sonar = bench_sonar.bench("eca_a9", "plane", 50 if q else 200)
-    oc = next(r for r in res["envs"] if (r["domain"], r["task"]) == ("obstacle_course", "paper"))
-    sonar["share_of_obstacle_course_step"] = sonar["reading"] * 1e-6 * oc["steps_per_s"]
-    res["sonar"] = sonar
-    res["render"] = {f"{w}x{h}": render_fps(w, h, 20 if q else 60, 3) for w, h in ((640, 480), (1280, 720))}
-    res["ppo_obstacle_course_8_envs"] = ppo_obstacle_course(16384 if q else 32768)
-    res["training"] = {a: training_throughput(a, 500 if q else 2000, 3) for a in ("ppo", "ddpg")}
-    Path(args.json).write_text(json.dumps(res, indent=1, default=float))
+    only = set(args.only.split(",")) if args.only else set(BENCHMARKS)
+    if only - set(BENCHMARKS):
+        p.error(f"unknown benchmark(s) {sorted(only - set(BENCHMARKS))}; valid: {', '.join(BENCHMARKS)}")
+    out = Path(args.out or HERE / ("results_quick" if q else "results"))
+    res = {}
+    for name in BENCHMARKS:
+        if name in only:
+            started = record.meta()
+            res[name] = BENCHMARKS[name](q, args.before, res)
+            record.write(out / f"{name}.json", res[name], started)
     print_table(res)
-    print(f"\nwrote {args.json}")
+    print(f"\nwrote {', '.join(f'{out}/{n}.json' for n in res)}")
     return 0
 
 
 def print_table(res: dict) -> None:
     print(f"{'benchmark':54s} {'median':>10s} {'[min, max]':>22s}")
-    for r in res["hydro"]:
+    for r in res.get("hydro", []):
         for v in bench_hydro.VARIANTS:
             x = r[v]
             print(f"hydro {r['vehicle']:8s} {v:8s} step (us)  x engine-alone {x['us']:8.2f} {x['ratio']:10.2f} "
                   f"[{x['ratio_min']:8.2f}, {x['ratio_max']:8.2f}]")
         print(f"hydro {r['vehicle']:8s} plugin real-time factor (dt {r['timestep_s']:.3f} s)  "
               f"{r['realtime_factor']:10.0f}")
-    c = res["cold_start"]
-    print(f"cold start: first compile (s)                              {c['first_compile_s']:10.2f}")
-    print(f"cold start: import + cached plugin (s)                     {c['cached_import_s']:10.2f}")
-    print(f"cold start: fresh process to first env.reset() (s)         {c['first_reset_s']:10.2f}")
-    for r in res["envs"]:
+    c = res.get("cold_start")
+    if c:
+        print(f"cold start: first compile (s)                              {c['first_compile_s']:10.2f}")
+        print(f"cold start: import + cached plugin (s)                     {c['cached_import_s']:10.2f}")
+        print(f"cold start: fresh process to first env.reset() (s)         {c['first_reset_s']:10.2f}")
+    for r in res.get("envs", []):
         name = f"{r['domain']}/{r['task']}"
         print(f"env {name:34s} steps/s (1 proc) {r['steps_per_s']:10.0f} [{r['min']:8.0f}, {r['max']:8.0f}]")
-    for env_id, v in res["vec_scaling"].items():
+    for env_id, v in res.get("vec_scaling", {}).items():
         w2 = v["2_workers"]
         print(f"2 workers {env_id.split('/')[1]:28s} steps/s {w2['median']:10.0f} [{w2['min']:8.0f}, "
               f"{w2['max']:8.0f}]  x{v['speedup']:.2f}")
-    for r in res["vector"]["threads"]:
+    vector = res.get("vector", {"threads": [], "rollout": [], "sb3": {}})
+    for r in vector["threads"]:
         two = r["nthread_2"]["env"]
         print(f"batched 16 {r['task']:23s} 2 threads steps/s {two['median']:10.0f} [{two['min']:8.0f}, "
               f"{two['max']:8.0f}]  x{r['speedup_env']:.2f} of 1 (physics x{r['speedup_physics']:.2f})")
-    for r in res["vector"]["rollout"]:
+    for r in vector["rollout"]:
         two = r["nthread_2"]
         print(f"rollout 16 {r['task']:23s} 2 threads steps/s {two['median']:10.0f} [{two['min']:8.0f}, "
               f"{two['max']:8.0f}]  x{r['speedup']:.2f} of 1 (mujoco.rollout, plugin inside)")
-    for name, v in res["vector"]["sb3"].items():
+    for name, v in vector["sb3"].items():
         if name != "task":
             print(f"SB3 obstacle_course/paper {name:22s} steps/s {v['median']:10.0f} [{v['min']:8.0f}, "
                   f"{v['max']:8.0f}]  x{v['ratio_to_subproc_8']:.2f} of subproc")
-    bench_batch.print_rows(res["batch"])
-    s = res["sonar"]
-    print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
-    share = 100 * s["share_of_obstacle_course_step"]
-    print(f"sonar reading share of an obstacle-course step             {share:9.1f}%")
-    for size, r in res["render"].items():
+    if "batch" in res:
+        bench_batch.print_rows(res["batch"])
+    s = res.get("sonar")
+    if s:
+        print(f"sonar 225-beam scan, 10 spheres + plane (us)               {s['scan']:10.1f}")
+        share = 100 * s["share_of_obstacle_course_step"]
+        print(f"sonar reading share of an obstacle-course step             {share:9.1f}%")
+    for size, r in res.get("render", {}).items():
         print(f"render {size:9s} (frames/s, update + render)               {r['median']:10.1f} "
               f"[{r['min']:8.1f}, {r['max']:8.1f}]")
-    p = res["ppo_obstacle_course_8_envs"]
-    print(f"training ppo obstacle_course/paper --n-envs 8, env steps/s: before the plugin {p['before']:8.0f}, "
-          f"now {p['now']:8.0f}, x{p['ratio']:.2f}")
-    for a, v in res["training"].items():
+    p = res.get("ppo_obstacle_course_8_envs")
+    if p:
+        print(f"training ppo obstacle_course/paper --n-envs 8, env steps/s: before the plugin {p['before']:8.0f}, "
+              f"now {p['now']:8.0f}, x{p['ratio']:.2f}")
+    for a, v in res.get("training", {}).items():
         print(f"training {a:5s} seafloor_following/fast env steps/s           {v['median']:10.0f} "
               f"[{v['min']:8.0f}, {v['max']:8.0f}]")
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auv_mujoco import policies
 from auv_mujoco.tasks.seafloor_following.task import SEAFLOOR_K
 from auv_mujoco.train import metrics
 
@@ -136,7 +137,7 @@ def total_variation_test(per_trial: dict, small: str = "64-64", large: str = "40
                 p_one_sided=float(np.mean([d >= observed - 1e-12 for d in diffs])), relabellings=len(diffs))
 
 
-PUBLISHED = Path(__file__).resolve().parent / "policies"
+PUBLISHED = policies.folder()
 TASK, SEED_START, EPISODES = "seafloor_following/fast", 100_000, 10
 
 
@@ -151,8 +152,15 @@ def measure_releases(out_json, releases=None, workers: int = 1, task: str = TASK
 
     pattern = re.compile(r"paper001-ddpg-(\d+(?:-\d+)*)-s(\d+)$")
     folders = sorted(p for p in (releases or PUBLISHED.iterdir()) if pattern.match(Path(p).name))
-    jobs = {Path(p).name: dict(source=str(p), json_path=str(Path(p) / f"table2_{seed_start}_{episodes}.json"))
-            for p in folders}
+    # beside each release in a clone (committed with it); from an installed package, under out_json's folder
+    in_clone = (PUBLISHED.parents[1] / ".git").exists()
+
+    def record(p):
+        folder = Path(p) if in_clone or releases else Path(out_json).parent / "releases" / Path(p).name
+        folder.mkdir(parents=True, exist_ok=True)
+        return str(folder / f"table2_{seed_start}_{episodes}.json")
+
+    jobs = {Path(p).name: dict(source=str(p), json_path=record(p)) for p in folders}
     jobs["pid"] = dict(source="pid", json_path=None)
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {k: pool.submit(measure, j["source"], task, seed_start, episodes, j["json_path"], task_kwargs)

@@ -19,6 +19,7 @@ def _validate(tmp_path, *args):
     return rc, json.loads(js.read_text()), png
 
 
+@pytest.mark.heavy
 def test_validate_nps_auv_end_to_end(tmp_path, capsys):
     """The Makefile's call: every ITTC row of both forms against MSS passes, with the table, JSON and plot."""
     rc, table, png = _validate(tmp_path, "nps_auv")

@@ -21,7 +21,7 @@ LAYERS = [
                 "auv_mujoco.outputs", "auv_mujoco.references")),
     ("hydro/sensors", ("auv_mujoco.hydro", "auv_mujoco.sensors", "auv_mujoco.validation")),
     ("tasks", ("auv_mujoco.tasks", "auv_mujoco.registration")),
-    ("train", ("auv_mujoco.train",)),
+    ("train", ("auv_mujoco.train", "auv_mujoco.policies")),
     ("render/experiments", ("auv_mujoco.render", "auv_mujoco.experiments")),
     ("cli", ("auv_mujoco.cli",)),
 ]

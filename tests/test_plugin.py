@@ -242,6 +242,7 @@ def test_without_numba_the_python_path_runs_and_says_so_once(how):
     assert out.stdout.split() == ["Hydrodynamics", "1"]
 
 
+@pytest.mark.heavy
 def test_the_jit_cache_is_the_users_and_an_unwritable_one_still_runs(tmp_path, monkeypatch):
     from auv_mujoco.hydro import jit
 

@@ -53,6 +53,7 @@ def test_a_tampered_plugin_state_addresses_nothing(case_results, name):
     assert abs(result["sink"]) < 0.05 or result["mujoco_warnings"] > 0  # in place, or MuJoCo said why not
 
 
+@pytest.mark.heavy
 def test_mutated_models_and_states_never_crash_it_nor_go_forceless_in_silence():
     summary = plugin_fuzz.campaign(300, seed=20261223, workers=2)
     assert summary["run"] == 300 and not summary["crashes"], summary["crashes"][:3]

@@ -8,6 +8,7 @@ import pytest
 from auv_mujoco import cli
 
 
+@pytest.mark.heavy
 def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     out, docs = tmp_path / "paper001", tmp_path / "docs"
     assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out), "--docs", str(docs)]) == 0
@@ -85,6 +86,7 @@ def check_paper002_page(page: str, table: dict, policies: Path) -> None:
     assert f"the model of {val['selected_steps']} steps" in page
 
 
+@pytest.mark.heavy
 def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
     out = tmp_path / "paper002"
     assert cli.main(["reproduce", "paper002", "--quick", "--out", str(out)]) == 0
@@ -113,6 +115,7 @@ def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
     assert all("success_rate" in e for e in evals) and table["validation"]["seed_start"] == 400_000
 
 
+@pytest.mark.heavy
 def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
     out = tmp_path / "paper000"
     assert cli.main(["reproduce", "paper000", "--quick", "--out", str(out)]) == 0

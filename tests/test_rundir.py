@@ -114,6 +114,7 @@ def test_flags_that_conflict_with_the_run_are_errors_on_resume(flags, named, tmp
     assert cli.main(["train", TASK, "--resume", str(out), "--timesteps", "80", "--no-progress"]) == 0  # the same task
 
 
+@pytest.mark.heavy
 def test_wall_time_checkpoints_and_a_sigkill_loses_at_most_the_interval(tmp_path):
     out = tmp_path / "run"
     proc = _spawn(out, "--timesteps", "100000", "--set", "checkpoint_seconds=2", "--set", "checkpoint_freq=1000000",
@@ -228,6 +229,7 @@ def _kill_trial(out: Path, rng: random.Random, interval: float = 10.0) -> dict:
     return dict(lost_s=lost_s, steps=steps, checkpointed=manifest is not None)
 
 
+@pytest.mark.heavy
 def test_kill_and_resume_at_random_points():
     """Three kills in CI; ``test_kill_test_twenty_trials`` (slow) runs the twenty of the issue."""
     _kill_trials(3, interval=3.0)

@@ -113,6 +113,7 @@ def test_ray_backend_without_ray_is_a_clear_error(tmp_path, monkeypatch):
     assert not (tmp_path / "sweep").exists()
 
 
+@pytest.mark.heavy
 def test_local_sweep_writes_runs_table_and_plots(local_sweep):
     d, report = local_sweep["dir"], local_sweep["report"]
     rows = _table(d)
@@ -150,6 +151,7 @@ def test_rerun_skips_finished_trials_and_a_changed_sweep_is_refused(local_sweep,
         sweepmod.run_sweep(changed, out=d, quiet=True)
 
 
+@pytest.mark.heavy
 def test_failing_trial_records_its_error_and_the_others_finish(tmp_path, capsys):
     # a replay buffer of 10^13 transitions passes the checks (an integer >= 1) and fails when it is allocated
     spec = {k: v for k, v in TINY.items() if k != "grid"}
@@ -166,6 +168,7 @@ def test_failing_trial_records_its_error_and_the_others_finish(tmp_path, capsys)
     assert f"failed {bad_id}" in capsys.readouterr().out
 
 
+@pytest.mark.heavy
 def test_killed_worker_is_retried_from_its_checkpoint(tmp_path):
     # 400 steps, a checkpoint every 100; gradient steps from step 250 on, so the kill lands well before the end
     spec = TINY | dict(grid={"arch": ["8-8"]}, budget={"timesteps": 400},
@@ -259,6 +262,7 @@ def ray_cluster(monkeypatch):
         shutil.rmtree(temp, ignore_errors=True)
 
 
+@pytest.mark.heavy
 @pytest.mark.ray
 def test_ray_backend_on_a_local_cluster_gives_the_same_table(ray_cluster, local_sweep, tmp_path):
     out = tmp_path / "sweep"

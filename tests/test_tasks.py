@@ -182,6 +182,7 @@ def _rss_bytes():
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
+@pytest.mark.heavy
 def test_ten_thousand_resets_leak_nothing():
     """Resident memory and attached-callback count are flat over 10,000 resets (one task per domain)."""
     envs = [tasks.load(d, tasks.tasks_of(d)[0], {"random": 0}) for d in sorted({d for d, _ in ALL})]

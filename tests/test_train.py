@@ -175,6 +175,7 @@ def test_resume_continues_steps_and_replay_buffer(tmp_path):
     assert len((out / "command.txt").read_text().splitlines()) == 2
 
 
+@pytest.mark.heavy
 def test_ctrl_c_leaves_a_usable_checkpoint(tmp_path):
     out = tmp_path / "interrupted"
     proc = subprocess.Popen([sys.executable, "-m", "auv_mujoco.cli", "train", "seafloor_following/fast",

@@ -1,7 +1,9 @@
 """The package as a user installs it: a wheel built from the checkout's tracked files in a clean folder, installed
 into a fresh venv outside the checkout, imports, builds every task (every task package is in the wheel), steps a
-plugin model, and a model saved with the plugin loads and steps the same in a new process."""
+plugin model, a model saved with the plugin loads and steps the same in a new process, and the released policies are
+there by name (``auv-mujoco policies``, ``evaluate NAME``)."""
 
+import json
 import shutil
 import subprocess
 import sys
@@ -51,14 +53,17 @@ def _tracked_files(dest: Path) -> None:
             shutil.copy2(src, dest / name)
 
 
+@pytest.mark.heavy
 def test_a_wheel_of_a_clean_tree_installs_imports_and_runs_outside_the_checkout(tmp_path):
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("needs the git checkout (the tracked files make the clean tree)")
     tree, wheels, venv = tmp_path / "tree", tmp_path / "wheels", tmp_path / "venv"
     tree.mkdir()
     _tracked_files(tree)
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(wheels),
-                    str(tree)], check=True, capture_output=True, cwd=tmp_path)
+    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "-v", "--no-deps", "--no-build-isolation", "-w",
+                            str(wheels), str(tree)], check=True, capture_output=True, text=True, cwd=tmp_path)
+    # every data folder is a listed package (setuptools would warn, and a later setuptools drop its files)
+    assert "absent from the `packages` configuration" not in built.stdout + built.stderr
     (wheel,) = wheels.glob("auv_mujoco-*.whl")
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True)
     python = venv / "bin" / "python"
@@ -73,3 +78,12 @@ def test_a_wheel_of_a_clean_tree_installs_imports_and_runs_outside_the_checkout(
         out = subprocess.run([python, "-P", "-c", code, str(model), str(qpos)], capture_output=True, text=True,
                              cwd=tmp_path)
         assert out.returncode == 0, out.stderr[-3000:]
+    # the released policies by name, from the wheel alone
+    cli = venv / "bin" / "auv-mujoco"
+    listed = subprocess.run([cli, "policies", "--json"], capture_output=True, text=True, cwd=tmp_path)
+    assert listed.returncode == 0, listed.stderr[-3000:]
+    assert "paper001-ddpg-100-50-25-fast-s3" in {r["name"] for r in json.loads(listed.stdout)}
+    ev = subprocess.run([cli, "evaluate", "paper001-ddpg-100-50-25-fast-s3", "--episodes", "1", "--task-kwarg",
+                         "time_limit=20", "--json", "ev.json"], capture_output=True, text=True, cwd=tmp_path)
+    assert ev.returncode == 0, ev.stderr[-3000:]
+    assert json.loads((tmp_path / "ev.json").read_text())["task"] == "seafloor_following/fast"

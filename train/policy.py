@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auv_mujoco import policies
 from auv_mujoco.train import yamlio
 from auv_mujoco.train.policy_export import actor_of, export  # noqa: F401 - the export, beside its loader
 from auv_mujoco.train.policy_format import (  # noqa: F401 - the format, beside its adapter
@@ -105,17 +106,18 @@ def load_sb3(path, algo: str, vecnormalize=None):
 
 
 def source_kind(source) -> str:
-    """``"baseline"``, ``"release"`` (a folder with ``policy.json``) or ``"run"`` (a run directory, with
-    ``config.yaml``); ValueError otherwise."""
+    """``"baseline"``, ``"release"`` (a folder with ``policy.json``, or a release's name: :mod:`auv_mujoco.policies`)
+    or ``"run"`` (a run directory, with ``config.yaml``); ValueError otherwise, listing the released names."""
     if str(source) in BASELINES:
         return "baseline"
-    path = Path(source)
+    path = Path(policies.resolve(source))
     if (path / SPEC).is_file():
         return "release"
     if (path / "config.yaml").is_file():
         return "run"
     raise ValueError(f"'{source}' is neither a run directory (with config.yaml), a released policy folder (with "
-                     f"{SPEC}) nor one of {', '.join(BASELINES)}")
+                     f"{SPEC}), one of {', '.join(BASELINES)}, nor a released policy's name: "
+                     f"{', '.join(policies.names()) or '(none installed)'}")
 
 
 def source_task_kwargs(source) -> dict:
@@ -124,7 +126,7 @@ def source_task_kwargs(source) -> dict:
     its task: ValueError naming the file and the argument."""
     from auv_mujoco.train.envs import check_task_kwargs
 
-    path = Path(source)
+    path = Path(policies.resolve(source))
     kwargs = _config(path).get("task_kwargs") if (path / "config.yaml").is_file() else None
     if kwargs:
         check_task_kwargs(source_task(source), kwargs, f"{path / 'config.yaml'}: task_kwargs")
@@ -135,7 +137,7 @@ def source_task(source) -> str | None:
     """The task a released folder or run directory was trained on (its ``config.yaml``); None for a baseline."""
     if source_kind(source) == "baseline":
         return None
-    path = Path(source)
+    path = Path(policies.resolve(source))
     if not (path / "config.yaml").is_file():
         raise ValueError(f"'{source}' has no config.yaml naming its task: give the task")
     task = _config(path).get("task")
@@ -190,7 +192,7 @@ def load_policy(source, env, *, trust: bool = False, seed: int = 0) -> Policy:
 
         return Policy(source, env, controller=baselines.make(str(source), base.domain, base._lo, base._hi,
                                                              base.control_dt, seed=seed))
-    path = Path(source)
+    path = Path(policies.resolve(source))
     if kind == "release":
         return Policy(source, env, actor=load_exported(path))
     folder = RunDir(path).model_folder()
