@@ -6,34 +6,38 @@ PY     := $(VENV)/bin/python
 # torch 2.13.0 answers there); elsewhere, e.g. `make test TORCH_INDEX=https://download.pytorch.org/whl/cpu`, since
 # PyPI's torch for Linux is the multi-GB CUDA build.
 TORCH_INDEX ?=
+TORCH  := $(VENV)/.installed-torch
 CORE   := $(VENV)/.installed-core
 FULL   := $(VENV)/.installed-test
 
 .PHONY: venv test test-quick demo bench lint clean
 
-# The core package alone: what `make demo` (train, evaluate, render, validate) uses.
-$(CORE): pyproject.toml
+$(TORCH):
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	# CPU build of torch first: an unpinned torch would pull a multi-GB CUDA build.
 	$(PY) -m pip install -q torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
+	touch $(TORCH)
+
+# The core package alone: what `make demo` (train, evaluate, render, validate) uses.
+$(CORE): pyproject.toml $(TORCH)
 	$(PY) -m pip install -q -e .
 	touch $(CORE)
 
-# Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray] and [warp].
-$(FULL): $(CORE)
+# Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray] and [warp], in one resolution.
+$(FULL): pyproject.toml $(TORCH)
 	$(PY) -m pip install -q -e '.[dev,ray,warp]'
-	touch $(FULL)
+	touch $(FULL) $(CORE)
 
 venv: $(FULL)
 
 # The whole suite (what CI runs), on one worker per core.
 test: $(FULL)
-	MUJOCO_GL=egl $(PY) -m pytest -q -n auto
+	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal
 
 # The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
 test-quick: $(FULL)
-	MUJOCO_GL=egl $(PY) -m pytest -q -n auto -m 'not slow and not heavy'
+	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal -m 'not slow and not heavy'
 
 # The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
 # then the released paper-001 policy (trained to the criterion), the PID baseline and the short run evaluated on

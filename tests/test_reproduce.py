@@ -31,8 +31,12 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     check_paper001_table2(page, json.loads((out / "paper001_table2.json").read_text()),
                           {p.name: json.loads(next(p.glob("table2_*.json")).read_text())
                            for p in (out / "policies").iterdir()})
-    # Re-running continues: every trial is finished, nothing is trained again.
-    assert cli.main(["reproduce", "paper001", "--quick", "--out", str(out)]) == 0
+    # Re-running continues: the sweep it runs finds every trial finished and trains nothing again.
+    from auv_mujoco.experiments.paper001 import SWEEP_FILE
+    from auv_mujoco.train.sweep import run_sweep
+
+    again = run_sweep(SWEEP_FILE, out=out / "sweep", quick=True, quiet=True)
+    assert (again["ran"], again["skipped"]) == (0, 4)
 
 
 def check_paper001_table2(page: str, data: dict, releases: dict) -> None:
