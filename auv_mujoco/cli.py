@@ -171,9 +171,8 @@ def _cmd_compare(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from auv_mujoco.train import results as results_file
-
     from auv_mujoco import policies
+    from auv_mujoco.train import results as results_file
 
     results = [results_file.read(policies.evaluation_file(path)) for path in args.files]
     seeds = {(r["task"], r["seed_start"], r["episodes"]) for r in results}

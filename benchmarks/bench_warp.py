@@ -29,6 +29,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+sys.path.insert(0, str(Path(__file__).parent))
+import record  # noqa: E402
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 WORLDS = (1, 16, 256, 4096, 65536)
 
@@ -118,6 +121,7 @@ def main(argv=None) -> int:
                              "first two episodes, ~2.5 ms each)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
+    started = record.meta()
     caps = {k: int(v) for k, v in (c.split("=", 1) for c in args.cap)}
     import warp as wp
 
@@ -140,8 +144,9 @@ def main(argv=None) -> int:
         rows.append(row)
         print(f"{row['task']:<28} {1:>6} world   {row['env_steps_per_s']:>12,.0f} env steps/s", flush=True)
     device = wp.get_device(args.device)
-    meta = dict(device=str(device), device_name=getattr(device, "name", str(device)), machine=platform.processor()
-                or platform.machine(), cpu_count=__import__("os").cpu_count(), warp=wp.__version__)
+    meta = dict(started, device=str(device), device_name=getattr(device, "name", str(device)),
+                machine=platform.processor() or platform.machine(), cpu_count=__import__("os").cpu_count(),
+                warp=wp.__version__)
     if args.json:
         args.json.write_text(json.dumps(dict(meta=meta, rows=rows), indent=1) + "\n")
     return 0

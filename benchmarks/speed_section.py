@@ -35,10 +35,10 @@ def _hydro() -> list[str]:
     _, rows = _load("hydro")
     out = ["Physics step (`benchmarks/bench_hydro.py`): each vehicle's scene at its default step (implicitfast),",
            "`mj_step`, medians of interleaved repeats, against the engine alone (no fluid model, no hydrodynamics,",
-           "gravity 0); the callback is `hydro.attach` on the plain model (its terms by the compiled kernels), the Python",
-           "plant `reference=True`:", "",
-           "| vehicle | engine alone µs | MuJoCo fluid | callback (kernels) | Python plant | compiled plugin [min, max] "
-           "| plugin real-time factor |", "|---|---|---|---|---|---|---|"]
+           "gravity 0); the callback is `hydro.attach` on the plain model (its terms by the compiled kernels), the",
+           "Python plant `reference=True`:", "",
+           "| vehicle | engine alone µs | MuJoCo fluid | callback (kernels) | Python plant "
+           "| compiled plugin [min, max] | plugin real-time factor |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         p = r["plugin"]
         out.append(f"| {r['vehicle']} ({r['timestep_s'] * 1e3:.0f} ms) | {r['engine']['us']:.2f} | "
@@ -131,7 +131,7 @@ def render() -> str:
     lines = [BEGIN, "`make bench` measures the figures below in one run and writes one JSON per benchmark to "
              "`benchmarks/results/`, each with its machine and commit; this section is rendered from them (and "
              "`bench_echo.json`, `bench_warp_cpu.json`) by `benchmarks/speed_section.py`, and "
-             "`tests/test_readme_figures.py` fails where it differs. This run: "
+             "`tests/test_readme_speed.py` fails where it differs. This run: "
              f"{meta['cpu']}, {meta['cores']} cores, commit `{meta['commit'][:7]}`, {meta['date'][:10]}, 1-minute "
              f"load average {meta['load_average_1min']:.1f} at its start. The machine is a shared VM whose speed "
              "varies: ratios within one run are the figures to trust, and the spreads are the min and max over "
