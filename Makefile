@@ -24,9 +24,10 @@ $(CORE): pyproject.toml $(TORCH)
 	$(PY) -m pip install -q -e .
 	touch $(CORE)
 
-# Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray] and [warp], in one resolution.
+# Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray], [warp] and [sbx], in one
+# resolution.
 $(FULL): pyproject.toml $(TORCH)
-	$(PY) -m pip install -q -e '.[dev,ray,warp]'
+	$(PY) -m pip install -q -e '.[dev,ray,warp,sbx]'
 	touch $(FULL) $(CORE)
 
 venv: $(FULL)

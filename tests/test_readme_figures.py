@@ -162,6 +162,13 @@ def wrong(d, key, what):
 
 
 FIGURES = [
+    Figure("learners: DDPG with SB3 and sbx", "benchmarks/bench_learners.json",
+           "DDPG {sb3:.0f} env steps/s with SB3 on one env, {sbx:.0f} with sbx, {batched:.0f} with sbx on {w} batched "
+           "worlds",
+           {"sb3": lambda d: d["result"]["rates"]["sb3 ddpg"]["steps_per_s"],
+            "sbx": lambda d: d["result"]["rates"]["sbx ddpg"]["steps_per_s"],
+            "batched": lambda d: d["result"]["rates"]["sbx batched ddpg"]["steps_per_s"],
+            "w": lambda d: d["result"]["worlds"]}),
     Figure("plain thrust against the plugin's steady speed", "tests/test_models.py",
            "thrust calibrated within {dev:.1f} % of the plugin's steady speed from 25 to 100 % command",
            {"dev": lambda d: 100 * max(abs(r - 1) for r in d["PLAIN_OVER_PLUGIN"])}),

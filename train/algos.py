@@ -66,10 +66,11 @@ def _policy_module(cls) -> str:
     return cls.policy_aliases["MlpPolicy"].__module__
 
 
-def check_saved_model(path, algo: str) -> None:
+def check_saved_model(path, algo: str, cls=None) -> None:
     """ValueError when the SB3 zip ``path`` is not a zip or names the policy class of another algorithm than
-    ``algo`` in its ``data`` JSON, read without unpickling anything (SB3 itself, given another algorithm's zip,
-    fails deep inside with a KeyError or AttributeError). A zip that names none is left to SB3."""
+    ``algo`` (of class ``cls``, default SB3's; an sbx-rl class for an sbx run) in its ``data`` JSON, read without
+    unpickling anything (SB3 itself, given another algorithm's zip, fails deep inside with a KeyError or
+    AttributeError). A zip that names none is left to SB3."""
     fd, _ = safeio.open_regular(path, "checkpoint")
     try:
         with os.fdopen(fd, "rb") as f, zipfile.ZipFile(f) as z:
@@ -82,7 +83,9 @@ def check_saved_model(path, algo: str) -> None:
         raise ValueError(f"cannot read the checkpoint {path}: {exc!r}") from None
     policy_class = data.get("policy_class") if isinstance(data, dict) else None
     module = policy_class.get("__module__") if isinstance(policy_class, dict) else None
-    if module is not None and module != _policy_module(ALGO_CLASSES[algo]):
+    if module is not None and module != _policy_module(cls or ALGO_CLASSES[algo]):
         saved = [a for a, c in ALGO_CLASSES.items() if _policy_module(c) == module]
+        if module.split(".")[0] == "sbx":
+            saved = [f"sbx {module.split('.')[1]}"]
         raise ValueError(f"{path} holds a {' or '.join(saved) or module} model, not a {algo} one: the algorithm "
                          f"given for it (a run's config.yaml 'algo') does not match")

@@ -15,8 +15,8 @@ from pathlib import Path
 
 from stable_baselines3.common.vec_env import VecNormalize
 
-from auv_mujoco.train import trust
-from auv_mujoco.train.algos import ALGO_CLASSES, check_saved_model
+from auv_mujoco.train import learners, trust
+from auv_mujoco.train.algos import check_saved_model
 from auv_mujoco.train.noise import DecayingOUNoise
 from auv_mujoco.train.rundir import RunDir, atomic_save, atomic_write
 from auv_mujoco.train.trust import checkpoint_manifest
@@ -100,9 +100,9 @@ def save_best(run: RunDir, model, score, entry: dict) -> None:
                                                                   num_timesteps=int(model.num_timesteps)))
 
 
-def load(run: RunDir, algo: str, env, *, noise=None, trust_files: bool = False):
-    """``(model, manifest)`` of the latest checkpoint (a model of ``algo``), with ``env`` (VecNormalize statistics
-    restored), its replay buffer and noise state; pickled files only if this machine wrote them or
+def load(run: RunDir, algo: str, env, *, noise=None, trust_files: bool = False, lib: str = "sb3"):
+    """``(model, manifest)`` of the latest checkpoint (a model of ``algo`` in ``lib``), with ``env`` (VecNormalize
+    statistics restored), its replay buffer and noise state; pickled files only if this machine wrote them or
     ``trust_files``."""
     folder = run.latest_checkpoint()
     if folder is None:
@@ -114,10 +114,10 @@ def load(run: RunDir, algo: str, env, *, noise=None, trust_files: bool = False):
     for name in (MODEL, BUFFER, VECNORM):
         if (folder / name).exists():
             trust.check_file(folder / name, manifest, trust_files)
-    check_saved_model(folder / MODEL, algo)
+    check_saved_model(folder / MODEL, algo, learners.algo_class(algo, lib))
     if (folder / VECNORM).exists():
         env = VecNormalize.load(str(folder / VECNORM), env.venv if isinstance(env, VecNormalize) else env)
-    model = ALGO_CLASSES[algo].load(folder / MODEL, env=env, device="cpu")
+    model = learners.algo_class(algo, lib).load(folder / MODEL, env=env, device="cpu")
     if (folder / BUFFER).exists() and hasattr(model, "load_replay_buffer"):
         model.load_replay_buffer(folder / BUFFER)
     if isinstance(noise, DecayingOUNoise) and "noise" in manifest:

@@ -26,10 +26,12 @@ SB3_KEYS = {
 SB3_KEYS["td3"] = SB3_KEYS["ddpg"] | {"policy_delay", "target_policy_noise", "target_noise_clip"}
 # Keys our runner interprets. checkpoint_seconds: wall-clock interval of the "latest" checkpoint (a kill loses
 # at most that much training); checkpoint_freq: steps between kept periodic models; vec_env: how the training
-# environments run (schema.VEC_ENVS; default "batched"); eval_seed_start: every evaluation runs the same episodes,
-# seeds eval_seed_start.. (validation courses, to select checkpoints on), instead of new ones seeded from the run's.
+# environments run (schema.VEC_ENVS; default "batched"); lib: the learning library (learners.LIBS, default sb3);
+# eval_seed_start: every evaluation runs the same episodes, seeds eval_seed_start.. (validation courses, to select
+# checkpoints on), instead of new ones seeded from the run's.
 RUN_KEYS = {"n_timesteps", "net_arch", "activation", "normalize", "eval_freq", "eval_episodes", "eval_seed_start",
-            "checkpoint_freq", "checkpoint_seconds", "task_kwargs", "weight_decay", "stop_on_success", "vec_env"}
+            "checkpoint_freq", "checkpoint_seconds", "task_kwargs", "weight_decay", "stop_on_success", "vec_env",
+            "lib"}
 OFF_POLICY_KEYS = {"critic_learning_rate", "noise"}
 RECORD_KEYS = {"algo", "task", "config_source"}  # written by resolve() into config.yaml
 DEFAULT_CHECKPOINT_SECONDS = 60.0
@@ -116,6 +118,10 @@ def validate(algo: str, cfg: dict, task: str | None = None) -> None:
     parse_arch(cfg.get("net_arch", "64-64"))
     if "normalize" in cfg:
         normalize_options(cfg["normalize"])
+    if cfg.get("lib", "sb3") != "sb3":  # the library installed and training this algorithm, before anything starts
+        from auv_mujoco.train.learners import algo_class
+
+        algo_class(algo, cfg["lib"])
     if algo == "ppo" and cfg.get("batch_size", 64) < 2:
         raise ValueError(f"configuration key 'batch_size' = {cfg['batch_size']!r}: PPO needs at least 2")
     if "task_kwargs" in cfg:

@@ -76,24 +76,25 @@ def load_run_model(run_dir, *, trust: bool = False):
     run_dir = Path(run_dir)
     cfg = _config(run_dir)
     model_path, vecnormalize = _pickled_files(run_dir, cfg, trust)
-    model, norm = load_sb3(model_path, cfg.get("algo"), vecnormalize)
+    model, norm = load_sb3(model_path, cfg.get("algo"), vecnormalize, lib=cfg.get("lib", "sb3"))
     return model, norm, model_path
 
 
-def load_sb3(path, algo: str, vecnormalize=None):
+def load_sb3(path, algo: str, vecnormalize=None, lib: str = "sb3"):
     """``(model, normalisation)`` of a pickled SB3 model file and optional ``vecnormalize.pkl``, where
     ``normalisation`` is :func:`export`'s ``obs_rms`` / ``clip_obs`` / ``epsilon`` keywords. Unpickles: call it only
     on files checked with :func:`auv_mujoco.train.trust.check_file` or trusted by the user."""
     import pickle
     import zipfile
 
+    from auv_mujoco.train import learners
     from auv_mujoco.train.algos import ALGO_CLASSES, check_saved_model
 
     if algo not in ALGO_CLASSES:
         raise ValueError(f"unknown algorithm {algo!r}; valid: {', '.join(ALGO_CLASSES)}")
-    check_saved_model(path, algo)
+    check_saved_model(path, algo, learners.algo_class(algo, lib))
     try:
-        model = ALGO_CLASSES[algo].load(path, device="cpu")
+        model = learners.algo_class(algo, lib).load(path, device="cpu")
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError) as exc:
         raise ValueError(f"cannot read the checkpoint {path}: {exc}") from exc
     norm = dict(obs_rms=None)

@@ -1,5 +1,5 @@
-"""Exporting a stable-baselines3 model to the safe policy format (:mod:`auv_mujoco.train.policy_format`): the
-deterministic actor, rebuilt layer by layer, with SB3's pre- and post-processing."""
+"""Exporting a stable-baselines3 or sbx-rl model to the safe policy format (:mod:`auv_mujoco.train.policy_format`):
+the deterministic actor, rebuilt layer by layer, with SB3's pre- and post-processing (sbx shares them)."""
 
 from __future__ import annotations
 
@@ -24,6 +24,13 @@ from auv_mujoco.train.trust import digest
 
 
 def _algo_of(model) -> str:
+    if type(model).__module__.split(".")[0] == "sbx":  # sbx-rl: the same names, its own classes
+        import sbx
+
+        for name, cls in (("ddpg", sbx.DDPG), ("td3", sbx.TD3), ("sac", sbx.SAC)):  # DDPG subclasses TD3: first
+            if isinstance(model, cls):
+                return name
+        raise ValueError(f"cannot export an sbx {type(model).__name__}: only DDPG, TD3 and SAC are supported")
     from stable_baselines3 import DDPG, PPO, SAC, TD3
 
     for name, cls in (("ddpg", DDPG), ("td3", TD3), ("sac", SAC), ("ppo", PPO)):  # DDPG subclasses TD3: first
@@ -61,8 +68,37 @@ def _walk(module, layers: list, tensors: dict) -> None:
         raise ValueError(f"cannot export a policy with a {type(module).__name__} layer (MLP policies only)")
 
 
+def _sbx_actor_layers(model, algo: str) -> tuple[list, dict, bool]:
+    """The deterministic actor of an sbx-rl model from its flax parameters: its hidden Dense layers with the
+    activation, the output Dense (SAC: the mean's, the first after the hidden ones), then tanh (DDPG and TD3's
+    squashing, the mode of SAC's squashed Gaussian). Kernels are (in, out): transposed into linear weights."""
+    import numpy as np
+    import torch
+
+    policy = model.policy
+    params = policy.actor_state.params["params"]
+    hidden = list(policy.net_arch_pi)
+    dense = [params[f"Dense_{i}"] for i in range(len(hidden) + 1)]
+    act = {"relu": "relu", "tanh": "tanh", "elu": "elu"}.get(getattr(policy.activation_fn, "__name__", ""))
+    if act is None:
+        raise ValueError(f"cannot export an sbx policy with activation {policy.activation_fn!r}")
+    layers, tensors = [], {}
+    for i, p in enumerate(dense):
+        kernel, bias = np.asarray(p["kernel"], dtype=np.float32), np.asarray(p["bias"], dtype=np.float32)
+        k = len(layers)
+        tensors[f"layers.{k}.weight"] = torch.from_numpy(np.array(kernel.T, order="C"))  # writable copies
+        tensors[f"layers.{k}.bias"] = torch.from_numpy(np.array(bias))
+        layers.append(dict(type="linear", **{"in": int(kernel.shape[0])}, out=int(kernel.shape[1]), bias=True))
+        if i < len(hidden):
+            layers.append(dict(type=act, alpha=1.0) if act == "elu" else dict(type=act))
+    layers.append(dict(type="tanh"))
+    return layers, tensors, True
+
+
 def _actor_layers(model, algo: str) -> tuple[list, dict, bool]:
     """The deterministic actor of ``model`` as (layers, tensors, squashed) — see the module docstring."""
+    if type(model).__module__.split(".")[0] == "sbx":
+        return _sbx_actor_layers(model, algo)
     from stable_baselines3.common.torch_layers import FlattenExtractor
 
     policy = model.policy

@@ -21,9 +21,9 @@ from stable_baselines3.common.logger import Logger, TensorBoardOutputFormat
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
 import auv_mujoco
-from auv_mujoco.train import checkpoint, metrics, safeio, schema, yamlio  # noqa: F401 - metrics: patched by tests
+from auv_mujoco.train import checkpoint, learners, metrics, safeio, schema, yamlio  # noqa: F401 - metrics: patched
 from auv_mujoco.train import config as cfgmod
-from auv_mujoco.train.algos import ACTIVATIONS, ALGO_CLASSES, make_noise
+from auv_mujoco.train.algos import ALGO_CLASSES, make_noise
 from auv_mujoco.train.callback import RunCallback, StopRequest, score
 from auv_mujoco.train.commands import user_command
 from auv_mujoco.train.csvlog import AppendingCSV
@@ -196,20 +196,17 @@ def make_model(session: Session, env):
     algo, seed = cfg["algo"], meta["seed"]
     control_dt = float(env.get_attr("control_dt")[0])
     noise = make_noise(cfg, env.action_space.shape[0], control_dt, seed) if algo != "ppo" else None
-    cls = ALGO_CLASSES[algo]
+    lib = cfg.get("lib", "sb3")
+    cls = learners.algo_class(algo, lib)
     if session.resumed and session.manifest is not None:
-        model, _ = checkpoint.load(session.run, algo, env, noise=noise, trust_files=session.trust)
+        model, _ = checkpoint.load(session.run, algo, env, noise=noise, trust_files=session.trust, lib=lib)
         return model, noise
     kwargs = {k: cfg[k] for k in cfgmod.SB3_KEYS[algo] if k in cfg}
-    policy_kwargs = dict(net_arch=cfgmod.parse_arch(cfg["net_arch"]), activation_fn=ACTIVATIONS[cfg.get("activation",
-                                                                                                       "relu")])
-    if cfg.get("weight_decay"):
-        policy_kwargs["optimizer_kwargs"] = dict(weight_decay=float(cfg["weight_decay"]))
-    if algo in ("ddpg", "td3"):
-        kwargs["critic_learning_rate"] = cfg.get("critic_learning_rate")
+    kwargs, policy_kwargs = learners.model_arguments(lib, algo, cfg, kwargs, cfgmod.parse_arch(cfg["net_arch"]),
+                                                     cfg.get("activation", "relu"))
     if noise is not None:
         kwargs["action_noise"] = noise
-    model = cls("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, verbose=0, **kwargs)
+    model = cls("MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, verbose=0, **kwargs)
     return model, noise
 
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from auv_mujoco.train.learners import LIBS
+
 ACTIVATIONS = ("relu", "tanh", "elu")
 NOISE_TYPES = ("normal", "ou", "decaying_ou")
 NORMALIZE_KEYS = ("norm_obs", "norm_reward")
@@ -126,7 +128,7 @@ RULES = {
     "n_timesteps": COUNT, "activation": Choice(ACTIVATIONS), "eval_freq": COUNT, "eval_episodes": COUNT,
     "eval_seed_start": Number(lo=0, integer=True, none_ok=True), "checkpoint_freq": COUNT,
     "checkpoint_seconds": POSITIVE, "weight_decay": NON_NEGATIVE,
-    "stop_on_success": BOOL, "vec_env": Choice(VEC_ENVS),
+    "stop_on_success": BOOL, "vec_env": Choice(VEC_ENVS), "lib": Choice(LIBS),
 }
 NOISE_RULES = {"type": Choice(NOISE_TYPES), "sigma": NON_NEGATIVE, "theta": NON_NEGATIVE,
                "decay": Number(lo=0, hi=1, hi_open=True), "sigma_min": NON_NEGATIVE}

@@ -1,0 +1,83 @@
+"""Training with sbx-rl (``lib: sbx``, :mod:`auv_mujoco.train.learners`): the same CLI, configurations, run
+directories, checkpoints, resumes and pickle-free policies as with stable-baselines3."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from auv_mujoco import cli
+from auv_mujoco.train import config, evaluate, learners
+from auv_mujoco.train.policy import export, load_exported
+from auv_mujoco.train.rundir import RunDir
+
+sbx = pytest.importorskip("sbx", reason="sbx-rl (the [sbx] extra) is not installed")
+
+SHORT = ["--set", "task_kwargs.time_limit=20", "--set", "eval_episodes=1", "--set", "learning_starts=50",
+         "--set", "lib=sbx", "--no-progress"]
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "td3", "sac"])
+def test_an_sbx_run_trains_checkpoints_and_evaluates(algo, tmp_path):
+    out = tmp_path / algo
+    assert cli.main(["train", "seafloor_following/fast", "--algo", algo, "--arch", "32-16", "--timesteps", "300",
+                     "--out", str(out), *SHORT]) == 0
+    assert yaml.safe_load((out / "config.yaml").read_text())["lib"] == "sbx"
+    folder = RunDir(out).latest_checkpoint()
+    assert (folder / "model.zip").exists() and (folder / "replay_buffer.pkl").exists()
+    spec = json.loads((out / "best" / "policy.json").read_text())
+    assert spec["algo"] == algo and spec["net_arch"] == [32, 16] and spec["layers"][-1]["type"] == "tanh"
+    res = evaluate.evaluate(str(out), episodes=1, seed_start=500)
+    assert res["task"] == "seafloor_following/fast" and np.isfinite(res["summary"]["return"]["mean"])
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "td3", "sac"])
+@pytest.mark.parametrize("activation", ["relu", "tanh"])
+def test_the_exported_actor_is_the_model_s_deterministic_action(algo, activation, tmp_path):
+    import gymnasium
+
+    import auv_mujoco  # noqa: F401 - registers the ids
+
+    env = gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")
+    cfg = {"critic_learning_rate": 1e-3, "weight_decay": 1e-4}
+    kwargs, policy_kwargs = learners.model_arguments("sbx", algo, cfg, {"learning_rate": 1e-4}, [24, 12], activation)
+    model = learners.algo_class(algo, "sbx")("MlpPolicy", env, seed=3, policy_kwargs=policy_kwargs, **kwargs)
+    export(model, tmp_path)
+    actor = load_exported(tmp_path)
+    obs = np.random.default_rng(0).uniform(-3, 3, size=(64, *env.observation_space.shape)).astype(np.float32)
+    want, _ = model.predict(obs, deterministic=True)
+    got = np.stack([actor.predict(o) for o in obs])
+    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-5)
+    env.close()
+
+
+def test_an_sbx_run_resumes_its_steps_and_replay_buffer(tmp_path):
+    out = tmp_path / "run"
+    base = ["train", "seafloor_following/fast", "--algo", "ddpg", "--arch", "16-16", "--out", str(out), *SHORT]
+    assert cli.main(base + ["--timesteps", "200"]) == 0
+    assert cli.main(["train", "seafloor_following/fast", "--resume", str(out), "--timesteps", "350",
+                     "--no-progress"]) == 0
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    assert RunDir(out).steps_done() == 350
+    assert load_from_pkl(RunDir(out).latest_checkpoint() / "replay_buffer.pkl").size() == 350
+
+
+def test_the_library_is_checked_before_anything_starts():
+    with pytest.raises(ValueError, match="lib sbx trains ddpg, td3, sac, not ppo"):
+        config.validate("ppo", {"lib": "sbx"})
+    with pytest.raises(ValueError, match="lib"):
+        config.validate("ddpg", {"lib": "jax"})
+    with pytest.raises(ValueError, match="unknown lib 'jax'"):
+        learners.algo_class("ddpg", "jax")
+
+
+def test_an_sb3_zip_is_refused_as_an_sbx_model_by_name(tmp_path):
+    from auv_mujoco.train.algos import check_saved_model
+
+    out = tmp_path / "sb3"
+    assert cli.main(["train", "seafloor_following/fast", "--algo", "ddpg", "--arch", "16-16", "--timesteps", "100",
+                     "--out", str(out), *SHORT[:-3], "--no-progress"]) == 0
+    with pytest.raises(ValueError, match="not a ddpg one"):
+        check_saved_model(RunDir(out).latest_checkpoint() / "model.zip", "ddpg", learners.algo_class("ddpg", "sbx"))

@@ -1,0 +1,79 @@
+"""The learning libraries a configuration's ``lib`` names: stable-baselines3 (``sb3``, PyTorch, the default) or sbx-rl
+(``sbx``: SB3's API, loop, buffers and noise objects, its networks and updates in JAX, jit-compiled).
+
+The same configuration means the same algorithm in both: DDPG and TD3 keep the critic's own learning rate (sbx's
+``qf_learning_rate``), the weight decay is L2 added to the gradient before Adam (torch Adam's ``weight_decay``;
+``optax.add_decayed_weights`` then ``optax.adam``), the networks and activations are the configuration's. What
+differs is the arithmetic (JAX float32 against torch float32) and the initialisation (flax's lecun-normal kernels and
+zero biases against torch's kaiming-uniform): a run of one library is not bit-comparable with the other's.
+``benchmarks/bench_learners.json`` measures both.
+"""
+
+from __future__ import annotations
+
+LIBS = ("sb3", "sbx")
+SBX_ALGOS = ("ddpg", "td3", "sac")
+
+
+def _sbx():
+    try:
+        import sbx
+    except ImportError as exc:
+        raise ValueError(f"lib sbx needs sbx-rl (JAX): pip install 'auv_mujoco[sbx]' ({exc})") from None
+    return sbx
+
+
+def algo_class(algo: str, lib: str = "sb3"):
+    """The model class of ``algo`` in ``lib``; ValueError naming the valid ones."""
+    if lib not in LIBS:
+        raise ValueError(f"unknown lib {lib!r}; valid: {', '.join(LIBS)}")
+    if lib == "sb3":
+        from auv_mujoco.train.algos import ALGO_CLASSES
+
+        return ALGO_CLASSES[algo]
+    if algo not in SBX_ALGOS:
+        raise ValueError(f"lib sbx trains {', '.join(SBX_ALGOS)}, not {algo}: use lib sb3")
+    sbx = _sbx()
+    return {"ddpg": sbx.DDPG, "td3": sbx.TD3, "sac": sbx.SAC}[algo]
+
+
+def lib_of(model) -> str:
+    """``"sbx"`` for an sbx-rl model, ``"sb3"`` otherwise."""
+    return "sbx" if type(model).__module__.split(".")[0] == "sbx" else "sb3"
+
+
+def _decayed_adam(weight_decay: float):
+    """Adam with L2 weight decay added to the gradient, as torch's ``Adam(weight_decay=...)``."""
+    import optax
+
+    def make(learning_rate, b1: float = 0.9, b2: float = 0.999, eps: float = 1e-8):  # named: optax injects them
+        return optax.chain(optax.add_decayed_weights(weight_decay), optax.adam(learning_rate, b1=b1, b2=b2, eps=eps))
+
+    return make
+
+
+def model_arguments(lib: str, algo: str, cfg: dict, kwargs: dict, net_arch, activation: str) -> tuple[dict, dict]:
+    """``(constructor keyword arguments, policy_kwargs)`` of ``lib`` from the library-neutral ``kwargs`` (the
+    configuration's SB3 keys), ``net_arch`` and ``activation``; the critic's rate and the weight decay mapped."""
+    kwargs = dict(kwargs)
+    critic_lr = cfg.get("critic_learning_rate")
+    wd = float(cfg.get("weight_decay") or 0.0)
+    if lib == "sb3":
+        import torch as th
+
+        policy_kwargs = dict(net_arch=net_arch, activation_fn={"relu": th.nn.ReLU, "tanh": th.nn.Tanh,
+                                                               "elu": th.nn.ELU}[activation])
+        if wd:
+            policy_kwargs["optimizer_kwargs"] = dict(weight_decay=wd)
+        if algo in ("ddpg", "td3"):
+            kwargs["critic_learning_rate"] = critic_lr
+        return dict(kwargs, device="cpu"), policy_kwargs
+    import flax.linen as nn
+
+    policy_kwargs = dict(net_arch=net_arch, activation_fn={"relu": nn.relu, "tanh": nn.tanh, "elu": nn.elu}[activation])
+    if wd:
+        policy_kwargs["optimizer_class"] = _decayed_adam(wd)
+    if algo in ("ddpg", "td3", "sac"):
+        # sbx's critic rate: given, or the actor's (SB3's single rate); None would be its own 1e-3 for DDPG
+        kwargs["qf_learning_rate"] = float(critic_lr if critic_lr is not None else kwargs.get("learning_rate", 3e-4))
+    return kwargs, policy_kwargs
