@@ -88,8 +88,8 @@ def info(name: str) -> dict:
     from auv_mujoco.train import yamlio
 
     cfg = yamlio.load(root / "config.yaml", "configuration") or {}
-    title = (root / "README.md").read_text().splitlines()[0].lstrip("# ").strip() if (root / "README.md").is_file() \
-        else ""
+    lines = (root / "README.md").read_text().splitlines() if (root / "README.md").is_file() else []
+    title = lines[0].lstrip("# ").strip() if lines else ""
     out = {"name": name, "task": meta.get("task"), "algo": meta.get("algo"), "arch": cfg.get("net_arch"),
            "seed": meta.get("seed"), "title": title}
     try:

@@ -35,8 +35,7 @@ def test_an_unknown_name_is_refused_listing_the_released_ones(bad):
 
 def test_a_local_path_of_a_release_s_name_takes_precedence(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert policies.resolve("paper002-ppo-s0") == RELEASED / "paper002-ppo-s0" or \
-        policies.resolve("paper002-ppo-s0") == policies.folder() / "paper002-ppo-s0"
+    assert policies.resolve("paper002-ppo-s0") == policies.folder() / "paper002-ppo-s0"
     (tmp_path / "paper002-ppo-s0").mkdir()  # the user's own folder of that name: theirs is meant
     assert policies.resolve("paper002-ppo-s0") == "paper002-ppo-s0"
     with pytest.raises(ValueError, match="neither a run directory"):
