@@ -79,14 +79,16 @@ def test_resume_appends_history_and_keeps_the_original_budget(tmp_path):
         (None, 50000, 0.02), (first_steps, 50000, 0.02)]
     assert sessions[1]["command"] == f"auv-mujoco train --resume {out} --max-minutes 0.02 --no-progress"
     assert (out / "command.txt").read_text().splitlines()[1] == sessions[1]["command"]
-    # a budget given on resume is the new budget, and is recorded
-    final = second_steps + 250
+    # a budget given on resume is the new budget, and is recorded; 1050 steps: five 200-step episodes, so that SB3
+    # (a progress row every 4 episodes) logs in this session however few steps the capped sessions made on a loaded
+    # machine
+    final = second_steps + 1050
     assert cli.main(["train", "--resume", str(out), "--timesteps", str(final), "--no-progress"]) == 0
     assert run.steps_done() == final and run.meta()["budget"]["timesteps"] == final
     after = _rows(monitor, 2)
     # 200-step episodes, none lost or repeated (the one unfinished at a checkpoint starts again after it)
     assert after[:len(before)] == before
-    assert len(after) == first_steps // 200 + (second_steps - first_steps) // 200 + 250 // 200
+    assert len(after) == first_steps // 200 + (second_steps - first_steps) // 200 + 1050 // 200
     times = [float(r.split(",")[2]) for r in after]
     assert times == sorted(times)  # the monitor's clock continues over the resumes
     progress = (out / "logs" / "progress.csv").read_text().splitlines()
