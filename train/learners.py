@@ -59,10 +59,9 @@ def model_arguments(lib: str, algo: str, cfg: dict, kwargs: dict, net_arch, acti
     critic_lr = cfg.get("critic_learning_rate")
     wd = float(cfg.get("weight_decay") or 0.0)
     if lib == "sb3":
-        import torch as th
+        from auv_mujoco.train.algos import ACTIVATIONS
 
-        policy_kwargs = dict(net_arch=net_arch, activation_fn={"relu": th.nn.ReLU, "tanh": th.nn.Tanh,
-                                                               "elu": th.nn.ELU}[activation])
+        policy_kwargs = dict(net_arch=net_arch, activation_fn=ACTIVATIONS[activation])
         if wd:
             policy_kwargs["optimizer_kwargs"] = dict(weight_decay=wd)
         if algo in ("ddpg", "td3"):
