@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auv_mujoco.train import learners
 from auv_mujoco.train.policy_format import (
     ACTIVATIONS,
     FORMAT,
@@ -24,7 +25,7 @@ from auv_mujoco.train.trust import digest
 
 
 def _algo_of(model) -> str:
-    if type(model).__module__.split(".")[0] == "sbx":  # sbx-rl: the same names, its own classes
+    if learners.lib_of(model) == "sbx":  # sbx-rl: the same names, its own classes
         import sbx
 
         for name, cls in (("ddpg", sbx.DDPG), ("td3", sbx.TD3), ("sac", sbx.SAC)):  # DDPG subclasses TD3: first
@@ -79,8 +80,8 @@ def _sbx_actor_layers(model, algo: str) -> tuple[list, dict, bool]:
     params = policy.actor_state.params["params"]
     hidden = list(policy.net_arch_pi)
     dense = [params[f"Dense_{i}"] for i in range(len(hidden) + 1)]
-    act = {"relu": "relu", "tanh": "tanh", "elu": "elu"}.get(getattr(policy.activation_fn, "__name__", ""))
-    if act is None:
+    act = getattr(policy.activation_fn, "__name__", "")
+    if act not in ACTIVATIONS:
         raise ValueError(f"cannot export an sbx policy with activation {policy.activation_fn!r}")
     layers, tensors = [], {}
     for i, p in enumerate(dense):
@@ -97,7 +98,7 @@ def _sbx_actor_layers(model, algo: str) -> tuple[list, dict, bool]:
 
 def _actor_layers(model, algo: str) -> tuple[list, dict, bool]:
     """The deterministic actor of ``model`` as (layers, tensors, squashed) — see the module docstring."""
-    if type(model).__module__.split(".")[0] == "sbx":
+    if learners.lib_of(model) == "sbx":
         return _sbx_actor_layers(model, algo)
     from stable_baselines3.common.torch_layers import FlattenExtractor
 

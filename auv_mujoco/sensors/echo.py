@@ -196,14 +196,19 @@ def nearest_ray(raw, xp):
     return xp.argmin(xp.where(raw < 0, math.inf, raw), axis=-1)
 
 
+def _vector_fields(sonar) -> list[str]:
+    """The vector fields :func:`read` gathers of each ray, in the order of :func:`vector_index`."""
+    return [f for f in ("DIR", "NORMAL", "ORIGIN") if f in ray_offsets(sonar)]
+
+
 def vector_index(sonar, ray_adr, xp):
     """The sensor addresses of the vectors :func:`read` gathers, (beams, rays, 3 per field: DIR, NORMAL, ORIGIN as
     reported), numpy or torch like ``ray_adr``; None where the model reads none. Computed once per reader."""
     if not (needs_incidence(sonar) or sonar.multipath > 0.0):
         return None
     at = ray_offsets(sonar)
-    names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in at]
-    return xp.concat([ray_adr[..., None] + (at[f] + k) for f in names for k in range(3)], axis=-1)
+    return xp.concat([ray_adr[..., None] + (at[f] + k) for f in _vector_fields(sonar) for k in range(3)],
+                     axis=-1)
 
 
 def read(sonar, sensordata, ray_adr, shape, xp, index=None) -> Echoes:
@@ -216,7 +221,7 @@ def read(sonar, sensordata, ray_adr, shape, xp, index=None) -> Echoes:
     cosines = ghosts = None
     if needs_incidence(sonar) or sonar.multipath > 0.0:
         index = vector_index(sonar, ray_adr, xp) if index is None else index
-        names = [f for f in ("DIR", "NORMAL", "ORIGIN") if f in ray_offsets(sonar)]
+        names = _vector_fields(sonar)
         vectors = sensordata[:, index]  # (N, beams, rays, 3 per field): one gather, on the data's device
         if ray_adr.shape[1] > 1:  # each beam's nearest ray (the axis alone: it)
             n, beams = sensordata.shape[0], ray_adr.shape[0]
