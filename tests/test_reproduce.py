@@ -136,9 +136,9 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
 
 
 def _check_release(run_dir, rel, eval_file):
-    """A released folder: the safe format only (no pickle at all), under 1 MB, acts exactly as the run's best SB3
-    model (same process: bit for bit by construction), and `evaluate` on it gives the evaluation stored next to it
-    (written by the same process on the same machine from the same weights: bit for bit too)."""
+    """A released folder: the safe format only (no pickle at all), under 1 MB, acts as the run's best model (SB3:
+    bit for bit by construction; sbx: within float32 rounding), and `evaluate` on it gives the evaluation stored
+    next to it (written by the same process on the same machine from the same weights: bit for bit too)."""
     import numpy as np
     import yaml
 
@@ -157,14 +157,18 @@ def _check_release(run_dir, rel, eval_file):
     files = [best / "model.zip"] + ([best / "vecnormalize.pkl"] if cfg.get("normalize") else [])
     for f in files:
         trust.check_file(f, manifest)  # written here: its signed manifest vouches for it
-    model, norm = load_sb3(files[0], cfg["algo"], files[1] if len(files) > 1 else None)
+    model, norm = load_sb3(files[0], cfg["algo"], files[1] if len(files) > 1 else None, lib=cfg.get("lib", "sb3"))
     x = np.random.default_rng(0).normal(size=(64, *model.observation_space.shape)).astype(np.float32)
     seen = x
     if norm["obs_rms"] is not None:
         rms = norm["obs_rms"]
         seen = np.clip((x - rms.mean) / np.sqrt(rms.var + norm["epsilon"]), -norm["clip_obs"],
                        norm["clip_obs"]).astype(np.float32)
-    assert np.array_equal(load_exported(rel).predict(x), model.predict(seen, deterministic=True)[0])
+    exported, trained = load_exported(rel).predict(x), model.predict(seen, deterministic=True)[0]
+    if cfg.get("lib", "sb3") == "sb3":  # numpy's float32 arithmetic is torch's here: bit for bit
+        assert np.array_equal(exported, trained)
+    else:  # XLA's fused float32 kernels differ from numpy's in the last bits
+        np.testing.assert_allclose(exported, trained, rtol=1e-5, atol=1e-6)
     again = evaluate(str(rel), episodes=saved["episodes"], seed_start=saved["seed_start"],
                      task_kwargs=saved["task_kwargs"])
     assert json.loads(json.dumps(again["per_episode"], default=float)) == saved["per_episode"]

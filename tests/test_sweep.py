@@ -62,12 +62,14 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     full = sweepmod.load_sweep(PAPER_SWEEP)
     quick = sweepmod.load_sweep(PAPER_SWEEP, quick=True)
     archs = ["64-64", "400-300", "256-256", "100-50-25"]
-    assert [t.trial_id for t in full.trials] == [f"arch={a}_s{s}" for a in archs for s in range(3)]
+    seeds = [0, 10, 20, 30, 40]  # ten apart: the 8 worlds of one trial share no training episode with another's
+    assert [t.trial_id for t in full.trials] == [f"arch={a}_s{s}" for a in archs for s in seeds]
     assert [t.trial_id for t in quick.trials] == [f"arch={a}_s0" for a in archs]
     assert [t.trial_id for t in sweepmod.load_sweep(PAPER_SWEEP).trials] == [t.trial_id for t in full.trials]
     f, q = full.trials[0].spec, quick.trials[0].spec
-    assert (f["timesteps"], f["evaluation"], f["config"], f["algo"]) == (
-        300_000, dict(episodes=10, seed_start=100_000, task_kwargs={}), "paper001-ddpg", "ddpg")
+    assert (f["timesteps"], f["max_minutes"], f["n_envs"], f["evaluation"], f["config"], f["algo"]) == (
+        300_000, None, 8, dict(episodes=10, seed_start=100_000, task_kwargs={}), "paper001-ddpg", "ddpg")
+    assert "lib=sbx" in f["overrides"]
     assert (q["timesteps"], q["evaluation"]) == (300, dict(episodes=1, seed_start=100_000,
                                                            task_kwargs={"time_limit": 120}))
     assert "task_kwargs.time_limit=20" in q["overrides"] and "task_kwargs.time_limit=20" not in f["overrides"]
@@ -75,7 +77,7 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     assert [t.trial_id for t in sweepmod.schedule_order(full)][:4] == [f"arch={a}_s0" for a in archs]
     assert sweepmod.trial_id({"arch": "64-64", "noise.sigma": 0.2}, 3) == "arch=64-64_noise.sigma=0.2_s3"
     assert _main([str(PAPER_SWEEP), "--dry-run"]) == 0
-    assert "12 trials (4 settings x 3 seeds)" in capsys.readouterr().out
+    assert "20 trials (4 settings x 5 seeds)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("change, message", [

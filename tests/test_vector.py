@@ -239,3 +239,23 @@ def test_training_uses_the_batched_envs_and_learns_what_dummy_vec_env_would(tmp_
         monitors.append([_monitor_rows(out / "monitor" / f"worker{i}.monitor.csv")[1] for i in range(2)])
     assert len(built) == 1  # the default run, not the dummy one
     assert policies[0] == policies[1] and monitors[0] == monitors[1] and all(len(m) >= 2 for m in monitors[0])
+
+
+@pytest.mark.parametrize("n_envs", [1, 3])
+def test_off_policy_updates_per_transition_do_not_change_with_the_number_of_envs(n_envs, tmp_path):
+    """``gradient_steps`` is per step of one env: N batched envs make N updates per rollout step (the paper's one
+    update per transition), in a new run and in one resumed from a checkpoint."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    from auv_mujoco import cli
+    from auv_mujoco.train.rundir import RunDir
+
+    out = tmp_path / "run"
+    args = ["train", "seafloor_following/fast", "--algo", "ddpg", "--arch", "8-8", "--n-envs", str(n_envs), "--out",
+            str(out), "--set", "learning_starts=30", "--set", "task_kwargs.time_limit=5", "--set", "eval_episodes=1",
+            "--no-progress"]
+    assert cli.main(args + ["--timesteps", "90"]) == 0
+    assert cli.main(["train", "--resume", str(out), "--timesteps", "180", "--no-progress"]) == 0
+    data, _, _ = load_from_zip_file(RunDir(out).latest_checkpoint() / "model.zip", load_data=True)
+    assert data["gradient_steps"] == n_envs
+    assert data["num_timesteps"] == 180 and data["_n_updates"] == 180 - 30  # one per transition after the start

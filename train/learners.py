@@ -52,10 +52,21 @@ def _decayed_adam(weight_decay: float):
     return make
 
 
-def model_arguments(lib: str, algo: str, cfg: dict, kwargs: dict, net_arch, activation: str) -> tuple[dict, dict]:
+def rollout_gradient_steps(gradient_steps: int, n_envs: int) -> int:
+    """SB3's ``gradient_steps`` (updates per rollout of ``train_freq`` steps of every env) for a configuration's
+    ``gradient_steps`` per step of one env: the update-to-data ratio does not change with the number of envs.
+    -1 (SB3's "as many as steps collected") is already per env step."""
+    return gradient_steps if gradient_steps < 0 else gradient_steps * n_envs
+
+
+def model_arguments(lib: str, algo: str, cfg: dict, kwargs: dict, net_arch, activation: str,
+                    n_envs: int = 1) -> tuple[dict, dict]:
     """``(constructor keyword arguments, policy_kwargs)`` of ``lib`` from the library-neutral ``kwargs`` (the
-    configuration's SB3 keys), ``net_arch`` and ``activation``; the critic's rate and the weight decay mapped."""
+    configuration's SB3 keys), ``net_arch`` and ``activation``, for ``n_envs`` training envs; the critic's rate,
+    the weight decay and the gradient steps (per env step in a configuration) mapped."""
     kwargs = dict(kwargs)
+    if "gradient_steps" in kwargs:
+        kwargs["gradient_steps"] = rollout_gradient_steps(int(kwargs["gradient_steps"]), n_envs)
     critic_lr = cfg.get("critic_learning_rate")
     wd = float(cfg.get("weight_decay") or 0.0)
     if lib == "sb3":

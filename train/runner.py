@@ -200,10 +200,12 @@ def make_model(session: Session, env):
     cls = learners.algo_class(algo, lib)
     if session.resumed and session.manifest is not None:
         model, _ = checkpoint.load(session.run, algo, env, noise=noise, trust_files=session.trust, lib=lib)
+        if "gradient_steps" in cfg:  # a checkpoint of an earlier version may hold one update per rollout
+            model.gradient_steps = learners.rollout_gradient_steps(int(cfg["gradient_steps"]), env.num_envs)
         return model, noise
     kwargs = {k: cfg[k] for k in cfgmod.SB3_KEYS[algo] if k in cfg}
     kwargs, policy_kwargs = learners.model_arguments(lib, algo, cfg, kwargs, cfgmod.parse_arch(cfg["net_arch"]),
-                                                     cfg.get("activation", "relu"))
+                                                     cfg.get("activation", "relu"), n_envs=env.num_envs)
     if noise is not None:
         kwargs["action_noise"] = noise
     model = cls("MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, verbose=0, **kwargs)
