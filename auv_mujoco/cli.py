@@ -60,7 +60,8 @@ def _cmd_train(args) -> int:
         progress = "bar" if sys.stderr.isatty() else "lines"
     run_dir = train(args.task, algo=args.algo, config=args.config, arch=args.arch, seed=args.seed, n_envs=args.n_envs,
                     timesteps=args.timesteps, out=args.out, resume=args.resume, overrides=args.set or (),
-                    progress=progress, max_minutes=args.max_minutes, trust=args.trust,
+                    progress=progress, max_minutes=args.max_minutes, min_timesteps=args.min_timesteps,
+                    trust=args.trust,
                     argv=["auv-mujoco", *args.argv])
     print(f"run directory: {run_dir}")
     return 0
@@ -75,6 +76,8 @@ def _train_warp(args) -> int:
                                         ("--config", args.config)) if value]
     if refused:
         raise ValueError(f"--backend warp trains rsl_rl's PPO with its own configuration; drop {', '.join(refused)}")
+    if args.min_timesteps is not None:
+        raise ValueError("--min-timesteps is a rule of the CPU runner: --backend warp stops at --max-minutes")
     options = dict(parse_override(item) for item in args.set or ())
     unknown = sorted(set(options) - set(warp_ppo.SET_KEYS))
     if unknown:
@@ -234,6 +237,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR (steps, replay buffer, noise, history)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a configuration key")
     p.add_argument("--max-minutes", type=float, help="stop cleanly after this wall-clock time (this session)")
+    p.add_argument("--min-timesteps", type=int, metavar="N",
+                   help="with --max-minutes: stop at the wall-clock time only once the run has N steps (whichever "
+                        "comes later; the criterion and --timesteps still end it)")
     p.add_argument("--trust", action="store_true",
                    help="with --resume: load pickled checkpoint files that this machine did not write")
     p.add_argument("--no-progress", action="store_true", help="no progress bar or progress lines")

@@ -91,6 +91,14 @@ def test_malformed_configuration_files_are_named(tmp_path):
     (["train", TASK, "--timesteps", "-5"], "--timesteps -5: must be an integer >= 1"),
     (["train", TASK, "--n-envs", "0"], "--n-envs 0: must be an integer >= 1"),
     (["train", TASK, "--max-minutes", "0"], "--max-minutes 0.0: must be a number > 0"),
+    (["train", TASK, "--max-minutes", "5", "--min-timesteps", "0"], "--min-timesteps 0: must be an integer >= 1"),
+    (["train", TASK, "--min-timesteps", "500"], "--min-timesteps sets when --max-minutes may stop a run"),
+    (["train", TASK, "--max-minutes", "5", "--min-timesteps", "900", "--timesteps", "800"],
+     "--min-timesteps 900 exceeds --timesteps 800"),
+    (["train", TASK, "--max-minutes", "5", "--min-timesteps", "90000"], "--min-timesteps 90000 exceeds --timesteps "
+                                                                        "60000"),  # the configuration's budget
+    (["train", TASK, "--backend", "warp", "--max-minutes", "5", "--min-timesteps", "9"],
+     "--min-timesteps is a rule of the CPU runner"),
     (["train", TASK, "--seed", "-1"], "--seed -1: must be an integer >= 0"),
     (["train", TASK, "--set", "gamma=5"], "'gamma' = 5"),
     (["evaluate", "--policy", "pid", "--task", TASK, "--episodes", "0"], "--episodes 0: must be at least 1"),

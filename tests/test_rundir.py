@@ -61,6 +61,17 @@ def check_consistent(run: RunDir) -> dict:
     return manifest
 
 
+def test_the_wall_clock_cap_stops_a_run_only_past_its_minimum_steps(tmp_path):
+    """``--min-timesteps N``: a cap already passed stops the run at N steps, not before (whichever comes later);
+    without it the cap stops it at once."""
+    fast = ["--set", "learning_starts=100000", "--timesteps", "5000", "--max-minutes", "1e-6"]
+    assert _train(tmp_path / "capped", *fast) == 0
+    assert RunDir(tmp_path / "capped").steps_done() < 50
+    assert _train(tmp_path / "floor", *fast, "--min-timesteps", "300") == 0
+    run = RunDir(tmp_path / "floor")
+    assert run.steps_done() == 300 and run.meta()["sessions"][0]["min_timesteps"] == 300
+
+
 def test_resume_appends_history_and_keeps_the_original_budget(tmp_path):
     out = tmp_path / "run"
     # no learning (learning_starts past the budget): fast steps; wall-clock caps stop the first two sessions
@@ -111,7 +122,7 @@ def test_flags_that_conflict_with_the_run_are_errors_on_resume(flags, named, tmp
             *(flags if flags[0].startswith("-") else [])]
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
-    assert named in err and "only --timesteps and --max-minutes may change" in err
+    assert named in err and "only --timesteps, --max-minutes and --min-timesteps may change" in err
     assert sorted(p.name for p in out.rglob("*")) == before
     assert cli.main(["train", TASK, "--resume", str(out), "--timesteps", "80", "--no-progress"]) == 0  # the same task
 

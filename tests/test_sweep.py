@@ -86,6 +86,11 @@ def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structur
     (dict(set={"batch_sise": 3}), r"unknown configuration key\(s\) \['batch_sise'\]"),
     (dict(budget={"timestep": 5}), r"unknown key\(s\) \['timestep'\] in budget"),
     (dict(budget={"timesteps": 200, "max_minutes": -1}), r"budget.max_minutes must be a number > 0 \(or null\)"),
+    (dict(budget={"timesteps": 200, "min_timesteps": 100}), "budget.min_timesteps sets when budget.max_minutes"),
+    (dict(budget={"timesteps": 200, "max_minutes": 5, "min_timesteps": 300}),
+     "budget.min_timesteps 300 exceeds budget.timesteps 200"),
+    (dict(budget={"timesteps": 200, "max_minutes": 5, "min_timesteps": 1.5}),
+     "budget.min_timesteps must be a positive integer, got 1.5"),
     (dict(budget={"timesteps": True}), "budget.timesteps must be a positive integer, got True"),
     (dict(grid={"arch": []}), "grid key 'arch' is empty"),
     (dict(grid={}), "grid is empty"),
@@ -106,6 +111,20 @@ def test_bad_sweep_file_is_an_error_naming_it_and_nothing_is_launched(change, me
     assert _main([str(path), "--out", str(out)]) == 2
     assert "auv-mujoco sweep: error:" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_minimum_of_steps_past_the_wall_clock_cap_reaches_each_trial_and_its_command(tmp_path):
+    """``budget.min_timesteps``: the cap or these steps, whichever comes later; in every trial's record and in the
+    ``auv-mujoco train`` commands it runs (new and resumed). A sweep without it records no such key."""
+    from auv_mujoco.train.sweep.trial import _train_argv
+
+    sweep = sweepmod.load_sweep(_write(tmp_path, TINY | dict(budget={"timesteps": 200, "max_minutes": 1.5,
+                                                                      "min_timesteps": 150})))
+    spec = sweep.trials[0].spec
+    assert (spec["max_minutes"], spec["min_timesteps"]) == (1.5, 150)
+    for resume in (False, True):
+        assert " --max-minutes 1.5 --min-timesteps 150" in " ".join(_train_argv(spec, tmp_path, resume))
+    assert "min_timesteps" not in sweepmod.load_sweep(_write(tmp_path, TINY)).trials[0].spec
 
 
 def test_ray_backend_without_ray_is_a_clear_error(tmp_path, monkeypatch):

@@ -74,8 +74,8 @@ class RunCallback(BaseCallback):
     """
 
     def __init__(self, run: RunDir, cfg: dict, eval_env, *, total: int, noise=None, wall_limit_s=None,
-                 checkpoint_seconds: float = 60.0, clock_start: float | None = None, history=(), best=None,
-                 progress_s: float | None = None, stream=None, stop: StopRequest | None = None):
+                 min_timesteps: int | None = None, checkpoint_seconds: float = 60.0, clock_start: float | None = None,
+                 history=(), best=None, progress_s: float | None = None, stream=None, stop: StopRequest | None = None):
         super().__init__()
         self.run, self.cfg, self.eval_env, self.noise, self.total = run, cfg, eval_env, noise, int(total)
         self.history, self.best = list(history), best
@@ -84,6 +84,7 @@ class RunCallback(BaseCallback):
         self.eval_dt = None if eval_env is None else float(eval_env.get_attr("control_dt")[0])
         self.succeeded = False  # stop_on_success: every evaluation episode met the task's criterion
         self.deadline = None if wall_limit_s is None else time.time() + wall_limit_s
+        self.min_timesteps = int(min_timesteps or 0)  # the deadline stops the run only past these steps
         self.stop = stop if stop is not None else StopRequest()
         self.checkpoint_seconds = float(checkpoint_seconds)
         self.last_checkpoint = time.time()
@@ -110,7 +111,8 @@ class RunCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         n, n_envs = self.num_timesteps, self.training_env.num_envs
-        if self.stop_requested or (self.deadline is not None and time.time() > self.deadline):
+        if self.stop_requested or (self.deadline is not None and time.time() > self.deadline
+                                   and n >= self.min_timesteps):
             self.interrupted = True  # Ctrl-C / SIGTERM / the wall-clock budget: the final checkpoint follows
             return False
         if n % int(self.cfg.get("checkpoint_freq", 10000)) < n_envs:

@@ -49,6 +49,7 @@ class Session:
     total: int
     max_minutes: float | None
     command: str
+    min_timesteps: int | None = None  # max_minutes stops the run only past these steps (whichever comes later)
     trust: bool = False
     manifest: dict | None = field(default=None, repr=False)
     clock_start: float = 0.0  # the run's training clock (monitor times, elapsed_s) reads time.time() - this
@@ -79,13 +80,16 @@ def _check_resume_flags(given: dict, cfg: dict, meta: dict, path: Path) -> None:
     if bad:
         raise ValueError(f"--resume {path} continues the run as it was started (task {recorded['task']}, "
                          f"{recorded['algo']}, seed {recorded['seed']}, {recorded['n_envs']} env(s), its "
-                         f"configuration): leave out {', '.join(bad)}; only --timesteps and --max-minutes may change")
+                         f"configuration): leave out {', '.join(bad)}; only --timesteps, --max-minutes and "
+                         f"--min-timesteps may change")
 
 
 def open_run(task=None, *, algo=None, config=None, arch=None, seed=None, n_envs=None, timesteps=None, out=None,
-             resume=None, overrides=(), max_minutes=None, argv=None, trust=False, allow_files=()) -> Session:
+             resume=None, overrides=(), max_minutes=None, min_timesteps=None, argv=None, trust=False,
+             allow_files=()) -> Session:
     """Validate everything and return the session; writes nothing (:func:`start` does, under the lock)."""
-    schema.check_run(timesteps=timesteps, n_envs=n_envs, max_minutes=max_minutes, seed=seed)
+    schema.check_run(timesteps=timesteps, n_envs=n_envs, max_minutes=max_minutes, seed=seed,
+                     min_timesteps=min_timesteps)
     command = user_command(argv if argv is not None else sys.argv)
     if resume is not None:
         run = RunDir(resume)
@@ -98,7 +102,8 @@ def open_run(task=None, *, algo=None, config=None, arch=None, seed=None, n_envs=
         run.latest_checkpoint()  # a damaged checkpoint record is refused here, before anything is written
         budget = meta.get("budget", {})
         total = int(timesteps if timesteps is not None else budget.get("timesteps", cfg["n_timesteps"]))
-        return Session(run, cfg, meta, True, total, max_minutes, command, trust)
+        schema.check_run(timesteps=total, max_minutes=max_minutes, min_timesteps=min_timesteps)
+        return Session(run, cfg, meta, True, total, max_minutes, command, min_timesteps, trust)
     if task is None:
         raise ValueError("give a task (auv-mujoco list) or --resume RUN_DIR")
     name, algo, seed, n_envs = task_name(task), algo or "ddpg", 0 if seed is None else seed, n_envs or 1
@@ -108,11 +113,12 @@ def open_run(task=None, *, algo=None, config=None, arch=None, seed=None, n_envs=
     check_new_run_dir(run.path, allow_files)
     schema.check_n_envs(n_envs, cfg.get("vec_env", "batched"))
     total = int(timesteps if timesteps is not None else cfg["n_timesteps"])
+    schema.check_run(timesteps=total, max_minutes=max_minutes, min_timesteps=min_timesteps)
     meta = dict(package_version=auv_mujoco.__version__, git_commit=_git_commit(), task=name, algo=algo, seed=seed,
                 n_envs=n_envs, gym_id=gym_id(name), started=time.strftime("%Y-%m-%dT%H:%M:%S"),
                 budget=dict(timesteps=total), sessions=[])
     existed = frozenset(p.name for p in run.path.iterdir()) if run.path.is_dir() else None
-    return Session(run, cfg, meta, False, total, max_minutes, command, trust, existed=existed)
+    return Session(run, cfg, meta, False, total, max_minutes, command, min_timesteps, trust, existed=existed)
 
 
 def _recorded(run: RunDir) -> tuple[dict, dict]:
@@ -155,7 +161,8 @@ def record(session: Session) -> None:
     meta["budget"] = dict(meta.get("budget", {}), timesteps=session.total)
     meta.setdefault("sessions", []).append(dict(
         started=time.strftime("%Y-%m-%dT%H:%M:%S"), command=session.command, timesteps=session.total,
-        max_minutes=session.max_minutes, resumed_from=run.steps_done() if session.resumed else None))
+        max_minutes=session.max_minutes, min_timesteps=session.min_timesteps,
+        resumed_from=run.steps_done() if session.resumed else None))
     run.write_meta(meta)
     fd, _ = safeio.open_regular(run.command_path, "the run's command.txt", os.O_WRONLY | os.O_APPEND | os.O_CREAT)
     with os.fdopen(fd, "a") as f:  # (a FIFO there would block a plain open: refused by name)
@@ -224,6 +231,7 @@ def learn(session: Session, model, noise, eval_env, progress: str = "lines", sto
     best = max([score(e) for e in history] + ([kept] if kept is not None else []), default=None)
     callback = RunCallback(run, cfg, eval_env, total=session.total, noise=noise,
                            wall_limit_s=None if session.max_minutes is None else 60.0 * session.max_minutes,
+                           min_timesteps=session.min_timesteps,
                            checkpoint_seconds=float(cfg.get("checkpoint_seconds", cfgmod.DEFAULT_CHECKPOINT_SECONDS)),
                            clock_start=session.clock_start, history=history, best=best,
                            progress_s=PROGRESS_SECONDS if progress == "lines" else None, stop=stop)

@@ -187,14 +187,21 @@ def check_n_envs(n_envs, vec_env: str = "batched", flag: str = "--n-envs") -> No
                          f"{n_envs * MB_PER_ENV[kind] / 1024:.0f} GB)")
 
 
-def check_run(*, timesteps=None, n_envs=None, max_minutes=None, seed=None, backend: str = "cpu") -> None:
-    """Command-line budget and layout values (``None``: not given); ``backend`` "warp": its number of worlds."""
+def check_run(*, timesteps=None, n_envs=None, max_minutes=None, seed=None, backend: str = "cpu",
+              min_timesteps=None) -> None:
+    """Command-line budget and layout values (``None``: not given); ``backend`` "warp": its number of worlds.
+    ``min_timesteps``: the steps before which ``max_minutes`` does not stop a run (whichever comes later)."""
     if n_envs is not None and backend == "warp":
         if not COUNT.accepts(n_envs) or n_envs > MAX_WARP_ENVS:
             raise ValueError(f"--n-envs {n_envs!r}: --backend warp takes 1 to {MAX_WARP_ENVS} worlds")
     elif n_envs is not None:
         check_n_envs(n_envs)
     for key, value, rule in (("--timesteps", timesteps, COUNT), ("--max-minutes", max_minutes, POSITIVE),
-                             ("--seed", seed, Number(lo=0, integer=True))):
+                             ("--seed", seed, Number(lo=0, integer=True)), ("--min-timesteps", min_timesteps, COUNT)):
         if value is not None and not rule.accepts(value):
             raise ValueError(f"{key} {value!r}: must be {rule.describe()}")
+    if min_timesteps is not None and max_minutes is None:
+        raise ValueError("--min-timesteps sets when --max-minutes may stop a run: give --max-minutes too")
+    if min_timesteps is not None and timesteps is not None and min_timesteps > timesteps:
+        raise ValueError(f"--min-timesteps {min_timesteps} exceeds --timesteps {timesteps}: the budget ends the run "
+                         f"first")

@@ -74,7 +74,9 @@ def _trial_record(spec: SweepSpec, setting: dict, label: str, seed: int, arch, o
                 arch=None if arch is None else value_text(arch), overrides=overrides, timesteps=timesteps,
                 max_minutes=spec.budget.max_minutes, n_envs=spec.budget.n_envs,
                 evaluation=dict(episodes=ev.episodes, seed_start=int(ev.seed_start),
-                                task_kwargs=dict(ev.task_kwargs or {})))
+                                task_kwargs=dict(ev.task_kwargs or {})),
+                # only when set: the records of sweeps without it stay as they were
+                **({} if spec.budget.min_timesteps is None else {"min_timesteps": spec.budget.min_timesteps}))
 
 
 def _setting_trials(spec: SweepSpec, setting: dict) -> list[Trial]:

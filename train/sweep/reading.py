@@ -25,7 +25,7 @@ from auv_mujoco.train.sweep.spec import (
 )
 
 # --quick when the sweep file has no "quick" section: a few hundred steps, short episodes, one evaluation episode.
-QUICK_DEFAULT = {"budget": {"timesteps": 300, "max_minutes": None},
+QUICK_DEFAULT = {"budget": {"timesteps": 300, "max_minutes": None, "min_timesteps": None},
                  "evaluation": {"episodes": 1},
                  "set": {"task_kwargs.time_limit": 20, "eval_episodes": 1}}
 _QUICK_OFF_POLICY = {"learning_starts": 50}

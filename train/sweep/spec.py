@@ -47,11 +47,13 @@ def _is_int(value) -> bool:
 @dataclass(frozen=True)
 class Budget:
     """Per trial: environment steps (``None``: the configuration's ``n_timesteps``), an optional wall-clock cap in
-    minutes and the number of training environments."""
+    minutes, the steps before which that cap does not stop a trial (``min_timesteps``: the cap or these steps,
+    whichever comes later) and the number of training environments."""
 
     timesteps: int | None = None
     max_minutes: float | None = None
     n_envs: int = 1
+    min_timesteps: int | None = None
 
     def __post_init__(self):
         if self.timesteps is not None and (not _is_int(self.timesteps) or self.timesteps <= 0):
@@ -59,6 +61,15 @@ class Budget:
         if self.max_minutes is not None and not POSITIVE.accepts(self.max_minutes):
             raise ValueError(f"budget.max_minutes must be {POSITIVE.describe()} (or null), got {self.max_minutes!r}")
         check_n_envs(self.n_envs, flag="budget.n_envs")
+        if self.min_timesteps is not None:
+            if not _is_int(self.min_timesteps) or self.min_timesteps <= 0:
+                raise ValueError(f"budget.min_timesteps must be a positive integer, got {self.min_timesteps!r}")
+            if self.max_minutes is None:
+                raise ValueError("budget.min_timesteps sets when budget.max_minutes may stop a trial: give "
+                                 "max_minutes too (or drop min_timesteps: the trial runs to its timesteps)")
+            if self.timesteps is not None and self.min_timesteps > self.timesteps:
+                raise ValueError(f"budget.min_timesteps {self.min_timesteps} exceeds budget.timesteps "
+                                 f"{self.timesteps}")
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,8 @@ def _train_argv(spec: dict, trial_dir: Path, resume: bool) -> list[str]:
     """The equivalent ``auv-mujoco train`` command (recorded in the run's command.txt)."""
     argv = ["auv-mujoco", "train"]
     if resume:
-        return argv + ["--resume", shown_path(trial_dir), "--timesteps", str(spec["timesteps"]), "--no-progress"]
+        argv += ["--resume", shown_path(trial_dir), "--timesteps", str(spec["timesteps"]), "--no-progress"]
+        return argv + _wall_flags(spec)
     argv += [spec["task"], "--timesteps", str(spec["timesteps"]), "--no-progress"]
     argv += ["--algo", spec["algo"], "--seed", str(spec["seed"]), "--n-envs", str(spec["n_envs"]), "--out",
              shown_path(trial_dir)]
@@ -39,9 +40,12 @@ def _train_argv(spec: dict, trial_dir: Path, resume: bool) -> list[str]:
         argv += ["--arch", spec["arch"]]
     for item in spec["overrides"]:
         argv += ["--set", item]
-    if spec.get("max_minutes") is not None:
-        argv += ["--max-minutes", str(spec["max_minutes"])]
-    return argv
+    return argv + _wall_flags(spec)
+
+
+def _wall_flags(spec: dict) -> list[str]:
+    flags = [] if spec.get("max_minutes") is None else ["--max-minutes", str(spec["max_minutes"])]
+    return flags + ([] if spec.get("min_timesteps") is None else ["--min-timesteps", str(spec["min_timesteps"])])
 
 
 def spawn(trial_dir) -> subprocess.Popen:
@@ -101,12 +105,14 @@ def _train(spec: dict, trial_dir: Path, attempts: int, resume_from: int | None, 
     elif resume_from is not None:
         log(f"trial {spec['trial_id']}: resuming from the checkpoint at {resume_from} steps (attempt {attempts})")
         train(resume=str(trial_dir), timesteps=spec["timesteps"], progress="none",
-              max_minutes=spec.get("max_minutes"), argv=_train_argv(spec, trial_dir, resume=True))
+              max_minutes=spec.get("max_minutes"), min_timesteps=spec.get("min_timesteps"),
+              argv=_train_argv(spec, trial_dir, resume=True))
     else:
         log(f"trial {spec['trial_id']}: training {spec['timesteps']} steps (attempt {attempts})")
         train(spec["task"], algo=spec["algo"], config=spec.get("config"), arch=spec.get("arch"), seed=spec["seed"],
               n_envs=spec["n_envs"], timesteps=spec["timesteps"], out=str(trial_dir), overrides=spec["overrides"],
-              progress="none", max_minutes=spec.get("max_minutes"), allow_files=TRIAL_FILES,
+              progress="none", max_minutes=spec.get("max_minutes"), min_timesteps=spec.get("min_timesteps"),
+              allow_files=TRIAL_FILES,
               argv=_train_argv(spec, trial_dir, resume=False))
 
 
