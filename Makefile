@@ -34,7 +34,7 @@ venv: $(FULL)
 
 # The whole suite (what CI runs), on one worker per core.
 test: $(FULL)
-	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal
+	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal --durations=15
 
 # The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
 test-quick: $(FULL)

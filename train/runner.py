@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -25,7 +24,7 @@ from auv_mujoco.train import checkpoint, learners, metrics, safeio, schema, yaml
 from auv_mujoco.train import config as cfgmod
 from auv_mujoco.train.algos import ALGO_CLASSES, make_noise
 from auv_mujoco.train.callback import RunCallback, StopRequest, score
-from auv_mujoco.train.commands import user_command
+from auv_mujoco.train.commands import git_commit, user_command
 from auv_mujoco.train.csvlog import AppendingCSV
 from auv_mujoco.train.envs import gym_id, make_batched_env, make_env, task_name
 from auv_mujoco.train.rundir import RunDir, atomic_write, check_new_run_dir
@@ -54,15 +53,6 @@ class Session:
     manifest: dict | None = field(default=None, repr=False)
     clock_start: float = 0.0  # the run's training clock (monitor times, elapsed_s) reads time.time() - this
     existed: frozenset | None = None  # a new run: the names its --out held before (None: it did not exist)
-
-
-def _git_commit() -> str:
-    try:
-        root = Path(auv_mujoco.__file__).resolve().parents[1]
-        return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=5).stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def _check_resume_flags(given: dict, cfg: dict, meta: dict, path: Path) -> None:
@@ -114,7 +104,7 @@ def open_run(task=None, *, algo=None, config=None, arch=None, seed=None, n_envs=
     schema.check_n_envs(n_envs, cfg.get("vec_env", "batched"))
     total = int(timesteps if timesteps is not None else cfg["n_timesteps"])
     schema.check_run(timesteps=total, max_minutes=max_minutes, min_timesteps=min_timesteps)
-    meta = dict(package_version=auv_mujoco.__version__, git_commit=_git_commit(), task=name, algo=algo, seed=seed,
+    meta = dict(package_version=auv_mujoco.__version__, git_commit=git_commit(), task=name, algo=algo, seed=seed,
                 n_envs=n_envs, gym_id=gym_id(name), started=time.strftime("%Y-%m-%dT%H:%M:%S"),
                 budget=dict(timesteps=total), sessions=[])
     existed = frozenset(p.name for p in run.path.iterdir()) if run.path.is_dir() else None

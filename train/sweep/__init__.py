@@ -11,7 +11,8 @@ A sweep file (YAML) names the task, the algorithm and its configuration, what to
       arch: [64-64, 400-300, 256-256, 100-50-25]
     settings: []                   # optional explicit list of settings (mappings), crossed with the grid
     seeds: [0, 1, 2, 3, 4]         # or {start: 0, count: 5}
-    budget: {timesteps: 300000, max_minutes: null, n_envs: 1}
+    budget: {timesteps: 300000, max_minutes: null, n_envs: 1}   # optional min_timesteps: the cap stops a trial
+                                   # only past these steps (whichever comes later)
     evaluation: {episodes: 10, seed_start: 100000}   # held-out seeds seed_start .. seed_start + episodes - 1
                                    # (optional task_kwargs: the evaluation task's arguments, e.g. {time_limit: 60})
     metric: return                 # ranks the trials ("best so far"); a key of evaluate()'s summary
