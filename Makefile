@@ -32,12 +32,19 @@ $(FULL): pyproject.toml $(TORCH)
 
 venv: $(FULL)
 
+# The package's bytecode, written once before a target that starts many Python processes (the suite's workers and
+# subprocesses, the demo's commands): with PYTHONDONTWRITEBYTECODE set, as on these machines, each would compile
+# every module again (~0.5 s a process here).
+BYTECODE = $(PY) -m compileall -q auv_mujoco tasks train experiments models > /dev/null
+
 # The whole suite (what CI runs), on one worker per core.
 test: $(FULL)
+	$(BYTECODE)
 	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal --durations=15
 
 # The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
 test-quick: $(FULL)
+	$(BYTECODE)
 	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal -m 'not slow and not heavy'
 
 # The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
@@ -47,6 +54,7 @@ DEMO_MINUTES ?= 5
 DEMO_TASK    := seafloor_following/fast
 RELEASED     := experiments/policies/paper001-ddpg-100-50-25-fast-s3
 demo: $(CORE)
+	$(BYTECODE)
 	mkdir -p demo
 	$(VENV)/bin/auv-mujoco list
 	rm -rf demo/run

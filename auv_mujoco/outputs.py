@@ -11,6 +11,12 @@ import stat
 from pathlib import Path
 
 
+def user_cache(name: str) -> str:
+    """``$XDG_CACHE_HOME/auv_mujoco/<name>`` (``~/.cache/...``): where compiled code is kept between processes."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "auv_mujoco", name)
+
+
 def check_file(path, flag: str) -> None:
     """An output file: its folder is created if missing; ValueError naming ``flag`` when it cannot be written."""
     if path is None:

@@ -2,6 +2,8 @@
 directories, checkpoints, resumes and pickle-free policies as with stable-baselines3."""
 
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -81,3 +83,50 @@ def test_an_sb3_zip_is_refused_as_an_sbx_model_by_name(tmp_path):
                      "--out", str(out), *SHORT[:-3], "--no-progress"]) == 0
     with pytest.raises(ValueError, match="not a ddpg one"):
         check_saved_model(RunDir(out).latest_checkpoint() / "model.zip", "ddpg", learners.algo_class("ddpg", "sbx"))
+
+
+def test_compiled_programs_are_kept_between_processes_and_an_unwritable_cache_is_left_off(tmp_path, monkeypatch):
+    """A second set-up of the same model compiles nothing new: every program comes from the persistent cache (the
+    in-memory caches cleared in between, as a new process has them). An unwritable folder: no cache, no error."""
+    import gymnasium
+    import jax
+    from jax._src import compilation_cache, monitoring
+
+    import auv_mujoco  # noqa: F401 - registers the ids
+
+    before, events = jax.config.jax_compilation_cache_dir, []
+    monitoring.register_event_listener(listen := lambda name, **_: events.append(name))
+
+    def set_up():
+        env = gymnasium.make("auv_mujoco/SeafloorFollowingFast-v0")
+        kwargs, policy_kwargs = learners.model_arguments("sbx", "ddpg", {"weight_decay": 1e-4},
+                                                         {"learning_rate": 1e-4, "learning_starts": 20}, [8, 8], "relu")
+        learners.algo_class("ddpg", "sbx")("MlpPolicy", env, seed=0, policy_kwargs=policy_kwargs, **kwargs).learn(40)
+        env.close()
+
+    try:
+        for unwritable in ("/dev/null/cache", str(tmp_path / "ro")):
+            monkeypatch.setenv("XDG_CACHE_HOME", unwritable)
+            jax.config.update("jax_compilation_cache_dir", None)
+            (tmp_path / "ro").mkdir(mode=0o500, exist_ok=True)
+            if unwritable.endswith("ro") and os.access(unwritable, os.W_OK):
+                continue  # root writes anywhere: the first case covers it
+            assert learners.persistent_jax_cache() is None and jax.config.jax_compilation_cache_dir is None
+        monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+        jax.config.update("jax_compilation_cache_dir", None)
+        folder = Path(learners.persistent_jax_cache())
+        assert folder == tmp_path / "cache" / "auv_mujoco" / "jax"
+        counts = []
+        for _ in range(2):
+            compilation_cache.reset_cache()
+            jax.clear_caches()
+            events.clear()
+            set_up()
+            counts.append({k: events.count(f"/jax/compilation_cache/{k}") for k in ("cache_hits", "cache_misses")})
+        assert counts[0]["cache_misses"] > 10 and counts[0]["cache_hits"] == 0  # initialisation, update, prediction
+        assert counts[1] == {"cache_hits": counts[0]["cache_misses"], "cache_misses": 0}
+        assert len(list(folder.glob("*-cache"))) == counts[0]["cache_misses"]
+    finally:
+        monitoring.unregister_event_listener(listen)
+        jax.config.update("jax_compilation_cache_dir", before)
+        compilation_cache.reset_cache()

@@ -11,8 +11,13 @@ zero biases against torch's kaiming-uniform): a run of one library is not bit-co
 
 from __future__ import annotations
 
+import os
+
+from auv_mujoco.outputs import user_cache
+
 LIBS = ("sb3", "sbx")
 SBX_ALGOS = ("ddpg", "td3", "sac")
+JAX_CACHE_BYTES = 256 * 2**20  # least recently used entries go past this; a run of paper001-ddpg writes ~0.5 MB
 
 
 def _sbx():
@@ -20,7 +25,29 @@ def _sbx():
         import sbx
     except ImportError as exc:
         raise ValueError(f"lib sbx needs sbx-rl (JAX): pip install 'auv_mujoco[sbx]' ({exc})") from None
+    persistent_jax_cache()
     return sbx
+
+
+def persistent_jax_cache() -> str | None:
+    """Keep XLA's compiled programs between processes: a new sbx run, or a resumed one, skips the ~60 compilations
+    of its networks and updates (half of a 300-step run's time here). The folder is ``$JAX_COMPILATION_CACHE_DIR``
+    (JAX's own setting) or the user's cache; size-bounded, so entries are read and written under JAX's file lock
+    (processes share it). An unwritable folder leaves it off. Returns the folder in use, or None."""
+    import jax
+
+    path = jax.config.jax_compilation_cache_dir or user_cache("jax")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError:
+        return None
+    if not os.access(path, os.W_OK | os.X_OK):
+        return None
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_compilation_cache_max_size", JAX_CACHE_BYTES)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # also the many small ones of a set-up
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return path
 
 
 def algo_class(algo: str, lib: str = "sb3"):

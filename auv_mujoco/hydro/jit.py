@@ -15,6 +15,8 @@ import hashlib
 import os
 from pathlib import Path
 
+from auv_mujoco.outputs import user_cache
+
 try:
     import numba
 except ImportError:  # the kernels then run as plain Python: slow, same numbers
@@ -25,8 +27,7 @@ def cache_dir() -> str:
     """``$NUMBA_CACHE_DIR`` if the user set one, else ``$XDG_CACHE_HOME/auv_mujoco/numba`` (``~/.cache/...``)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return os.environ["NUMBA_CACHE_DIR"]
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "auv_mujoco", "numba")
+    return user_cache("numba")
 
 
 @functools.cache
