@@ -197,7 +197,7 @@ def make_model(session: Session, env):
     cls = learners.algo_class(algo, lib)
     if session.resumed and session.manifest is not None:
         model, _ = checkpoint.load(session.run, algo, env, noise=noise, trust_files=session.trust, lib=lib)
-        if "gradient_steps" in cfg:  # a checkpoint of an earlier version may hold one update per rollout
+        if "gradient_steps" in cfg:  # the configuration's ratio, whatever the saved model holds
             model.gradient_steps = learners.rollout_gradient_steps(int(cfg["gradient_steps"]), env.num_envs)
         return model, noise
     kwargs = {k: cfg[k] for k in cfgmod.SB3_KEYS[algo] if k in cfg}
