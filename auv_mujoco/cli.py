@@ -121,8 +121,10 @@ def _cmd_evaluate(args) -> int:
 def _cmd_policies(args) -> int:
     from auv_mujoco import policies
 
-    policies.print_catalog(as_json=args.json)
-    return 0
+    damaged = policies.print_catalog(as_json=args.json)
+    for name, why in damaged.items():  # the others are listed: one bad folder hides nothing else
+        print(f"auv-mujoco policies: error: release {name} is damaged: {why}", file=sys.stderr)
+    return 1 if damaged else 0
 
 
 def _cmd_compare(args) -> int:

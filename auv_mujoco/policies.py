@@ -88,7 +88,13 @@ def info(name: str) -> dict:
     from auv_mujoco.train import yamlio
 
     cfg = yamlio.load(root / "config.yaml", "configuration") or {}
-    lines = (root / "README.md").read_text().splitlines() if (root / "README.md").is_file() else []
+    for label, record in (("meta.json", meta), ("config.yaml", cfg)):
+        if not isinstance(record, dict):
+            raise ValueError(f"{root / label} is not a mapping (a {type(record).__name__})")
+    try:
+        lines = (root / "README.md").read_text().splitlines() if (root / "README.md").is_file() else []
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"cannot read {root / 'README.md'}: {exc}") from None
     title = lines[0].lstrip("# ").strip() if lines else ""
     out = {"name": name, "task": meta.get("task"), "algo": meta.get("algo"), "arch": cfg.get("net_arch"),
            "seed": meta.get("seed"), "title": title}
@@ -110,14 +116,26 @@ def evaluation_file(arg):
     return arg
 
 
-def print_catalog(as_json: bool = False) -> None:
-    """``auv-mujoco policies``: every release's :func:`info`, as a table or JSON."""
+def catalog() -> tuple[list[dict], dict[str, str]]:
+    """``(rows, damaged)``: :func:`info` of every release that reads, and for each one that does not, why."""
+    rows, damaged = [], {}
+    for n in names():
+        try:
+            rows.append(info(n))
+        except ValueError as exc:
+            damaged[n] = str(exc)
+    return rows, damaged
+
+
+def print_catalog(as_json: bool = False) -> dict[str, str]:
+    """``auv-mujoco policies``: every release's :func:`info`, as a table or JSON; returns the damaged ones (name ->
+    why), which are left out."""
     import json
 
-    rows = [info(n) for n in names()]
+    rows, damaged = catalog()
     if as_json:
         print(json.dumps(rows, indent=1))
-        return
+        return damaged
     from rich.console import Console
     from rich.table import Table
 
@@ -131,3 +149,4 @@ def print_catalog(as_json: bool = False) -> None:
                   "-" if r["success_rate"] is None else f"{r['success_rate']:.0%}",
                   "-" if r["return"] is None else f"{r['return']:.0f}", r["title"])
     Console(width=200).print(t)
+    return damaged

@@ -83,3 +83,25 @@ def test_the_command_lists_and_compares_by_name():
     out = subprocess.run([*run, "evaluate", "paper001-ddpg-nope-s0", "--episodes", "1"], capture_output=True,
                          text=True, cwd=ROOT)
     assert out.returncode == 2 and "paper001-ddpg-100-50-25-fast-s3" in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize("damage", [
+    ("meta.json", "{not json"), ("meta.json", "[1, 2]"), ("config.yaml", "- a list\n"), ("README.md", b"\xff\xfe\xfa")])
+def test_a_damaged_release_is_named_and_the_others_still_listed(damage, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from auv_mujoco import cli
+
+    good, bad = "paper001-ddpg-64-64-s0", "paper001-ddpg-400-300-s0"
+    for name in (good, bad):
+        shutil.copytree(RELEASED / name, tmp_path / name)
+    file, content = damage
+    target = tmp_path / bad / file
+    target.write_bytes(content) if isinstance(content, bytes) else target.write_text(content)
+    monkeypatch.setattr(policies, "folder", lambda: tmp_path)
+    for flags in (["--json"], []):
+        assert cli.main(["policies", *flags]) == 1
+        out, err = capsys.readouterr()
+        assert good in out and bad not in out
+        assert f"release {bad} is damaged" in err and file in err and "Traceback" not in err
+    assert policies.names() == sorted([good, bad])  # nothing was removed
