@@ -200,8 +200,16 @@ def check_run(*, timesteps=None, n_envs=None, max_minutes=None, seed=None, backe
                              ("--seed", seed, Number(lo=0, integer=True)), ("--min-timesteps", min_timesteps, COUNT)):
         if value is not None and not rule.accepts(value):
             raise ValueError(f"{key} {value!r}: must be {rule.describe()}")
-    if min_timesteps is not None and max_minutes is None:
-        raise ValueError("--min-timesteps sets when --max-minutes may stop a run: give --max-minutes too")
-    if min_timesteps is not None and timesteps is not None and min_timesteps > timesteps:
-        raise ValueError(f"--min-timesteps {min_timesteps} exceeds --timesteps {timesteps}: the budget ends the run "
-                         f"first")
+    check_min_timesteps(min_timesteps, max_minutes, timesteps)
+
+
+def check_min_timesteps(min_timesteps, max_minutes, timesteps,
+                        names=("--min-timesteps", "--max-minutes", "--timesteps")) -> None:
+    """The "whichever comes later" rule's relations (``names``: how the caller spells the three): a minimum needs a
+    wall-clock cap to hold off, and may not exceed the budget."""
+    if min_timesteps is None:
+        return
+    if max_minutes is None:
+        raise ValueError(f"{names[0]} sets when {names[1]} may stop a run: give {names[1]} too")
+    if timesteps is not None and min_timesteps > timesteps:
+        raise ValueError(f"{names[0]} {min_timesteps} exceeds {names[2]} {timesteps}: the budget ends the run first")

@@ -9,7 +9,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import yaml
 
 from auv_mujoco.train.rundir import EVAL_SEED_OFFSET
-from auv_mujoco.train.schema import POSITIVE, check_n_envs
+from auv_mujoco.train.schema import POSITIVE, check_min_timesteps, check_n_envs
 from auv_mujoco.train.sweep.metrics import metric_names
 
 TOP_KEYS = ("name", "task", "algo", "config", "set", "grid", "settings", "seeds", "budget", "evaluation", "metric",
@@ -64,12 +64,8 @@ class Budget:
         if self.min_timesteps is not None:
             if not _is_int(self.min_timesteps) or self.min_timesteps <= 0:
                 raise ValueError(f"budget.min_timesteps must be a positive integer, got {self.min_timesteps!r}")
-            if self.max_minutes is None:
-                raise ValueError("budget.min_timesteps sets when budget.max_minutes may stop a trial: give "
-                                 "max_minutes too (or drop min_timesteps: the trial runs to its timesteps)")
-            if self.timesteps is not None and self.min_timesteps > self.timesteps:
-                raise ValueError(f"budget.min_timesteps {self.min_timesteps} exceeds budget.timesteps "
-                                 f"{self.timesteps}")
+            check_min_timesteps(self.min_timesteps, self.max_minutes, self.timesteps,
+                                ("budget.min_timesteps", "budget.max_minutes", "budget.timesteps"))
 
 
 @dataclass(frozen=True)
