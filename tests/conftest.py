@@ -1,5 +1,35 @@
-"""Shared pytest configuration."""
+"""Shared pytest configuration, and :func:`build_once` for fixtures that several pytest-xdist workers need."""
+
+import fcntl
+import os
+import shutil
+from pathlib import Path
+
+import pytest
 
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "ray: needs Ray (the [ray] extra); starts a real local Ray cluster on loopback")
+
+
+@pytest.fixture(scope="session")
+def build_once(tmp_path_factory):
+    """``build_once(name, build)``: a folder that ``build(folder)`` fills once per test session, whichever xdist
+    worker asks first (the others wait for it); a build that raised is redone by the next worker to ask. Tests only
+    read it: one that changes files works on a copy."""
+    def once(name: str, build) -> Path:
+        if "PYTEST_XDIST_WORKER" not in os.environ:  # one process: nothing to share
+            folder = tmp_path_factory.mktemp(name)
+            build(folder)
+            return folder
+        root = tmp_path_factory.getbasetemp().parent  # the session's folder, above every worker's own
+        folder, done = root / f"shared-{name}", root / f"shared-{name}.done"
+        with open(root / f"shared-{name}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # released by the OS if its holder dies
+            if not done.exists():
+                shutil.rmtree(folder, ignore_errors=True)
+                folder.mkdir()
+                build(folder)
+                done.touch()
+        return folder
+    return once

@@ -28,21 +28,22 @@ DEEP = "[" * 5000 + "]" * 5000  # a RecursionError in every parser (Python allow
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _key_dir(tmp_path_factory):
-    """One signing key for the module (its run is signed with it), never the user's."""
+def _key_dir(build_once):
+    """One signing key for the module in every worker (its shared run is signed with it), never the user's."""
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("AUV_MUJOCO_KEY_DIR", str(tmp_path_factory.mktemp("key")))
+        mp.setenv("AUV_MUJOCO_KEY_DIR", str(build_once("bad-input-key", lambda folder: None)))
         yield
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory, _key_dir) -> Path:
-    """A tiny run: 100 steps of 50-step episodes, no gradient step, one checkpoint, one evaluation."""
-    out = tmp_path_factory.mktemp("trained") / "run"
-    assert cli.main(["train", TASK, "--algo", "ddpg", "--out", str(out), "--timesteps", "100", "--no-progress",
-                     "--set", "learning_starts=100", "--set", "buffer_size=1000", "--set", "eval_episodes=1",
-                     "--set", "task_kwargs.time_limit=5"]) == 0
-    return out
+def trained(build_once, _key_dir) -> Path:
+    """A tiny run, trained once for the session: 100 steps of 50-step episodes, no gradient step, one checkpoint,
+    one evaluation. Tests damage copies of it (:func:`run`)."""
+    def train(folder):
+        assert cli.main(["train", TASK, "--algo", "ddpg", "--out", str(folder / "run"), "--timesteps", "100",
+                         "--no-progress", "--set", "learning_starts=100", "--set", "buffer_size=1000", "--set",
+                         "eval_episodes=1", "--set", "task_kwargs.time_limit=5"]) == 0
+    return build_once("bad-input-run", train) / "run"
 
 
 @pytest.fixture

@@ -4,6 +4,7 @@ mutated models and states never crashes it (``tests/plugin_fuzz.py``). Each case
 fails its test instead of the suite."""
 
 import copy
+import json
 import os
 import pickle
 import subprocess
@@ -25,13 +26,15 @@ pytestmark = pytest.mark.skipif(not hydro.available(), reason="the compiled plug
 
 
 @pytest.fixture(scope="module")
-def case_results():
-    """Every case of plugin_cases, run once (two subprocess chains)."""
-    from concurrent.futures import ThreadPoolExecutor
-    names = list(plugin_cases.CASES)
-    with ThreadPoolExecutor(2) as pool:
-        halves = pool.map(plugin_cases.run, (names[0::2], names[1::2]))
-    return {k: v for half in halves for k, v in half.items()}
+def case_results(build_once):
+    """Every case of plugin_cases, run once for the session (two subprocess chains)."""
+    def run_cases(folder):
+        from concurrent.futures import ThreadPoolExecutor
+        names = list(plugin_cases.CASES)
+        with ThreadPoolExecutor(2) as pool:
+            halves = pool.map(plugin_cases.run, (names[0::2], names[1::2]))
+        (folder / "results.json").write_text(json.dumps({k: v for half in halves for k, v in half.items()}))
+    return json.loads((build_once("plugin-cases", run_cases) / "results.json").read_text())
 
 
 @pytest.mark.parametrize("name", [n for n, says in plugin_cases.REFUSAL.items() if says])

@@ -49,13 +49,17 @@ def _table(sweep_dir) -> list[dict]:
 
 
 @pytest.fixture(scope="module")
-def local_sweep(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("local")
-    path = _write(tmp, TINY)
-    out = io.StringIO()
-    t0 = time.time()
-    report = sweepmod.run_sweep(path, backend="local", out=tmp / "sweep", workers=2, stream=out)
-    return dict(path=path, dir=tmp / "sweep", report=report, log=out.getvalue(), wall_s=time.time() - t0)
+def local_sweep(build_once, tmp_path_factory):
+    """The TINY sweep on the local backend, run once for the session; each module gets a copy to rerun in."""
+    def build(folder):
+        out = io.StringIO()
+        report = sweepmod.run_sweep(_write(folder, TINY), backend="local", out=folder / "sweep", workers=2,
+                                    stream=out)
+        (folder / "report.json").write_text(json.dumps({"failed": report["failed"], "log": out.getvalue()}))
+
+    tmp = Path(shutil.copytree(build_once("local-sweep", build), tmp_path_factory.mktemp("local") / "copy"))
+    built = json.loads((tmp / "report.json").read_text())
+    return dict(path=tmp / "sweep.yaml", dir=tmp / "sweep", report={"failed": built["failed"]}, log=built["log"])
 
 
 def test_sweep_file_expands_to_deterministic_trials_and_quick_keeps_the_structure(capsys):

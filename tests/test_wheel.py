@@ -65,14 +65,15 @@ def test_a_wheel_of_a_clean_tree_installs_imports_and_runs_outside_the_checkout(
     # every data folder is a listed package (setuptools would warn, and a later setuptools drop its files)
     assert "absent from the `packages` configuration" not in built.stdout + built.stderr
     (wheel,) = wheels.glob("auv_mujoco-*.whl")
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True)
+    # a venv without its own pip (ensurepip costs seconds): this interpreter's pip installs into it
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, capture_output=True)
     python = venv / "bin" / "python"
     site = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], check=True,
                           capture_output=True, text=True).stdout.strip()
     # the dependencies from this interpreter's environment (no download); the package itself only from the wheel
     Path(site, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)], check=True,
-                   capture_output=True)
+    subprocess.run([sys.executable, "-m", "pip", "--python", python, "install", "-q", "--no-deps", "--no-index",
+                    str(wheel)], check=True, capture_output=True)
     model, qpos = tmp_path / "plugin.mjb", tmp_path / "qpos.npy"
     for code in (USE, LOAD):
         out = subprocess.run([python, "-P", "-c", code, str(model), str(qpos)], capture_output=True, text=True,
