@@ -12,39 +12,42 @@ FULL   := $(VENV)/.installed-test
 
 .PHONY: venv test test-quick demo bench lint clean
 
-# Bytecode is written as each module is first imported, by every command below (PYTHONDONTWRITEBYTECODE, set on some
-# machines, is lifted for them): the suite and the demo start hundreds of Python processes, each of which would
-# otherwise compile again every module it imports. So pip installs without compiling: it would compile every module of
-# torch, JAX, Ray and Warp, one at a time, where the suite imports a fraction of them.
-unexport PYTHONDONTWRITEBYTECODE
-PIP := $(PY) -m pip install -q --no-compile
-
 $(TORCH):
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PIP) --upgrade pip
+	$(PY) -m pip install -q --upgrade pip
 	# CPU build of torch first: an unpinned torch would pull a multi-GB CUDA build.
-	$(PIP) torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
+	$(PY) -m pip install -q torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	touch $(TORCH)
 
 # The core package alone: what `make demo` (train, evaluate, render, validate) uses.
 $(CORE): pyproject.toml $(TORCH)
-	$(PIP) -e .
+	$(PY) -m pip install -q -e .
 	touch $(CORE)
 
 # Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray], [warp] and [sbx], in one
 # resolution.
 $(FULL): pyproject.toml $(TORCH)
-	$(PIP) -e '.[dev,ray,warp,sbx]'
+	$(PY) -m pip install -q -e '.[dev,ray,warp,sbx]'
 	touch $(FULL) $(CORE)
 
 venv: $(FULL)
 
+# The package's bytecode, written once before a target that starts many Python processes (the suite's workers and
+# subprocesses, the demo's commands): with PYTHONDONTWRITEBYTECODE set, as on these machines, each would compile
+# every module again (~0.5 s a process here). pip compiles the dependencies as it installs them, one module at a
+# time; that is about half of a fresh install, but `pip --no-compile` with bytecode written at first import made the
+# suite's first run slower by more (its workers and subprocesses compile the same modules at once), and
+# `compileall -j 0` over site-packages took as long on 2 cores.
+BYTECODE = $(PY) -m compileall -q auv_mujoco tasks train experiments models > /dev/null
+
 # The whole suite (what CI runs), on one worker per core.
 test: $(FULL)
+	$(BYTECODE)
 	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal --durations=15
 
 # The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
 test-quick: $(FULL)
+	$(BYTECODE)
 	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal -m 'not slow and not heavy'
 
 # The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
@@ -54,6 +57,7 @@ DEMO_MINUTES ?= 5
 DEMO_TASK    := seafloor_following/fast
 RELEASED     := experiments/policies/paper001-ddpg-100-50-25-fast-s3
 demo: $(CORE)
+	$(BYTECODE)
 	mkdir -p demo
 	$(VENV)/bin/auv-mujoco list
 	rm -rf demo/run
