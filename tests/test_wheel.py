@@ -4,6 +4,7 @@ plugin model, a model saved with the plugin loads and steps the same in a new pr
 there by name (``auv-mujoco policies``, ``evaluate NAME``)."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -74,6 +75,17 @@ def test_a_wheel_of_a_clean_tree_installs_imports_and_runs_outside_the_checkout(
     Path(site, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     subprocess.run([sys.executable, "-m", "pip", "--python", python, "install", "-q", "--no-deps", "--no-index",
                     str(wheel)], check=True, capture_output=True)
+    # The checkout's kernels are in the user's numba cache (compiled now if they are not yet): the wheel's are the
+    # same sources elsewhere, and its import loads them from there without compiling.
+    from auv_mujoco import hydro
+    from auv_mujoco.hydro import jit
+
+    assert hydro.available()
+    imported = subprocess.run([python, "-P", "-c", "from auv_mujoco import hydro; assert hydro.available()"],
+                              capture_output=True, text=True, cwd=tmp_path, env=dict(os.environ, NUMBA_DEBUG_CACHE="1"))
+    assert imported.returncode == 0, imported.stderr[-3000:]
+    assert f"[cache] index loaded from '{os.path.join(jit.cache_dir(), jit.fingerprint())}" in imported.stdout
+    assert "[cache] data saved" not in imported.stdout, [ln for ln in imported.stdout.splitlines() if "saved" in ln]
     model, qpos = tmp_path / "plugin.mjb", tmp_path / "qpos.npy"
     for code in (USE, LOAD):
         out = subprocess.run([python, "-P", "-c", code, str(model), str(qpos)], capture_output=True, text=True,

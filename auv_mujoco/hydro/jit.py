@@ -5,7 +5,9 @@ package directory may be read-only (site-packages), and the user's own numba con
 
 numba keys its cache on the decorated function's own file. The kernels also freeze constants of other modules
 (struct offsets from MuJoCo's headers, the plugin state layout, the packed-parameter layout), so the folder is
-named by a fingerprint of all of them: another MuJoCo or another version of this package compiles afresh.
+named by a fingerprint of all of them: another MuJoCo or another version of this package compiles afresh. Inside
+it, a kernel's files are found by its module's place in this package (:class:`PackageCacheLocator`), not by where
+the package lies: a wheel of the same sources, or a moved checkout, loads what a clone compiled.
 """
 
 from __future__ import annotations
@@ -19,8 +21,14 @@ from auv_mujoco.outputs import user_cache
 
 try:
     import numba
+    from numba.core.caching import UserProvidedCacheLocator
 except ImportError:  # the kernels then run as plain Python: slow, same numbers
-    numba = None
+    numba = UserProvidedCacheLocator = None
+
+HYDRO = Path(__file__).resolve().parent
+#: numba's locators after ours, as numba orders them: where the user folder cannot be written, the next that can.
+LOCATORS = ",".join([f"{__name__}.PackageCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator",
+                     "IPythonCacheLocator", "ZipCacheLocator"])
 
 
 def cache_dir() -> str:
@@ -51,13 +59,28 @@ def sources_fingerprint(root: Path) -> str:
     return h.hexdigest()[:16]
 
 
+if UserProvidedCacheLocator is not None:
+    class PackageCacheLocator(UserProvidedCacheLocator):
+        """numba's user-folder locator, with a module's files under its path inside this package (``plugin``,
+        ``model``, ...) where numba would hash the folder's absolute path. numba still checks each file's content
+        hash (its source stamp), and the fingerprint folder everything the kernels freeze from other modules."""
+
+        @classmethod
+        def get_suitable_cache_subpath(cls, py_file):
+            folder = Path(py_file).resolve().parent
+            if not folder.is_relative_to(HYDRO):
+                return super().get_suitable_cache_subpath(py_file)
+            return "_".join(("hydro",) + folder.relative_to(HYDRO).parts)
+
+
 def _decorate(make, fn):
-    saved = numba.config.CACHE_DIR
+    saved = numba.config.CACHE_DIR, numba.config.CACHE_LOCATOR_CLASSES
     numba.config.CACHE_DIR = os.path.join(cache_dir(), fingerprint())
+    numba.config.CACHE_LOCATOR_CLASSES = LOCATORS
     try:
         return make(fn)
     finally:
-        numba.config.CACHE_DIR = saved
+        numba.config.CACHE_DIR, numba.config.CACHE_LOCATOR_CLASSES = saved
 
 
 def njit(**options):
