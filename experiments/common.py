@@ -58,16 +58,22 @@ def evaluate_all(jobs: dict, workers: int = 1) -> dict:
     first); ``{key: result}`` in the order of ``jobs``. Each result is the same as one ``auv-mujoco evaluate`` call."""
     from auv_mujoco.train.evaluate import evaluate
 
-    order = sorted(jobs, key=lambda k: -jobs[k]["episodes"])
+    return run_all(evaluate, jobs, workers, first=lambda k: -jobs[k]["episodes"])
+
+
+def run_all(fn, jobs: dict, workers: int = 1, first=None) -> dict:
+    """``{key: fn(**kwargs)}`` for ``jobs`` (``{key: kwargs}``), in this process or ``workers`` fresh ones at once
+    (started in the order ``first`` sorts the keys); the results in the order of ``jobs``."""
+    order = sorted(jobs, key=first) if first else list(jobs)
     if workers <= 1 or len(jobs) <= 1:
-        done = {k: evaluate(**jobs[k]) for k in order}
+        done = {k: fn(**jobs[k]) for k in order}
         return {k: done[k] for k in jobs}
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     # spawn: a fresh interpreter per worker, nothing inherited from this process's MuJoCo / torch state
     with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {k: pool.submit(evaluate, **jobs[k]) for k in order}
+        futures = {k: pool.submit(fn, **jobs[k]) for k in order}
         return {k: futures[k].result() for k in jobs}
 
 

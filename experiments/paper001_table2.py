@@ -146,9 +146,9 @@ def measure_releases(out_json, releases=None, workers: int = 1, task: str = TASK
     """Table 2 of every released paper-001 sweep trial (``paper001-ddpg-<arch>-s<seed>`` in ``releases``, default
     the published ones) and PID on the held-out seeds, each written beside its release
     (``table2_<start>_<n>.json``) and all into ``out_json``."""
-    import multiprocessing
     import re
-    from concurrent.futures import ProcessPoolExecutor
+
+    from auv_mujoco.experiments.common import run_all
 
     pattern = re.compile(r"paper001-ddpg-(\d+(?:-\d+)*)-s(\d+)$")
     folders = sorted(p for p in (releases or PUBLISHED.iterdir()) if pattern.match(Path(p).name))
@@ -160,12 +160,10 @@ def measure_releases(out_json, releases=None, workers: int = 1, task: str = TASK
         folder.mkdir(parents=True, exist_ok=True)
         return str(folder / f"table2_{seed_start}_{episodes}.json")
 
-    jobs = {Path(p).name: dict(source=str(p), json_path=record(p)) for p in folders}
-    jobs["pid"] = dict(source="pid", json_path=None)
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {k: pool.submit(measure, j["source"], task, seed_start, episodes, j["json_path"], task_kwargs)
-                   for k, j in jobs.items()}
-        results = {k: f.result() for k, f in futures.items()}
+    same = dict(task=task, seed_start=seed_start, episodes=episodes, task_kwargs=task_kwargs)
+    jobs = {Path(p).name: dict(same, source=str(p), json_path=record(p)) for p in folders}
+    jobs["pid"] = dict(same, source="pid", json_path=None)
+    results = run_all(measure, jobs, workers)
     per_trial = {}
     for name, r in results.items():
         m = pattern.match(name)
