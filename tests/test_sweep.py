@@ -238,6 +238,44 @@ def test_killed_worker_is_retried_from_its_checkpoint(tmp_path):
     assert "died (killed by SIGKILL)" in (victim / "trial.log").read_text()
 
 
+@pytest.mark.heavy
+def test_sigterm_stops_a_background_sweep_as_ctrl_c_does(tmp_path):
+    """Started as ``nohup ... &`` starts it (SIGINT ignored), the command stops on SIGTERM: its worker saves a
+    checkpoint and exits, and the command exits 143."""
+    spec = TINY | dict(grid={"arch": ["8-8"]}, seeds=[0], budget={"timesteps": 100_000},
+                       set=TINY["set"] | {"checkpoint_freq": 100, "eval_freq": 100_000})
+    path, out = _write(tmp_path, spec), tmp_path / "sweep"
+    trial = out / "trials" / "arch=8-8_s0"
+    argv = [sys.executable, "-m", "auv_mujoco.cli", "sweep", str(path), "--out", str(out)]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and proc.poll() is None:
+            try:
+                if RunDir(trial).steps_done() > 0:
+                    break
+            except (OSError, ValueError, KeyError):
+                pass
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGINT)  # ignored, as in the background
+        time.sleep(0.5)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=180)
+    finally:
+        proc.kill()
+        holder = RunDir(trial).lock_holder() if trial.exists() else None
+        if holder is not None:  # a worker the command left behind (it runs in its own session)
+            os.kill(holder, signal.SIGKILL)
+    assert holder is None, "the worker outlived the command"
+    assert proc.returncode == 143, err[-2000:]
+    assert "sweep interrupted: the trials saved their checkpoints" in err
+    assert "(checkpoint saved)" in (trial / "trial.log").read_text()
+    assert not (trial / "result.json").exists()  # unfinished: the same command continues it, as after Ctrl-C
+
+
 # --------------------------------------------------------------------------------------------------------- Ray
 # Ray replaces 127.0.0.1 / localhost by the machine's routable address (services.resolve_ip_for_localhost); any
 # other address of the loopback range stays as it is, so the whole cluster lives on loopback.

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from auv_mujoco.train.sweep import report as sweep_report
@@ -47,17 +50,39 @@ def _dry_run(args) -> int:
     return 0
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, which stops a sweep as Ctrl-C does. A sweep in the background (``nohup ... &``) ignores SIGINT, so
+    this is how it is stopped."""
+
+
+def _terminated(signum, frame):
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _stopped_by_sigterm():
+    if threading.current_thread() is not threading.main_thread():  # signal handlers belong to the main thread
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run(args) -> int:
-    """``auv-mujoco sweep``: 0 when every trial finished, 1 when some failed, 130 on Ctrl-C."""
+    """``auv-mujoco sweep``: 0 when every trial finished, 1 when some failed, 130 on Ctrl-C, 143 on SIGTERM."""
     if args.dry_run:
         return _dry_run(args)
     try:
-        report = run_sweep(args.sweep_file, backend=args.backend, address=args.address, out=args.out,
-                           quick=args.quick, workers=args.workers, retries=args.retries)
-    except KeyboardInterrupt:
+        with _stopped_by_sigterm():
+            report = run_sweep(args.sweep_file, backend=args.backend, address=args.address, out=args.out,
+                               quick=args.quick, workers=args.workers, retries=args.retries)
+    except KeyboardInterrupt as exc:
         print("sweep interrupted: the trials saved their checkpoints; run the same command again to continue",
               file=sys.stderr)
-        return 130
+        return 128 + signal.SIGTERM if isinstance(exc, Terminated) else 130
     sweep_report.print_summary(report)
     return 1 if report["failed"] else 0
 
