@@ -21,14 +21,10 @@ from auv_mujoco.outputs import user_cache
 
 try:
     import numba
-    from numba.core.caching import UserProvidedCacheLocator
 except ImportError:  # the kernels then run as plain Python: slow, same numbers
-    numba = UserProvidedCacheLocator = None
+    numba = None
 
 HYDRO = Path(__file__).resolve().parent
-#: numba's locators after ours, as numba orders them: where the user folder cannot be written, the next that can.
-LOCATORS = ",".join([f"{__name__}.PackageCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator",
-                     "IPythonCacheLocator", "ZipCacheLocator"])
 
 
 def cache_dir() -> str:
@@ -59,11 +55,17 @@ def sources_fingerprint(root: Path) -> str:
     return h.hexdigest()[:16]
 
 
+try:
+    from numba.core.caching import CacheImpl, UserProvidedCacheLocator
+except ImportError:  # no numba, or another layout of its caching module: numba's own locators then
+    CacheImpl = UserProvidedCacheLocator = None
+
 if UserProvidedCacheLocator is not None:
     class PackageCacheLocator(UserProvidedCacheLocator):
-        """numba's user-folder locator, with a module's files under its path inside this package (``plugin``,
-        ``model``, ...) where numba would hash the folder's absolute path. numba still checks each file's content
-        hash (its source stamp), and the fingerprint folder everything the kernels freeze from other modules."""
+        """numba's user-folder locator, with a module's files under its path inside this package (``hydro_plugin``,
+        ``hydro_model``, ...) where numba would hash the folder's absolute path. numba still checks each file's
+        content hash (its source stamp), and the fingerprint folder everything the kernels freeze from other
+        modules."""
 
         @classmethod
         def get_suitable_cache_subpath(cls, py_file):
@@ -72,11 +74,18 @@ if UserProvidedCacheLocator is not None:
                 return super().get_suitable_cache_subpath(py_file)
             return "_".join(("hydro",) + folder.relative_to(HYDRO).parts)
 
+#: numba's own locator list with ours in place of its user-folder one: where that folder cannot be written, the next
+#: locator that can, in numba's order (None: numba's own list).
+LOCATORS = None if UserProvidedCacheLocator is None else ",".join(
+    f"{__name__}.PackageCacheLocator" if c is UserProvidedCacheLocator else f"{c.__module__}.{c.__qualname__}"
+    for c in CacheImpl._locator_classes)
+
 
 def _decorate(make, fn):
     saved = numba.config.CACHE_DIR, numba.config.CACHE_LOCATOR_CLASSES
     numba.config.CACHE_DIR = os.path.join(cache_dir(), fingerprint())
-    numba.config.CACHE_LOCATOR_CLASSES = LOCATORS
+    if LOCATORS:
+        numba.config.CACHE_LOCATOR_CLASSES = LOCATORS
     try:
         return make(fn)
     finally:
