@@ -16,38 +16,42 @@ $(TORCH):
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	# CPU build of torch first: an unpinned torch would pull a multi-GB CUDA build.
-	$(PY) -m pip install -q torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
+	$(PY) -m pip install -q --no-compile torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	touch $(TORCH)
 
 # The core package alone: what `make demo` (train, evaluate, render, validate) uses.
 $(CORE): pyproject.toml $(TORCH)
-	$(PY) -m pip install -q -e .
+	$(PY) -m pip install -q --no-compile -e .
 	touch $(CORE)
 
 # Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray], [warp] and [sbx], in one
 # resolution.
 $(FULL): pyproject.toml $(TORCH)
-	$(PY) -m pip install -q -e '.[dev,ray,warp,sbx]'
+	$(PY) -m pip install -q --no-compile -e '.[dev,ray,warp,sbx]'
 	touch $(FULL) $(CORE)
 
 venv: $(FULL)
 
-# The package's bytecode, written once before a target that starts many Python processes (the suite's workers and
-# subprocesses, the demo's commands): with PYTHONDONTWRITEBYTECODE set, as on these machines, each would compile
-# every module again (~0.5 s a process here). pip compiles the dependencies as it installs them, one module at a
-# time; that is about half of a fresh install, but `pip --no-compile` with bytecode written at first import made the
-# suite's first run slower by more (its workers and subprocesses compile the same modules at once), and
-# `compileall -j 0` over site-packages took as long on 2 cores.
-BYTECODE = $(PY) -m compileall -q auv_mujoco tasks train experiments models > /dev/null
+# Bytecode. These machines set PYTHONDONTWRITEBYTECODE, so every Python process (the suite's workers and
+# subprocesses, the demo's commands) would compile again each module it imports: seconds a process for torch's and
+# JAX's. The targets write it instead, once, at first import, and pip does not compile site-packages at install:
+# 22,500 files, most of which nothing imports (a fresh install here: 60 s with --no-compile, 134 s without).
+unexport PYTHONDONTWRITEBYTECODE
+# Before the suite, two processes (one per core) import what its workers and subprocesses import, the torch side and
+# the JAX side (20 s from nothing here): both workers would otherwise compile the same modules at the same moment. A
+# module missing from these lists is compiled by its first importer.
+WARM = $(PY) -c "import auv_mujoco.cli, auv_mujoco.train.runner, torch._dynamo, rsl_rl, matplotlib.pyplot, pytest, \
+	xdist, hypothesis" & warm=$$!; $(PY) -c "import jax, flax, optax, tensorflow_probability.substrates.jax, ray.tune, \
+	mujoco_warp, scipy.stats" && wait $$warm
 
 # The whole suite (what CI runs), on one worker per core.
 test: $(FULL)
-	$(BYTECODE)
+	$(WARM)
 	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal --durations=15
 
 # The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
 test-quick: $(FULL)
-	$(BYTECODE)
+	$(WARM)
 	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal -m 'not slow and not heavy'
 
 # The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
@@ -57,7 +61,6 @@ DEMO_MINUTES ?= 5
 DEMO_TASK    := seafloor_following/fast
 RELEASED     := experiments/policies/paper001-ddpg-100-50-25-fast-s3
 demo: $(CORE)
-	$(BYTECODE)
 	mkdir -p demo
 	$(VENV)/bin/auv-mujoco list
 	rm -rf demo/run
