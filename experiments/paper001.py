@@ -50,22 +50,41 @@ def _fmt(st, digits=3):
     return f"{st['mean']:.{digits}g} ± {st['std']:.2g}" if st["n"] > 1 else f"{st['mean']:.{digits}g}"
 
 
-def table(rows, pid_summary) -> list[dict]:
-    """One line per architecture (mean ± std over seeds of the per-trial means over held-out episodes) + PID."""
+def criterion_steps(trial_dir: Path) -> int | None:
+    """Steps at the trial's first training evaluation whose every episode met our criterion (where
+    ``stop_on_success`` ended it), or None if none did."""
+    from auv_mujoco.train.rundir import RunDir
+
+    return next((e["timesteps"] for e in RunDir(trial_dir).evaluations() if e.get("success_rate") == 1.0), None)
+
+
+def table(rows, pid_summary, reached: dict) -> list[dict]:
+    """One line per architecture (mean ± std over seeds of the per-trial means over held-out episodes) + PID;
+    ``reached``: trial id -> :func:`criterion_steps`."""
     out = []
     for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
         mine = [r for r in rows if r["setting"]["arch"] == arch and r["status"] == "ok"]
-        line = dict(policy=f"DDPG {arch}", arch=arch, seeds=len(mine),
+        at = [reached[r["trial_id"]] for r in mine if reached.get(r["trial_id"]) is not None]
+        line = dict(policy=f"DDPG {arch}", arch=arch, seeds=len(mine), at_criterion=len(at),
+                    criterion_steps_median=float(np.median(at)) if at else None,
                     steps=_stats([r["timesteps"] for r in mine]), wall_min=_stats([r["wall_s"] / 60 for r in mine]))
         for key, _ in COLUMNS:
             line[key] = _stats([r["metrics"].get(key) for r in mine])
         out.append(line)
-    pid = dict(policy="PID (altitude/pitch cascade)", arch=None, seeds=None, steps=None, wall_min=None)
+    pid = dict(policy="PID (altitude/pitch cascade)", arch=None, seeds=None, at_criterion=None,
+               criterion_steps_median=None, steps=None, wall_min=None)
     for key, _ in COLUMNS:
         v = pid_summary.get(key)
         pid[key] = None if v is None else (dict(mean=float(v["mean"]), std=float(v["std"]), n=1)
                                            if isinstance(v, dict) else dict(mean=float(v), std=0.0, n=1))
     return out + [pid]
+
+
+def best_architecture(lines) -> str | None:
+    """Our rule for the study's best architecture: the most seeds at the criterion, then the fewest median steps
+    to it (None when no seed reached it)."""
+    ranked = [ln for ln in lines if ln["arch"] is not None and ln["at_criterion"]]
+    return min(ranked, key=lambda ln: (-ln["at_criterion"], ln["criterion_steps_median"]))["arch"] if ranked else None
 
 
 def reward_curves(sweep_dir: Path, rows) -> dict:
@@ -151,12 +170,13 @@ def sweep_wall_s(rows) -> float:
     return max(ends) - min(e - r["wall_s"] for e, r in zip(ends, rows))
 
 
-def _trial_rows(rows, released: dict) -> list[str]:
-    head = ["trial", "steps", "wall (min)"] + [name for _, name in COLUMNS] + ["released as"]
+def _trial_rows(rows, released: dict, reached: dict, budget: int) -> list[str]:
+    head = ["trial", "steps to the criterion", "steps", "wall (min)"] + [name for _, name in COLUMNS] + ["released as"]
     md = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in sorted(rows, key=lambda r: ([int(x) for x in r["setting"]["arch"].split("-")], r["seed"])):
-        m = r["metrics"]
-        cells = [f"{r['setting']['arch']} seed {r['seed']}", str(r["timesteps"]), f"{r['wall_s'] / 60:.1f}"]
+        m, at = r["metrics"], reached.get(r["trial_id"])
+        cells = [f"{r['setting']['arch']} seed {r['seed']}", f"not reached in {budget}" if at is None else str(at),
+                 str(r["timesteps"]), f"{r['wall_s'] / 60:.1f}"]
         cells += ["–" if m.get(k) is None else f"{m[k]:.3g} ± {m.get(k + '_std', 0):.2g}" for k, _ in COLUMNS]
         cells.append(f"`{release.PUBLISHED}/{released[r['trial_id']].name}`" if r["trial_id"] in released
                      else r["status"])
@@ -164,11 +184,12 @@ def _trial_rows(rows, released: dict) -> list[str]:
     return md
 
 
-def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released) -> str:
+def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released, reached) -> str:
     sweep = report["sweep"]
     spec, t0 = sweep.spec, sweep.trials[0].spec
     ev = spec["evaluation"]
-    head = ["policy", "seeds"] + [name for _, name in COLUMNS] + ["steps", "wall (min)"]
+    head = (["policy", "seeds", "at the criterion", "steps to it (median)"] + [name for _, name in COLUMNS]
+            + ["steps", "wall (min)"])
     md = ["# Paper 001 reproduced: DDPG architectures for seafloor following" + (" (--quick)" if quick else ""), "",
           f"Task `{spec['task']}` (NPS AUV, 600 s episodes), DDPG with configuration "
           f"`{spec['config']}` (paper 001, Table 1), architectures {', '.join(spec['grid']['arch'])}, seeds "
@@ -181,12 +202,19 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
           "means over those episodes.", "", CRITERION_NOTE, "",
           "## Table 2 (ours)", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for ln in lines:
-        cells = [ln["policy"], "" if ln["seeds"] is None else str(ln["seeds"])]
+        cells = [ln["policy"], "" if ln["seeds"] is None else str(ln["seeds"]),
+                 "" if ln["seeds"] is None else f"{ln['at_criterion']} of {ln['seeds']}",
+                 "–" if ln["criterion_steps_median"] is None else f"{ln['criterion_steps_median']:.0f}"]
         cells += [_fmt(ln[key]) for key, _ in COLUMNS]
         cells += [_fmt(ln["steps"], 4), _fmt(ln["wall_min"], 3)]
         md.append("| " + " | ".join(cells) + " |")
-    md += ["", "## Per trial", "", "Mean ± std over the held-out episodes; each released policy's README has the "
-           "`auv-mujoco evaluate` command that reproduces its line.", ""] + _trial_rows(rows, released)
+    best = best_architecture(lines)
+    md += ["", "Best architecture by our rule (the most seeds at the criterion, then the fewest median steps to it): "
+           + (f"**{best}**." if best else "none (no seed reached the criterion)."),
+           "", "## Per trial", "", "Steps to the criterion: the first training evaluation (on validation seeds) in "
+           "which every episode met it, where training stopped. The other columns: mean ± std over the held-out "
+           "episodes of the trial's best model; each released policy's README has the `auv-mujoco evaluate` "
+           "command that reproduces its line.", ""] + _trial_rows(rows, released, reached, t0["timesteps"])
     md += ["", "## Paper 001, Table 2", "", "| architecture | control MSE | pitch MSE | altitude MSE |",
            "|---|---|---|---|"]
     md += [f"| {a} | {c} | {p} | {PAPER_ALTITUDE_MSE} |" for a, (c, p) in PAPER_TABLE2.items()]
@@ -223,7 +251,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     pid_cmd = (f"auv-mujoco evaluate --policy pid --task {sweep.spec['task']} --episodes {ev['episodes']} "
                f"--seed-start {ev['seed_start']}")
     rows = [json.loads((out / "sweep" / "trials" / t.trial_id / "result.json").read_text()) for t in sweep.trials]
-    lines = table(rows, pid["summary"])
+    reached = {t.trial_id: criterion_steps(out / "sweep" / "trials" / t.trial_id) for t in sweep.trials}
+    lines = table(rows, pid["summary"], reached)
     figures = [out / "paper001_figure7.png", out / "paper001_figure8.png"]
     _figure7(reward_curves(out / "sweep", rows), figures[0])
     _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"], ev.get("task_kwargs")), figures[1])
@@ -244,7 +273,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
                                               workers=min(workers or 1, len(released) + 1), task=sweep.spec["task"],
                                               seed_start=ev["seed_start"], episodes=ev["episodes"],
                                               task_kwargs=ev.get("task_kwargs"))
-    page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released)
+    page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released,
+                    reached)
     (out / "paper001.md").write_text(page)
     paper001_table2.update_page(out / "paper001.md", table2, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))

@@ -25,7 +25,8 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     # every trial is released, and its line in the per-trial table names the folder
     assert sorted(p.name for p in (out / "policies").iterdir()) == sorted(
         f"paper001-ddpg-{a}-s0" for a in ("64-64", "400-300", "256-256", "100-50-25"))
-    assert "| 64-64 seed 0 |" in page and "`experiments/policies/paper001-ddpg-64-64-s0` |" in page
+    assert "| 64-64 seed 0 | not reached in 300 |" in page and "`experiments/policies/paper001-ddpg-64-64-s0` |" in page
+    assert "| DDPG 64-64 | 1 | 0 of 1 | – |" in page and "none (no seed reached the criterion)" in page
     _check_release(out / "sweep" / "trials" / "arch=64-64_s0", out / "policies" / "paper001-ddpg-64-64-s0",
                    "eval_ddpg_100000_1.json")
     check_paper001_table2(page, json.loads((out / "paper001_table2.json").read_text()),
@@ -37,6 +38,29 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
 
     again = run_sweep(SWEEP_FILE, out=out / "sweep", quick=True, quiet=True)
     assert (again["ran"], again["skipped"]) == (0, 4)
+
+
+def test_steps_to_the_criterion_and_the_best_architecture_are_read_from_the_evaluations(tmp_path):
+    """A trial reached the criterion at its first evaluation with every episode a success; the best architecture
+    has the most seeds there, then the fewest median steps."""
+    from auv_mujoco.experiments import paper001
+
+    evals = {"a": [dict(timesteps=6000, success_rate=0.5), dict(timesteps=12000, success_rate=1.0)],
+             "b": [dict(timesteps=6000, success_rate=0.9)], "c": []}
+    for name, ev in evals.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "evaluations.json").write_text(json.dumps(ev))
+    assert [paper001.criterion_steps(tmp_path / n) for n in evals] == [12000, None, None]
+    assert paper001.criterion_steps(tmp_path / "missing") is None
+    rows = [dict(trial_id=f"{arch}_s{seed}", setting={"arch": arch}, seed=seed, status="ok", timesteps=1,
+                 wall_s=60.0, metrics={}) for arch in ("64-64", "400-300", "8-8") for seed in (0, 1)]
+    reached = {"64-64_s0": 90_000, "64-64_s1": 150_000, "400-300_s0": 144_000, "400-300_s1": 174_000,
+               "8-8_s0": 30_000}
+    lines = paper001.table(rows, {}, reached)
+    assert [(ln["arch"], ln["at_criterion"], ln["criterion_steps_median"]) for ln in lines[:3]] == [
+        ("8-8", 1, 30_000.0), ("64-64", 2, 120_000.0), ("400-300", 2, 159_000.0)]
+    assert paper001.best_architecture(lines) == "64-64"  # two seeds, at fewer median steps than 400-300
+    assert paper001.best_architecture(paper001.table(rows, {}, {})) is None
 
 
 def check_paper001_table2(page: str, data: dict, releases: dict) -> None:
