@@ -1,6 +1,7 @@
 """Training with sbx-rl (``lib: sbx``, :mod:`auv_mujoco.train.learners`): the same CLI, configurations, run
 directories, checkpoints, resumes and pickle-free policies as with stable-baselines3."""
 
+import importlib.util
 import json
 import os
 from pathlib import Path
@@ -73,6 +74,22 @@ def test_the_library_is_checked_before_anything_starts():
         config.validate("ddpg", {"lib": "jax"})
     with pytest.raises(ValueError, match="unknown lib 'jax'"):
         learners.algo_class("ddpg", "jax")
+
+
+def test_checking_a_configuration_imports_no_jax_and_names_a_missing_sbx(monkeypatch):
+    """A sweep validates every trial's configuration first: that does not import sbx (JAX takes seconds), and
+    an environment without sbx-rl gets the install line before anything starts."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from auv_mujoco.train import config; config.validate('ddpg', {'lib': 'sbx'}); "
+            "print(sorted(m for m in ('sbx', 'jax', 'flax') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.split() == ["[]"], out.stderr[-2000:]
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "sbx" else real(name, *a))
+    with pytest.raises(ValueError, match=r"lib sbx needs sbx-rl \(JAX\): pip install 'auv_mujoco\[sbx\]'"):
+        config.validate("ddpg", {"lib": "sbx"})
 
 
 def test_an_sb3_zip_is_refused_as_an_sbx_model_by_name(tmp_path):

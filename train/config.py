@@ -119,9 +119,9 @@ def validate(algo: str, cfg: dict, task: str | None = None) -> None:
     if "normalize" in cfg:
         normalize_options(cfg["normalize"])
     if cfg.get("lib", "sb3") != "sb3":  # the library installed and training this algorithm, before anything starts
-        from auv_mujoco.train.learners import algo_class
+        from auv_mujoco.train.learners import check_lib
 
-        algo_class(algo, cfg["lib"])
+        check_lib(algo, cfg["lib"])
     if algo == "ppo" and cfg.get("batch_size", 64) < 2:
         raise ValueError(f"configuration key 'batch_size' = {cfg['batch_size']!r}: PPO needs at least 2")
     if "task_kwargs" in cfg:

@@ -11,6 +11,7 @@ zero biases against torch's kaiming-uniform): a run of one library is not bit-co
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
 from auv_mujoco.outputs import user_cache
@@ -50,16 +51,25 @@ def persistent_jax_cache() -> str | None:
     return path
 
 
-def algo_class(algo: str, lib: str = "sb3"):
-    """The model class of ``algo`` in ``lib``; ValueError naming the valid ones."""
+def check_lib(algo: str, lib: str) -> None:
+    """``lib`` known, installed and training ``algo``, without importing it (JAX takes seconds): a sweep checks
+    every trial's configuration before it starts one. ValueError naming the valid ones."""
     if lib not in LIBS:
         raise ValueError(f"unknown lib {lib!r}; valid: {', '.join(LIBS)}")
+    if lib == "sbx":
+        if algo not in SBX_ALGOS:
+            raise ValueError(f"lib sbx trains {', '.join(SBX_ALGOS)}, not {algo}: use lib sb3")
+        if importlib.util.find_spec("sbx") is None:
+            raise ValueError("lib sbx needs sbx-rl (JAX): pip install 'auv_mujoco[sbx]' (no module named 'sbx')")
+
+
+def algo_class(algo: str, lib: str = "sb3"):
+    """The model class of ``algo`` in ``lib``; ValueError naming the valid ones."""
+    check_lib(algo, lib)
     if lib == "sb3":
         from auv_mujoco.train.algos import ALGO_CLASSES
 
         return ALGO_CLASSES[algo]
-    if algo not in SBX_ALGOS:
-        raise ValueError(f"lib sbx trains {', '.join(SBX_ALGOS)}, not {algo}: use lib sb3")
     sbx = _sbx()
     return {"ddpg": sbx.DDPG, "td3": sbx.TD3, "sac": sbx.SAC}[algo]
 
