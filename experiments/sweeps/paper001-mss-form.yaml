@@ -1,8 +1,8 @@
 # Paper 001 on the paper's own plant and step: MSS npsauv.m's rigid-body form (seafloor_following/paper_mss, the
 # heave Coriolis sign of MSS) at the 1 s control step of the paper, for the architecture that did best in
-# paper001-architectures.yaml: the most seeds at our criterion, then the fewest median steps to it (400-300: 2 of
-# its seeds at 144k and 174k steps when this file was written). The same configuration, learner, budget and
-# held-out seeds as that study, so its rows compare with the 400-300 rows there (0.1 s step, standard form).
+# paper001-architectures.yaml by the rule of its page: the most seeds at our criterion, then the fewest median steps
+# to it (400-300: 3 of 5 seeds, at 120k, 144k and 174k steps). The same configuration, learner, budget and held-out
+# seeds as that study, so its rows compare with the 400-300 rows there (0.1 s step, standard form).
 #   auv-mujoco sweep experiments/sweeps/paper001-mss-form.yaml --out results/paper001/sweep_mss [--quick]
 name: paper001-mss-form
 task: seafloor_following/paper_mss
