@@ -50,29 +50,36 @@ def _fmt(st, digits=3):
     return f"{st['mean']:.{digits}g} ± {st['std']:.2g}" if st["n"] > 1 else f"{st['mean']:.{digits}g}"
 
 
-def criterion_steps(trial_dir: Path) -> int | None:
-    """Steps at the trial's first training evaluation whose every episode met our criterion (where
-    ``stop_on_success`` ended it), or None if none did."""
+def trial_progress(trial_dir: Path) -> dict:
+    """``criterion_steps``: steps at the trial's first training evaluation whose every episode met our criterion
+    (where ``stop_on_success`` ended it), or None; ``training_min``: its training clock at its last checkpoint,
+    over every resume (the held-out evaluation not included), or None without one."""
     from auv_mujoco.train.rundir import RunDir
 
-    return next((e["timesteps"] for e in RunDir(trial_dir).evaluations() if e.get("success_rate") == 1.0), None)
+    run = RunDir(trial_dir)
+    state = run.checkpoint_state()
+    return dict(criterion_steps=next((e["timesteps"] for e in run.evaluations() if e.get("success_rate") == 1.0),
+                                     None),
+                training_min=None if state is None else state["elapsed_s"] / 60)
 
 
-def table(rows, pid_summary, reached: dict) -> list[dict]:
+def table(rows, pid_summary, progress: dict) -> list[dict]:
     """One line per architecture (mean ± std over seeds of the per-trial means over held-out episodes) + PID;
-    ``reached``: trial id -> :func:`criterion_steps`."""
+    ``progress``: trial id -> :func:`trial_progress`."""
     out = []
     for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
         mine = [r for r in rows if r["setting"]["arch"] == arch and r["status"] == "ok"]
-        at = [reached[r["trial_id"]] for r in mine if reached.get(r["trial_id"]) is not None]
+        at = [progress[r["trial_id"]]["criterion_steps"] for r in mine]
+        at = [n for n in at if n is not None]
         line = dict(policy=f"DDPG {arch}", arch=arch, seeds=len(mine), at_criterion=len(at),
                     criterion_steps_median=float(np.median(at)) if at else None,
-                    steps=_stats([r["timesteps"] for r in mine]), wall_min=_stats([r["wall_s"] / 60 for r in mine]))
+                    steps=_stats([r["timesteps"] for r in mine]),
+                    training_min=_stats([progress[r["trial_id"]]["training_min"] for r in mine]))
         for key, _ in COLUMNS:
             line[key] = _stats([r["metrics"].get(key) for r in mine])
         out.append(line)
     pid = dict(policy="PID (altitude/pitch cascade)", arch=None, seeds=None, at_criterion=None,
-               criterion_steps_median=None, steps=None, wall_min=None)
+               criterion_steps_median=None, steps=None, training_min=None)
     for key, _ in COLUMNS:
         v = pid_summary.get(key)
         pid[key] = None if v is None else (dict(mean=float(v["mean"]), std=float(v["std"]), n=1)
@@ -162,21 +169,15 @@ def _episodes(sweep_dir: Path, rows, task: str, seed: int, task_kwargs=None) -> 
     return out
 
 
-def sweep_wall_s(rows) -> float:
-    """Wall time of the sweep: from the first trial's start to the last one's end (a continued sweep included)."""
-    import datetime
-
-    ends = [datetime.datetime.fromisoformat(r["finished"]).timestamp() for r in rows]
-    return max(ends) - min(e - r["wall_s"] for e, r in zip(ends, rows))
-
-
-def _trial_rows(rows, released: dict, reached: dict, budget: int) -> list[str]:
-    head = ["trial", "steps to the criterion", "steps", "wall (min)"] + [name for _, name in COLUMNS] + ["released as"]
+def _trial_rows(rows, released: dict, progress: dict, budget: int) -> list[str]:
+    head = (["trial", "steps to the criterion", "steps", "training (min)"] + [name for _, name in COLUMNS]
+            + ["released as"])
     md = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in sorted(rows, key=lambda r: ([int(x) for x in r["setting"]["arch"].split("-")], r["seed"])):
-        m, at = r["metrics"], reached.get(r["trial_id"])
-        cells = [f"{r['setting']['arch']} seed {r['seed']}", f"not reached in {budget}" if at is None else str(at),
-                 str(r["timesteps"]), f"{r['wall_s'] / 60:.1f}"]
+        m, p = r["metrics"], progress[r["trial_id"]]
+        cells = [f"{r['setting']['arch']} seed {r['seed']}",
+                 f"not reached in {budget}" if p["criterion_steps"] is None else str(p["criterion_steps"]),
+                 str(r["timesteps"]), "–" if p["training_min"] is None else f"{p['training_min']:.1f}"]
         cells += ["–" if m.get(k) is None else f"{m[k]:.3g} ± {m.get(k + '_std', 0):.2g}" for k, _ in COLUMNS]
         cells.append(f"`{release.PUBLISHED}/{released[r['trial_id']].name}`" if r["trial_id"] in released
                      else r["status"])
@@ -184,12 +185,12 @@ def _trial_rows(rows, released: dict, reached: dict, budget: int) -> list[str]:
     return md
 
 
-def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released, reached) -> str:
+def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released, progress) -> str:
     sweep = report["sweep"]
     spec, t0 = sweep.spec, sweep.trials[0].spec
     ev = spec["evaluation"]
     head = (["policy", "seeds", "at the criterion", "steps to it (median)"] + [name for _, name in COLUMNS]
-            + ["steps", "wall (min)"])
+            + ["steps", "training (min)"])
     md = ["# Paper 001 reproduced: DDPG architectures for seafloor following" + (" (--quick)" if quick else ""), "",
           f"Task `{spec['task']}` (NPS AUV, 600 s episodes), DDPG with configuration "
           f"`{spec['config']}` (paper 001, Table 1), architectures {', '.join(spec['grid']['arch'])}, seeds "
@@ -206,7 +207,7 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
                  "" if ln["seeds"] is None else f"{ln['at_criterion']} of {ln['seeds']}",
                  "–" if ln["criterion_steps_median"] is None else f"{ln['criterion_steps_median']:.0f}"]
         cells += [_fmt(ln[key]) for key, _ in COLUMNS]
-        cells += [_fmt(ln["steps"], 4), _fmt(ln["wall_min"], 3)]
+        cells += [_fmt(ln["steps"], 4), _fmt(ln["training_min"], 3)]
         md.append("| " + " | ".join(cells) + " |")
     best = best_architecture(lines)
     md += ["", "Best architecture by our rule (the most seeds at the criterion, then the fewest median steps to it): "
@@ -214,7 +215,8 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
            "", "## Per trial", "", "Steps to the criterion: the first training evaluation (on validation seeds) in "
            "which every episode met it, where training stopped. The other columns: mean ± std over the held-out "
            "episodes of the trial's best model; each released policy's README has the `auv-mujoco evaluate` "
-           "command that reproduces its line.", ""] + _trial_rows(rows, released, reached, t0["timesteps"])
+           "command that reproduces its line. Training (min): the trial's training clock over every resume, on one "
+           "core of two running two trials.", ""] + _trial_rows(rows, released, progress, t0["timesteps"])
     md += ["", "## Paper 001, Table 2", "", "| architecture | control MSE | pitch MSE | altitude MSE |",
            "|---|---|---|---|"]
     md += [f"| {a} | {c} | {p} | {PAPER_ALTITUDE_MSE} |" for a, (c, p) in PAPER_TABLE2.items()]
@@ -225,8 +227,9 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
     md += [f"![{p.stem}]({p.name})" for p in figures]
     md += common.how_made(
         "auv-mujoco reproduce paper001" + (" --quick" if quick else ""),
-        f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`, {sweep_wall_s(rows) / 60:.1f} min from the "
-        f"first trial's start to the last one's end with {len(os.sched_getaffinity(0))} CPUs), then `{pid_cmd}`, "
+        f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`, "
+        f"{sum(p['training_min'] or 0 for p in progress.values()) / 60:.1f} hours of training clock in all, on a "
+        f"machine of {len(os.sched_getaffinity(0))} CPUs), then `{pid_cmd}`, "
         f"the figures and the releases ({wall_s / 60:.1f} min for this last invocation of the command).")
     return "\n".join(md)
 
@@ -251,8 +254,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     pid_cmd = (f"auv-mujoco evaluate --policy pid --task {sweep.spec['task']} --episodes {ev['episodes']} "
                f"--seed-start {ev['seed_start']}")
     rows = [json.loads((out / "sweep" / "trials" / t.trial_id / "result.json").read_text()) for t in sweep.trials]
-    reached = {t.trial_id: criterion_steps(out / "sweep" / "trials" / t.trial_id) for t in sweep.trials}
-    lines = table(rows, pid["summary"], reached)
+    progress = {t.trial_id: trial_progress(out / "sweep" / "trials" / t.trial_id) for t in sweep.trials}
+    lines = table(rows, pid["summary"], progress)
     figures = [out / "paper001_figure7.png", out / "paper001_figure8.png"]
     _figure7(reward_curves(out / "sweep", rows), figures[0])
     _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"], ev.get("task_kwargs")), figures[1])
@@ -274,7 +277,7 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
                                               seed_start=ev["seed_start"], episodes=ev["episodes"],
                                               task_kwargs=ev.get("task_kwargs"))
     page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released,
-                    reached)
+                    progress)
     (out / "paper001.md").write_text(page)
     paper001_table2.update_page(out / "paper001.md", table2, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))

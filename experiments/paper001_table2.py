@@ -122,8 +122,8 @@ def architecture_lines(per_trial: dict) -> list[dict]:
 def total_variation_test(per_trial: dict, small: str = "64-64", large: str = "400-300") -> dict:
     """The paper's finding, larger networks oscillate more: a one-sided exact permutation test of the trials' mean
     settled-window total variation, ``large`` against ``small``. ``p``: the fraction of all relabellings of the
-    trials into two groups of the same sizes whose difference is at least the observed one (with 3 seeds each,
-    20 relabellings: p cannot fall below 0.05)."""
+    trials into two groups of the same sizes whose difference is at least the observed one (p cannot fall below
+    one over their number: 1/20 with 3 seeds each, 1/252 with 5)."""
     import itertools
 
     means = {a: [r["summary"]["control_tv_settled"]["mean"] for (aa, _), r in sorted(per_trial.items()) if aa == a]
@@ -213,7 +213,8 @@ def section(data: dict, paper_table: dict, paper_altitude: float) -> list[str]:
            f"{test['large']} {', '.join(f'{v:.3g}' for v in test['tv_large'])} deg against {test['small']} "
            f"{', '.join(f'{v:.3g}' for v in test['tv_small'])} deg; difference of the means {test['difference']:.3g} "
            f"deg, one-sided exact permutation p = {test['p_one_sided']:.3g} over {test['relabellings']} "
-           "relabellings of the trials (the smallest p three seeds a side can give is 0.05)."]
+           f"relabellings of the trials (the smallest p {len(test['tv_large'])} against {len(test['tv_small'])} "
+           f"seeds can give is {1 / test['relabellings']:.2g})."]
     return md
 
 

@@ -40,9 +40,10 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     assert (again["ran"], again["skipped"]) == (0, 4)
 
 
-def test_steps_to_the_criterion_and_the_best_architecture_are_read_from_the_evaluations(tmp_path):
-    """A trial reached the criterion at its first evaluation with every episode a success; the best architecture
-    has the most seeds there, then the fewest median steps."""
+def test_steps_to_the_criterion_and_the_best_architecture_are_read_from_the_run(tmp_path):
+    """A trial reached the criterion at its first evaluation with every episode a success; its training clock is
+    its last checkpoint's (resumes included); the best architecture has the most seeds at the criterion, then the
+    fewest median steps."""
     from auv_mujoco.experiments import paper001
 
     evals = {"a": [dict(timesteps=6000, success_rate=0.5), dict(timesteps=12000, success_rate=1.0)],
@@ -50,17 +51,28 @@ def test_steps_to_the_criterion_and_the_best_architecture_are_read_from_the_eval
     for name, ev in evals.items():
         (tmp_path / name).mkdir()
         (tmp_path / name / "evaluations.json").write_text(json.dumps(ev))
-    assert [paper001.criterion_steps(tmp_path / n) for n in evals] == [12000, None, None]
-    assert paper001.criterion_steps(tmp_path / "missing") is None
+    progress = [paper001.trial_progress(tmp_path / n) for n in evals]
+    assert [p["criterion_steps"] for p in progress] == [12000, None, None]
+    assert paper001.trial_progress(tmp_path / "missing") == dict(criterion_steps=None, training_min=None)
+    out = tmp_path / "run"
+    assert cli.main(["train", "seafloor_following/fast", "--timesteps", "40", "--no-progress", "--out", str(out),
+                     "--set", "learning_starts=20", "--set", "task_kwargs.time_limit=2"]) == 0
+    assert cli.main(["train", "--resume", str(out), "--timesteps", "60", "--no-progress"]) == 0
+    from auv_mujoco.train.rundir import RunDir
+
+    clock = paper001.trial_progress(out)["training_min"]
+    assert clock == RunDir(out).checkpoint_state()["elapsed_s"] / 60 and clock > 0
     rows = [dict(trial_id=f"{arch}_s{seed}", setting={"arch": arch}, seed=seed, status="ok", timesteps=1,
                  wall_s=60.0, metrics={}) for arch in ("64-64", "400-300", "8-8") for seed in (0, 1)]
-    reached = {"64-64_s0": 90_000, "64-64_s1": 150_000, "400-300_s0": 144_000, "400-300_s1": 174_000,
-               "8-8_s0": 30_000}
-    lines = paper001.table(rows, {}, reached)
+    steps = {"64-64_s0": 90_000, "64-64_s1": 150_000, "400-300_s0": 144_000, "400-300_s1": 174_000, "8-8_s0": 30_000}
+    lines = paper001.table(rows, {}, {r["trial_id"]: dict(criterion_steps=steps.get(r["trial_id"]), training_min=2.0)
+                                      for r in rows})
     assert [(ln["arch"], ln["at_criterion"], ln["criterion_steps_median"]) for ln in lines[:3]] == [
         ("8-8", 1, 30_000.0), ("64-64", 2, 120_000.0), ("400-300", 2, 159_000.0)]
+    assert lines[0]["training_min"] == dict(mean=2.0, std=0.0, n=2)
     assert paper001.best_architecture(lines) == "64-64"  # two seeds, at fewer median steps than 400-300
-    assert paper001.best_architecture(paper001.table(rows, {}, {})) is None
+    none = {r["trial_id"]: dict(criterion_steps=None, training_min=None) for r in rows}
+    assert paper001.best_architecture(paper001.table(rows, {}, none)) is None
 
 
 def check_paper001_table2(page: str, data: dict, releases: dict) -> None:
@@ -79,9 +91,10 @@ def check_paper001_table2(page: str, data: dict, releases: dict) -> None:
     for ln in data["lines"]:
         cells = [t2._ms(ln[key]) for key, _ in t2.COLUMNS]
         assert f"| {ln['arch']} | {ln['seeds']} | " + " | ".join(cells) + " |" in page
+        seeds = sorted(int(k.rsplit(" seed ", 1)[1]) for k in data["trials"] if k.startswith(f"{ln['arch']} seed "))
+        assert len(seeds) == ln["seeds"]
         for key, _ in t2.COLUMNS:
-            trials = [data["trials"][f"{ln['arch']} seed {s}"]["summary"][key]["mean"]
-                      for s in range(ln["seeds"])]
+            trials = [data["trials"][f"{ln['arch']} seed {s}"]["summary"][key]["mean"] for s in seeds]
             assert ln[key]["per_seed"] == pytest.approx(trials, rel=1e-12)
     pid = data["pid"]["summary"]
     assert "| PID | | " + " | ".join(f"{pid[k]['mean']:.3g} ± {pid[k]['std']:.2g}" for k, _ in t2.COLUMNS) in page
