@@ -152,7 +152,7 @@ def meets(summary, episodes):
 
 
 def trials(files):
-    """The 12 paper-001 sweep trials (15 minutes each): ``{path: evaluations}``, without the criterion release."""
+    """The paper-001 sweep trials: ``{path: evaluations}``, without the criterion release."""
     return {p: e for p, e in files.items() if "-fast-" not in p}
 
 
@@ -193,10 +193,9 @@ FIGURES = [
             "tv": lambda f: release_evals(f)[0]["stern_planes_total_variation"]["mean"],
             "pid_tv": lambda f: release_evals(f)[1]["stern_planes_total_variation"]["mean"]}),
     Figure("paper-001 sweep trials", "experiments/policies/paper001-ddpg-*/evaluations.json",
-           "({reached} reached our criterion in that budget; the 100-50-25 policy above did, in {minutes:.0f} "
-           "minutes), all {n} trials released",
-           {"reached": lambda f: sum(any(e["success_rate"] == 1.0 for e in ev) for ev in trials(f).values()) or "none",
-            "minutes": lambda f: first_success(f[f"{RELEASE}/evaluations.json"])["elapsed_s"] / 60,
+           "each trained to our criterion or 300,000 steps ({reached} of {n} trials reached it), all {n} trials "
+           "released",
+           {"reached": lambda f: sum(any(e["success_rate"] == 1.0 for e in ev) for ev in trials(f).values()),
             "n": lambda f: len(trials(f))}),
     Figure("NPS AUV validation table", "docs/validation/nps_auv.json",
            "Measured: NPS {passed}/{rows} rows, {std} in our standard form and {mss} in MSS's rigid-body form against "

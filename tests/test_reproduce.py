@@ -386,7 +386,7 @@ def test_released_folders_hold_no_pickle_and_user_commands():
     from auv_mujoco.train.policy import load_exported
 
     folders = sorted(p for p in POLICIES.iterdir() if p.is_dir())
-    assert len(folders) == 18
+    assert len(folders) == 26
     for rel in folders:
         assert not [p for p in rel.rglob("*") if p.suffix in (".zip", ".pkl")], rel.name
         load_exported(rel)

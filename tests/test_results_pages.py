@@ -19,7 +19,7 @@ def test_paper001_table2_matches_its_record_and_the_releases():
     data = json.loads((DOCS / "paper001_table2.json").read_text())
     releases = {p.name: json.loads(next(p.glob("table2_*.json")).read_text())
                 for p in POLICIES.iterdir() if p.name.startswith("paper001-ddpg-") and "-fast-" not in p.name}
-    assert len(releases) == 12
+    assert len(releases) == 20
     check_paper001_table2((DOCS / "paper001.md").read_text(), data, releases)
 
 

@@ -21,6 +21,7 @@ eval_freq: 6000
 eval_episodes: 3
 stop_on_success: true
 checkpoint_freq: 6000
+lib: sbx
 algo: ddpg
 task: seafloor_following/fast
 config_source: ddpg.yml:paper001-ddpg
