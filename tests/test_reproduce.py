@@ -341,16 +341,18 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper000 posture            0         0              0               –
     paper000 position           3.3e-2    7.9e-2         8.7e-2          –
     paper000 trajectory         2.1e-1    5.9e-1         0               –
-    paper001 64-64              2.5e-9    5.0e-8         0               0
-    paper001 100-50-25          7.7e-10   4.1e-8         0               0
-    paper001 256-256            1.3e-8    2.0e-8         0               0
-    paper001 400-300            4.1e-8    3.6e-8         0               0
+    paper001 64-64              0         0              0               0
+    paper001 100-50-25          0         0              0               0
+    paper001 256-256            0         0              0               0
+    paper001 400-300            0         0              0               0
     paper002 PPO (best)         2.5e-9    8.8e-9         0               –
     paper002 PPO (final)        1.6e-10   5.9e-8         0               –
     ==========================  ========  =============  ==============  ===========
 
-    (The stored paper001 / paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that
-    made them took those paths.) Stable loops (paper001, paper002, paper000 posture): 1e-5, over 100 times the
+    The paper001 rows are the releases of the converged study (seed 0 of each architecture, trained with sbx),
+    re-run on a 2-core AMD EPYC (AVX2, no AVX-512) with its own kernels and the ``default``, AVX2 and SSE4.2 settings
+    above. (The stored paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that made
+    them took those paths.) Stable loops (paper001, paper002, paper000 posture): 1e-5, over 100 times the
     largest difference. The paper000 position and trajectory episodes are chaotic (the trajectory's first episode
     moves by up to 2 standard deviations of its own 20 held-out episodes): return 0.5, length and times 0.25,
     errors 1.2, about twice what was measured; there the flags carry the check. Bit-exact comparisons are kept
