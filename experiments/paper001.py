@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.experiments import common, paper001_table2, release
+from auv_mujoco.experiments import common, paper001_figures, paper001_table2, release
 
 SWEEP_FILE = Path(__file__).resolve().parent / "sweeps" / "paper001-architectures.yaml"
 # Paper 001, Table 2 (no 256-256 row; altitude MSE 0.001 for every architecture, in the text).
@@ -94,81 +94,6 @@ def best_architecture(lines) -> str | None:
     return min(ranked, key=lambda ln: (-ln["at_criterion"], ln["criterion_steps_median"]))["arch"] if ranked else None
 
 
-def reward_curves(sweep_dir: Path, rows) -> dict:
-    """Per architecture: the paper's average reward (10-episode window) against the episode, for each seed."""
-    from auv_mujoco.train.plots import monitor_episodes
-
-    curves = {}
-    for r in rows:
-        returns = [x for rs, _ in monitor_episodes(sweep_dir / "trials" / r["trial_id"]).values() for x in rs]
-        if returns:
-            window = np.array([np.mean(returns[max(0, i - 9): i + 1]) for i in range(len(returns))])
-            curves.setdefault(r["setting"]["arch"], []).append(window)
-    return curves
-
-
-def _figure7(curves, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for i, (arch, per_seed) in enumerate(sorted(curves.items())):
-        colour = f"C{i}"
-        for k, c in enumerate(per_seed):
-            ax.plot(np.arange(1, len(c) + 1), c, color=colour, lw=1.2, alpha=0.8, label=arch if k == 0 else None)
-    ax.set(xlabel="training episode", ylabel="average reward (10-episode window)",
-           title="Figure 7 (ours): average reward during training, one line per seed")
-    ax.set_yscale("symlog", linthresh=1000)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _figure8(records: dict, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    n = len(records)
-    fig, axes = plt.subplots(3, n, figsize=(4.2 * n, 7.5), sharex=True, squeeze=False)
-    for j, (label, h) in enumerate(records.items()):
-        t = np.asarray(h["t"])
-        axes[0, j].plot(t, np.degrees(np.asarray(h["action"])[:, 0]), lw=0.9)
-        axes[0, j].set(title=label, ylabel="stern planes (deg)" if j == 0 else None)
-        axes[1, j].plot(t, np.degrees(h["signals"]["pitch_error"]), lw=0.9, color="C1")
-        axes[1, j].set(ylabel="pitch error (deg)" if j == 0 else None)
-        axes[2, j].plot(t, h["signals"]["altitude_error"], lw=0.9, color="C2")
-        axes[2, j].axhspan(-0.1, 0.1, color="C2", alpha=0.15)
-        axes[2, j].set(ylabel="altitude error (m)" if j == 0 else None, xlabel="time (s)")
-        for ax in axes[:, j]:
-            ax.grid(alpha=0.3)
-    fig.suptitle("Figure 8 (ours): control signal and response on the first held-out seed (band: ±0.1 m)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def _episodes(sweep_dir: Path, rows, task: str, seed: int, task_kwargs=None) -> dict:
-    """One held-out episode per architecture (its best seed by criterion, then return) and PID, for Figure 8."""
-    import gymnasium
-
-    from auv_mujoco.train import evaluate
-    from auv_mujoco.train.envs import gym_id
-    from auv_mujoco.train.policy import load_policy
-
-    env = gymnasium.make(gym_id(task), task_kwargs=task_kwargs)
-    out = {}
-    for arch in sorted({r["setting"]["arch"] for r in rows}, key=lambda a: [int(x) for x in a.split("-")]):
-        ok = [r for r in rows if r["setting"]["arch"] == arch and r["status"] == "ok"]
-        if not ok:
-            continue
-        best = max(ok, key=lambda r: (r["metrics"].get("paper001_criterion_fraction", 0.0), r["metrics"]["return"]))
-        pol = load_policy(str(sweep_dir / "trials" / best["trial_id"]), env)
-        out[f"DDPG {arch} (seed {best['seed']})"] = evaluate.run_episode(env, pol, seed)
-    out["PID"] = evaluate.run_episode(env, load_policy("pid", env, seed=seed), seed)
-    env.close()
-    return out
-
-
 def _trial_rows(rows, released: dict, progress: dict, budget: int) -> list[str]:
     head = (["trial", "steps to the criterion", "steps", "training (min)"] + [name for _, name in COLUMNS]
             + ["released as"])
@@ -215,8 +140,8 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
            "", "## Per trial", "", "Steps to the criterion: the first training evaluation (on validation seeds) in "
            "which every episode met it, where training stopped. The other columns: mean ± std over the held-out "
            "episodes of the trial's best model; each released policy's README has the `auv-mujoco evaluate` "
-           "command that reproduces its line. Training (min): the trial's training clock over every resume, on one "
-           "core of two running two trials.", ""] + _trial_rows(rows, released, progress, t0["timesteps"])
+           "command that reproduces its line. Training (min): the trial's training clock over every resume.",
+           ""] + _trial_rows(rows, released, progress, t0["timesteps"])
     md += ["", "## Paper 001, Table 2", "", "| architecture | control MSE | pitch MSE | altitude MSE |",
            "|---|---|---|---|"]
     md += [f"| {a} | {c} | {p} | {PAPER_ALTITUDE_MSE} |" for a, (c, p) in PAPER_TABLE2.items()]
@@ -257,8 +182,9 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     progress = {t.trial_id: trial_progress(out / "sweep" / "trials" / t.trial_id) for t in sweep.trials}
     lines = table(rows, pid["summary"], progress)
     figures = [out / "paper001_figure7.png", out / "paper001_figure8.png"]
-    _figure7(reward_curves(out / "sweep", rows), figures[0])
-    _figure8(_episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"], ev.get("task_kwargs")), figures[1])
+    paper001_figures.figure7(paper001_figures.reward_curves(out / "sweep", rows), figures[0])
+    paper001_figures.figure8(paper001_figures.episodes(out / "sweep", rows, sweep.spec["task"], ev["seed_start"],
+                                                       ev.get("task_kwargs")), figures[1])
     released = {}
     for r in rows:
         if r["status"] != "ok":
