@@ -18,6 +18,7 @@ from auv_mujoco.outputs import user_cache
 
 LIBS = ("sb3", "sbx")
 SBX_ALGOS = ("ddpg", "td3", "sac")
+SBX_MISSING = "lib sbx needs sbx-rl (JAX): pip install 'auv_mujoco[sbx]'"
 JAX_CACHE_BYTES = 256 * 2**20  # least recently used entries go past this; a run of paper001-ddpg writes ~0.5 MB
 
 
@@ -25,7 +26,7 @@ def _sbx():
     try:
         import sbx
     except ImportError as exc:
-        raise ValueError(f"lib sbx needs sbx-rl (JAX): pip install 'auv_mujoco[sbx]' ({exc})") from None
+        raise ValueError(f"{SBX_MISSING} ({exc})") from None
     persistent_jax_cache()
     return sbx
 
@@ -60,7 +61,7 @@ def check_lib(algo: str, lib: str) -> None:
         if algo not in SBX_ALGOS:
             raise ValueError(f"lib sbx trains {', '.join(SBX_ALGOS)}, not {algo}: use lib sb3")
         if importlib.util.find_spec("sbx") is None:
-            raise ValueError("lib sbx needs sbx-rl (JAX): pip install 'auv_mujoco[sbx]' (no module named 'sbx')")
+            raise ValueError(f"{SBX_MISSING} (no module named 'sbx')")
 
 
 def algo_class(algo: str, lib: str = "sb3"):
