@@ -123,7 +123,8 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
           "criterion (|dz| <= 0.1 m and pitch within 4 deg of the surface, the paper's bonus bands, for >= 90 % of "
           "the last 300 s; the window and the 90 % are ours, see below) "
           f"or its budget ends ({t0['timesteps']} steps, "
-          f"{t0.get('max_minutes') or 'no'} minutes), then its best model is evaluated on held-out seeds "
+          + (f"{t0['max_minutes']} minutes" if t0.get("max_minutes") else "no wall-clock cap")
+          + "), then its best model is evaluated on held-out seeds "
           f"{ev['seed_start']}..{ev['seed_start'] + ev['episodes'] - 1}. Mean ± std over seeds of the per-trial "
           "means over those episodes.", "", CRITERION_NOTE, "",
           "## Table 2 (ours)", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
