@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.experiments import common, paper001_figures, paper001_table2, release
+from auv_mujoco.experiments import common, paper001_figures, paper001_mss, paper001_table2, release
 
 SWEEP_FILE = Path(__file__).resolve().parent / "sweeps" / "paper001-architectures.yaml"
 # Paper 001, Table 2 (no 256-256 row; altitude MSE 0.001 for every architecture, in the text).
@@ -110,7 +110,8 @@ def _trial_rows(rows, released: dict, progress: dict, budget: int) -> list[str]:
     return md
 
 
-def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released, progress) -> str:
+def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, released, progress, mss=None) -> str:
+    """The page; ``mss``: :func:`paper001_mss.run`'s result (its section and training clock), if it ran."""
     sweep = report["sweep"]
     spec, t0 = sweep.spec, sweep.trials[0].spec
     ev = spec["evaluation"]
@@ -142,7 +143,7 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
            "which every episode met it, where training stopped. The other columns: mean ± std over the held-out "
            "episodes of the trial's best model; each released policy's README has the `auv-mujoco evaluate` "
            "command that reproduces its line. Training (min): the trial's training clock over every resume.",
-           ""] + _trial_rows(rows, released, progress, t0["timesteps"])
+           ""] + _trial_rows(rows, released, progress, t0["timesteps"]) + ["", *(mss or {}).get("section", [])]
     md += ["", "## Paper 001, Table 2", "", "| architecture | control MSE | pitch MSE | altitude MSE |",
            "|---|---|---|---|"]
     md += [f"| {a} | {c} | {p} | {PAPER_ALTITUDE_MSE} |" for a, (c, p) in PAPER_TABLE2.items()]
@@ -151,11 +152,12 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
            "pitch MSE is taken against the smooth signal's response, ours against the seafloor's slope (deg²). "
            "Units are not stated in the paper.", "", "## Figures", ""]
     md += [f"![{p.stem}]({p.name})" for p in figures]
+    hours = (sum(p["training_min"] or 0 for p in progress.values()) + (mss or {}).get("training_min", 0)) / 60
     md += common.how_made(
         "auv-mujoco reproduce paper001" + (" --quick" if quick else ""),
-        f"It ran the sweep `{SWEEP_FILE.name}` (trials: `{report['dir']}`, "
-        f"{sum(p['training_min'] or 0 for p in progress.values()) / 60:.1f} hours of training clock in all, on a "
-        f"machine of {len(os.sched_getaffinity(0))} CPUs), then `{pid_cmd}`, "
+        f"It ran the sweeps `{SWEEP_FILE.name}` (trials: `{report['dir']}`) and `{paper001_mss.SWEEP_FILE.name}` ("
+        f"{hours:.1f} hours of training clock in all, on a machine of {len(os.sched_getaffinity(0))} CPUs), then "
+        f"`{pid_cmd}`, "
         f"the figures and the releases ({wall_s / 60:.1f} min for this last invocation of the command).")
     return "\n".join(md)
 
@@ -203,14 +205,15 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
                                               workers=min(workers or 1, len(released) + 1), task=sweep.spec["task"],
                                               seed_start=ev["seed_start"], episodes=ev["episodes"],
                                               task_kwargs=ev.get("task_kwargs"))
+    mss = paper001_mss.run(out, quick, workers, best_architecture(lines), trial_progress)
     page = markdown(lines, dict(report, sweep=sweep), pid_cmd, time.time() - t0, quick, figures, rows, released,
-                    progress)
+                    progress, mss)
     (out / "paper001.md").write_text(page)
     paper001_table2.update_page(out / "paper001.md", table2, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))
     common.copy_to(docs, [out / "paper001.md", out / "paper001_table2.json", *figures])
-    return dict(dir=out, lines=lines, failed=report["failed"], page=out / "paper001.md", figures=figures,
-                released=released)
+    return dict(dir=out, lines=lines, failed=report["failed"] + mss["failed"], page=out / "paper001.md",
+                figures=figures, released={**released, **mss["released"]})
 
 
 def remeasure(out: Path, workers: int | None = None, docs: Path | None = None) -> dict:

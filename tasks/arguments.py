@@ -15,6 +15,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from auv_mujoco.tasks.eca_a9.corrections import names as correction_names
+
 #: Largest ocean-current speed (m/s) a task accepts: the Gulf Stream, the fastest ocean current, peaks at about
 #: 2.5 m/s near the surface (NOAA Ocean Service, "How fast is the Gulf Stream?": "maximum speed typically about 5.6
 #: miles per hour (nine kilometers per hour)"). A current of 100 m/s is no sea; the ECA A9 tops out at 2 m/s.
@@ -139,7 +141,8 @@ RULES = {
     "fin_max": _positive("fin_max (rad)"),
     "max_attempts": lambda v: _count("max_attempts", v, 1),
     # the ECA A9 tasks
-    "fin_limit": _positive("fin_limit (rad)"),
+    "fin_limit": _optional(_positive("fin_limit (rad)")),
+    "corrections": correction_names,
     "thrust_range": _pair("thrust_range (rad/s)"),
     "initial_speed": _pair("initial_speed (m/s)", 0.0),
     "initial_tilt": _non_negative("initial_tilt (rad)"),

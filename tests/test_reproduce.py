@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from auv_mujoco import cli
@@ -24,14 +25,22 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
         assert (docs / name).stat().st_size > 1000, name
     # every trial is released, and its line in the per-trial table names the folder
     assert sorted(p.name for p in (out / "policies").iterdir()) == sorted(
-        f"paper001-ddpg-{a}-s0" for a in ("64-64", "400-300", "256-256", "100-50-25"))
+        [f"paper001-ddpg-{a}-s0" for a in ("64-64", "400-300", "256-256", "100-50-25")]
+        + ["paper001-ddpg-mss-400-300-s0"])
+    # the MSS form: its sweep's trial, PID on its task, and the study's best architecture checked against it
+    mss = page.split("## The MSS form at the paper's 1 s step", 1)[1].split("\n## ", 1)[0]
+    assert "`seafloor_following/paper_mss`" in mss and "none (no seed of the study reached the criterion)" in mss
+    assert "| 400-300 seed 0 | not reached in 300 |" in mss and "| PID |" in mss
+    assert "`experiments/policies/paper001-ddpg-mss-400-300-s0` |" in mss
+    pid_mss = json.loads((out / "pid_mss.json").read_text())
+    assert pid_mss["task"] == "seafloor_following/paper_mss"
     assert "| 64-64 seed 0 | not reached in 300 |" in page and "`experiments/policies/paper001-ddpg-64-64-s0` |" in page
     assert "| DDPG 64-64 | 1 | 0 of 1 | – |" in page and "none (no seed reached the criterion)" in page
     _check_release(out / "sweep" / "trials" / "arch=64-64_s0", out / "policies" / "paper001-ddpg-64-64-s0",
                    "eval_ddpg_100000_1.json")
     check_paper001_table2(page, json.loads((out / "paper001_table2.json").read_text()),
                           {p.name: json.loads(next(p.glob("table2_*.json")).read_text())
-                           for p in (out / "policies").iterdir()})
+                           for p in (out / "policies").iterdir() if "-mss-" not in p.name})
     # Re-running continues: the sweep it runs finds every trial finished and trains nothing again.
     from auv_mujoco.experiments.paper001 import SWEEP_FILE
     from auv_mujoco.train.sweep import run_sweep
@@ -158,18 +167,31 @@ def test_reproduce_paper002_quick_writes_the_results_page(tmp_path):
 
 @pytest.mark.heavy
 def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
+    """The quick study: one run per task, each another algorithm (the paper's DDPG, SAC and PPO corrected), PID on
+    the same held-out seed, the bar's verdicts from the judged numbers, the page, the figures and the releases."""
+    from auv_mujoco.experiments import paper000
+
     out = tmp_path / "paper000"
     assert cli.main(["reproduce", "paper000", "--quick", "--out", str(out)]) == 0
-    lines = json.loads((out / "table.json").read_text())
-    assert [(ln["task"], ln["policy"]) for ln in lines] == [(t, p) for t in ("eca_a9/posture", "eca_a9/position",
-                                                                          "eca_a9/trajectory") for p in ("DDPG", "PID")]
+    table = json.loads((out / "table.json").read_text())
+    lines = table["lines"]
+    assert [(ln["task"], ln["policy"]) for ln in lines] == [
+        ("eca_a9/posture", "PID"), ("eca_a9/posture", "DDPG (paper)"), ("eca_a9/position", "PID"),
+        ("eca_a9/position", "SAC + arrival_bonus"), ("eca_a9/trajectory", "PID"), ("eca_a9/trajectory",
+                                                                                 "PPO + fin_range")]
     pid = {ln["task"]: ln for ln in lines if ln["policy"] == "PID"}
-    assert pid["eca_a9/position"]["success_rate"] == 1.0 and pid["eca_a9/trajectory"]["path_error_mean_abs"] < 1.0
+    assert pid["eca_a9/position"]["success_rate"] == 1.0 and pid["eca_a9/trajectory"]["judged"] < 1.0
+    assert table["verdicts"] == paper000.verdicts(lines)
+    # the corrected runs trained on the corrected task, and their held-out episodes ran on it
+    sac = json.loads((out / "position-sac-corrected_eval.json").read_text())
+    assert sac["task_kwargs"]["corrections"] == ["arrival_bonus"]
+    assert lines[3]["judged"] == pytest.approx(np.mean(paper000.judged("eca_a9/position", sac)))
     page = (out / "paper000.md").read_text()
-    assert "## `eca_a9/trajectory`" in page and "| PID |" in page
+    assert "## `eca_a9/trajectory`" in page and "| PID |" in page and "**Verdict: the bar is" in page
     for name in ("paper000_posture.png", "paper000_position.png", "paper000_trajectory.png"):
         assert (out / name).stat().st_size > 1000, name
-    _check_release(out / "position", out / "policies" / "paper000-ddpg-position-s0", "eval_ddpg_400000_1.json")
+    _check_release(out / "posture-ddpg", out / "policies" / "paper000-ddpg-posture-s0", "eval_ddpg_400000_1.json")
+    assert (out / "policies" / "paper000-ppo-trajectory-corrected-s0" / "policy.safetensors").is_file()
 
 
 def _check_release(run_dir, rel, eval_file):

@@ -11,12 +11,14 @@ from dm_control.mujoco import wrapper
 import auv_mujoco
 from auv_mujoco import hydro
 from auv_mujoco.tasks import base, scenes
+from auv_mujoco.tasks.eca_a9 import corrections as fixes
 from auv_mujoco.tasks.eca_a9 import terms
 from auv_mujoco.tasks.eca_a9.terms import HALF_LENGTH, SEAFLOOR_Z  # noqa: F401 - named here too
 
 START = (0.0, 0.0, -50.0)  # m, paper 000
 STEADY_ROTOR = 404.0  # rad/s per m/s: thrust = drag gives rotor speed proportional to speed (808 at 2 m/s)
 CONTROL_DT = 0.1  # s
+FIN_LIMIT = 0.35  # rad: twice the fins' stall angle (tasks/eca_a9/task.py)
 
 
 class Physics(base.AUVPhysics):
@@ -50,11 +52,18 @@ class ECATask(base.AUVTask):
     TERMS = {"rates": (0.1, -1.0, 0.0), "control": (0.1, -1.0, 0.0), "failure": (10.0, -1.0, 0.0)}
     ENDS_ON_SUCCESS = False  #: the task has a success event (``succeeded``), reported as the ``success`` flag
 
-    def __init__(self, fin_limit=0.35, thrust_range=(0.0, 1500.0), initial_speed=(1.0, 2.0), initial_tilt=0.05,
-                 region_radius=300.0, weights=None, random=None):
+    def __init__(self, fin_limit=None, thrust_range=(0.0, 1500.0), initial_speed=(1.0, 2.0), initial_tilt=0.05,
+                 region_radius=300.0, weights=None, corrections=(), random=None):
+        weights, fin_limit = fixes.apply(type(self).__name__.lower(), corrections, weights, fin_limit)
+        unknown = sorted(set(weights) - set(self.TERMS))
+        if unknown:
+            raise ValueError(f"weights: unknown term(s) {', '.join(map(repr, unknown))} of the "
+                             f"{type(self).__name__.lower()} task; its terms: {', '.join(self.TERMS)}")
+        fin_limit = FIN_LIMIT if fin_limit is None else fin_limit
         super().__init__(random=random, action_limits=[(-fin_limit, fin_limit)] * 4 + [tuple(thrust_range)])
         self.initial_speed, self.initial_tilt, self.region_radius = initial_speed, initial_tilt, region_radius
-        self.weights = {k: float((weights or {}).get(k, w)) for k, (w, _, _) in self.TERMS.items()}
+        self.corrections = fixes.names(corrections)
+        self.weights = {k: float(weights.get(k, w)) for k, (w, _, _) in self.TERMS.items()}
         self.target = None
 
     def _start(self, physics, pos, yaw, pitch=0.0):

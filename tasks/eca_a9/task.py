@@ -59,7 +59,9 @@ task-specific loss (``trajectory``: the reference lost). Success (``position``: 
 ## Arguments
 ``tasks.load("eca_a9", task, task_kwargs)``: ``time_limit`` (s), ``random`` (seed) and the task's keyword
 arguments, common to all three: ``fin_limit`` (rad), ``thrust_range`` (rad/s), ``initial_speed`` (m/s),
-``initial_tilt`` (rad), ``region_radius`` (m), ``weights`` (term -> weight); and each task's own (its docstring).
+``initial_tilt`` (rad), ``region_radius`` (m), ``weights`` (term -> weight), ``corrections`` (names of the measured
+reward and fin-range corrections of :mod:`~auv_mujoco.tasks.eca_a9.corrections`, e.g. ``["arrival_bonus"]``); and
+each task's own (its docstring).
 
 ## Version history
 - v0 (``auv_mujoco/Posture-v0``, ``Position-v0``, ``Trajectory-v0``): initial release.

@@ -81,6 +81,8 @@ paper000-ddpg:
   activation: relu
   normalize: {norm_obs: true, norm_reward: false}
   noise: {type: normal, sigma: 0.1}
+  # validation episodes, the same at every evaluation: seeds 500000.. (the held-out seeds of the page are 400000..)
   eval_freq: 10000
-  eval_episodes: 3
+  eval_episodes: 5
+  eval_seed_start: 500000
   checkpoint_freq: 20000

@@ -36,3 +36,25 @@ paper002-ppo:
   eval_episodes: 20
   eval_seed_start: 400000
   checkpoint_freq: 50000
+
+# Paper 000's comparison (docs/results/paper000.md): paper000-ddpg's 400-300 ReLU network and observation
+# normalisation (ddpg.yml), PPO's usual settings (Schulman et al. 2017; rl-zoo's MuJoCo entries): 2048 steps per
+# rollout over the batched worlds (n_steps per world: 256 with 8 worlds), minibatch 64, 10 epochs, lr 3e-4, clip 0.2,
+# GAE 0.95. On-policy: 1M steps, against 300k for the off-policy algorithms.
+paper000-ppo:
+  n_timesteps: 1000000
+  learning_rate: 3.0e-4
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  net_arch: 400-300
+  activation: relu
+  normalize: {norm_obs: true, norm_reward: false}
+  eval_freq: 20000
+  eval_episodes: 5
+  eval_seed_start: 500000
+  checkpoint_freq: 50000
