@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 import shutil
 import time
@@ -63,18 +64,73 @@ def evaluate_all(jobs: dict, workers: int = 1) -> dict:
 
 def run_all(fn, jobs: dict, workers: int = 1, first=None) -> dict:
     """``{key: fn(**kwargs)}`` for ``jobs`` (``{key: kwargs}``), in this process or ``workers`` fresh ones at once
-    (started in the order ``first`` sorts the keys); the results in the order of ``jobs``."""
+    (started in the order ``first`` sorts the keys); the results in the order of ``jobs``.
+
+    A stop ends everything and starts nothing more: Ctrl-C, or SIGTERM to this process, reaches the running jobs as
+    SIGINT (a training saves its checkpoint) and no queued job starts; a worker whose parent died stops its job the
+    same way and starts no other."""
     order = sorted(jobs, key=first) if first else list(jobs)
     if workers <= 1 or len(jobs) <= 1:
         done = {k: fn(**jobs[k]) for k in order}
         return {k: done[k] for k in jobs}
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    import signal
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+    results, pending = {}, list(order)
     # spawn: a fresh interpreter per worker, nothing inherited from this process's MuJoCo / torch state
-    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {k: pool.submit(fn, **jobs[k]) for k in order}
-        return {k: futures[k].result() for k in jobs}
+    pool = ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_start, initargs=(os.getpid(),))
+    previous = signal.signal(signal.SIGTERM, signal.default_int_handler) if _main_thread() else None
+    try:
+        running = {}
+        while pending or running:
+            while pending and len(running) < workers:  # never more queued than workers: a stop leaves none behind
+                k = pending.pop(0)
+                running[pool.submit(_job, fn, jobs[k])] = k
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for f in finished:
+                results[running.pop(f)] = f.result()
+    except BaseException:
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            if proc.is_alive():
+                os.kill(proc.pid, signal.SIGINT)
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    pool.shutdown(wait=True)
+    return {k: results[k] for k in jobs}
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+_PARENT = None
+
+
+def _worker_start(parent: int) -> None:
+    """In each worker: remember the parent, and on Linux get SIGINT when it dies (as a trial worker does)."""
+    global _PARENT
+    _PARENT = parent
+    from auv_mujoco.train.sweep.trial import die_with_parent
+
+    die_with_parent()
+
+
+def _job(fn, kwargs):
+    """``fn(**kwargs)`` in a worker, unless the parent is gone: then nothing is started, and nothing more after."""
+    if os.getppid() != _PARENT:
+        os._exit(1)
+    try:
+        return fn(**kwargs)
+    finally:
+        if os.getppid() != _PARENT:
+            os._exit(1)
 
 
 def training_episodes(run_dir: Path) -> int:

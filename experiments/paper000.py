@@ -23,6 +23,7 @@ from auv_mujoco.train.rundir import RunDir
 TASKS = ("eca_a9/posture", "eca_a9/position", "eca_a9/trajectory")
 ALGOS = ("ddpg", "td3", "sac", "ppo")
 OFF_POLICY = ("ddpg", "td3", "sac")
+CORRECTED_ORDER = ("ppo", "sac", "td3", "ddpg")
 SEED_START = 400_000
 #: Per task, the corrections its corrected runs train with (tasks/eca_a9/corrections.py gives each one's reason).
 #: The trajectory takes the action-range correction alone: the ablation paired it with ``smooth_control`` and,
@@ -77,11 +78,12 @@ class Run:
 
 
 def study(quick: bool = False) -> list[Run]:
-    """The runs, in the order they train: the paper's DDPG on each task, then each algorithm corrected. ``quick``:
-    one run per task, each with another algorithm, for the tests."""
+    """The runs, in the order they train: the paper's DDPG on each task, then each algorithm corrected (PPO first,
+    the fastest per step; DDPG last: with the other three it tells the corrections' part from the algorithms').
+    ``quick``: one run per task, each with another algorithm, for the tests."""
     if quick:
         return [Run(TASKS[0], "ddpg", False), Run(TASKS[1], "sac", True), Run(TASKS[2], "ppo", True)]
-    return [Run(t, "ddpg", False) for t in TASKS] + [Run(t, a, True) for a in ALGOS for t in TASKS]
+    return [Run(t, "ddpg", False) for t in TASKS] + [Run(t, a, True) for a in CORRECTED_ORDER for t in TASKS]
 
 
 def _train(run: Run, run_dir: str, plan: dict) -> float:

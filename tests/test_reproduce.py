@@ -272,6 +272,36 @@ def test_start_records_the_budget_and_the_command(tmp_path):
     assert plan["max_minutes"] == 55.0 and plan["command"] == "auv-mujoco reproduce paper002 --quick"
 
 
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
+def test_a_stopped_pool_stops_its_jobs_and_starts_no_other(tmp_path, how):
+    """The reproductions' process pool: SIGTERM to the driver, or its death (SIGKILL), reaches both running jobs
+    as SIGINT (a training saves its checkpoint there), the third job never starts and no worker is left behind."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = ("import sys; from auv_mujoco.experiments import common; import pool_jobs\n"
+            f"common.run_all(pool_jobs.hold, {{k: dict(folder={str(tmp_path)!r}, key=k) for k in 'abc'}}, workers=2)")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    driver = subprocess.Popen([sys.executable, "-c", code], env=env, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 120
+    while not all((tmp_path / f"started-{k}").exists() for k in "ab"):
+        assert driver.poll() is None and time.time() < deadline, driver.stderr.read().decode()
+        time.sleep(0.1)
+    workers = [int((tmp_path / f"started-{k}").read_text()) for k in "ab"]
+    driver.send_signal(getattr(signal, how))
+    driver.wait(timeout=60)
+    deadline = time.time() + 60
+    while any(Path(f"/proc/{pid}").exists() for pid in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if Path(f"/proc/{pid}").exists()]  # no worker left
+    assert (tmp_path / "stopped-a").exists() and (tmp_path / "stopped-b").exists()
+    time.sleep(1.0)
+    assert not (tmp_path / "started-c").exists()
+
+
 def test_evaluate_all_in_processes_matches_one_process(tmp_path):
     """The pool gives each job the result a single ``evaluate`` call gives, in the order the jobs were given."""
     from auv_mujoco.experiments import common

@@ -152,7 +152,7 @@ def run_trial(trial_dir, log=print, wait_s: float = 300.0) -> dict:
     return result
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     """Linux: SIGINT (checkpoint, then exit) when the sweep process that started this worker dies."""
     if not sys.platform.startswith("linux"):
         return
@@ -174,7 +174,7 @@ def main(argv=None) -> int:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _die_with_parent()
+    die_with_parent()
     try:
         result = run_trial(argv[0], log=lambda m: print(m, flush=True))
     except KeyboardInterrupt:  # stopped (Ctrl-C, the sweep, a dead parent): the checkpoint is on disk
