@@ -238,6 +238,56 @@ def test_killed_worker_is_retried_from_its_checkpoint(tmp_path):
     assert "died (killed by SIGKILL)" in (victim / "trial.log").read_text()
 
 
+def test_a_live_worker_is_one_process_by_pid_and_start_time(tmp_path):
+    """worker.pid names one process: its PID and start time (a PID is reused, the pair is not); an older sweep's
+    file without the start time is judged by the worker's command line."""
+    from auv_mujoco.train.sweep.dirs import live_worker, process_start
+
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    pid = sleeper.pid
+    try:
+        started = process_start(pid)
+        for text, alive in ((f"{pid} host {started}", True), (f"{pid} host {int(started) + 1}", False),
+                            (f"{pid} host", False),  # the old format: not a trial worker's command line
+                            (f"{os.getpid()} host {process_start(os.getpid())}", False), ("garbage", False)):
+            (tmp_path / "worker.pid").write_text(text + "\n")
+            assert live_worker(tmp_path) == (pid if alive else None), text
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    (tmp_path / "worker.pid").write_text(f"{pid} host {started}\n")
+    assert live_worker(tmp_path) is None  # ended
+    assert process_start(pid) == "-"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forked workers are Linux's")
+def test_a_forked_worker_logs_to_the_trial_and_exits_as_a_process_does(tmp_path):
+    """The preloaded server's worker: its output appended to trial.log, its exit status as Popen gives it (a
+    signal's negative), and a wait that times out as Popen's does."""
+    from auv_mujoco.train.sweep import workers
+
+    (tmp_path / "trial.log").write_text("earlier attempt\n")
+    (tmp_path / "trial.json").write_text("{not json")
+    worker = workers.Worker(tmp_path, tmp_path / "trial.log", dict(os.environ))
+    assert worker.wait(timeout=120) == 1 and worker.poll() == 1
+    log = (tmp_path / "trial.log").read_text()
+    assert log.startswith("earlier attempt\n") and "JSONDecodeError" in log
+    (tmp_path / "trial.json").write_text(json.dumps(dict(trial_id="t")))
+    hold = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:  # a live earlier attempt keeps the new one waiting: long enough to time out, then to be killed
+        from auv_mujoco.train.sweep.dirs import process_start
+
+        (tmp_path / "worker.pid").write_text(f"{hold.pid} host {process_start(hold.pid)}\n")
+        waiting = workers.Worker(tmp_path, tmp_path / "trial.log", dict(os.environ))
+        with pytest.raises(subprocess.TimeoutExpired):
+            waiting.wait(timeout=1.0)
+        waiting.kill()
+        assert waiting.wait(timeout=60) == -signal.SIGKILL
+    finally:
+        hold.kill()
+        hold.wait()
+
+
 @pytest.mark.heavy
 def test_sigterm_stops_a_background_sweep_as_ctrl_c_does(tmp_path):
     """Started as ``nohup ... &`` starts it (SIGINT ignored), the command stops on SIGTERM: its worker saves a

@@ -12,7 +12,8 @@ import yaml
 from auv_mujoco.train.rundir import RunDir, atomic_write
 from auv_mujoco.train.sweep.expansion import Sweep, Trial, schedule_order
 
-#: The trial worker, run as ``python -m WORKER_MODULE TRIAL_DIR`` (also how a live worker is recognised).
+#: The trial worker, run as ``python -m WORKER_MODULE TRIAL_DIR`` (also how an older sweep's live worker is
+#: recognised) or forked (:mod:`auv_mujoco.train.sweep.forked`).
 WORKER_MODULE = "auv_mujoco.train.sweep.trial"
 #: Files a sweep keeps in a trial directory besides the run's own.
 TRIAL_FILES = ("trial.json", "trial.log", "attempts.json", "worker.pid", "result.json", "error.txt", "eval.json")
@@ -56,15 +57,32 @@ def failed_result(trial: Trial, error: str, timesteps: int | None, **extra) -> d
                 seed=trial.seed, status="failed", metrics={}, **extra, timesteps=timesteps, error=error)
 
 
-def live_worker(trial_dir: Path) -> int | None:
-    """PID of another trial process still running on this trial directory (on this machine), or None."""
+def process_start(pid: int) -> str:
+    """When process ``pid`` started (clock ticks since boot, /proc/PID/stat), "-" where that cannot be read: with the
+    PID, it names one process (a PID is reused, the pair is not)."""
     try:
-        pid = int((Path(trial_dir) / "worker.pid").read_text().split()[0])
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat[stat.rindex(")") + 2:].split()[19]
+    except (OSError, ValueError, IndexError):
+        return "-"
+
+
+def live_worker(trial_dir: Path) -> int | None:
+    """PID of another trial process still running on this trial directory (on this machine), or None: the one that
+    wrote ``worker.pid``, if that process (PID and start time) is alive; a file without the start time (an older
+    sweep's) by the worker's command line."""
+    try:
+        fields = (Path(trial_dir) / "worker.pid").read_text().split()
+        pid = int(fields[0])
+        if pid == os.getpid():
+            return None
+        if len(fields) >= 3 and fields[2] != "-":
+            return pid if process_start(pid) == fields[2] else None
         args = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
     except (OSError, ValueError, IndexError):
         return None
     args = [a for a in args if a]
-    if pid == os.getpid() or WORKER_MODULE not in args or Path(args[-1]).resolve() != Path(trial_dir).resolve():
+    if WORKER_MODULE not in args or Path(args[-1]).resolve() != Path(trial_dir).resolve():
         return None
     return pid
 

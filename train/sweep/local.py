@@ -1,6 +1,7 @@
 """The local backend of ``auv-mujoco sweep``: a pool of worker processes on this machine (no Ray).
 
-Each trial attempt is one process (``python -m auv_mujoco.train.sweep.trial TRIAL_DIR``, output in
+Each trial attempt is one process (:func:`~auv_mujoco.train.sweep.trial.spawn`: forked from a server that imported
+the worker's modules once, or ``python -m auv_mujoco.train.sweep.trial TRIAL_DIR``; output in
 ``TRIAL_DIR/trial.log``), at most ``workers`` at once. A process that ends without writing ``result.json`` died
 (killed, out of memory): the trial is started again, continuing from its last checkpoint, up to ``retries`` times;
 then it is recorded as failed. Ctrl-C stops the workers (each saves its checkpoint) and the sweep.
@@ -18,7 +19,7 @@ from pathlib import Path
 
 from auv_mujoco.train.rundir import atomic_write
 from auv_mujoco.train.sweep.dirs import failed_result, read_attempts, read_result, steps_done, trial_dir
-from auv_mujoco.train.sweep.trial import exit_text, spawn, stop
+from auv_mujoco.train.sweep.workers import exit_text, spawn, stop
 
 POLL_S = 0.2
 

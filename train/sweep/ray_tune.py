@@ -35,13 +35,13 @@ def _trainable(config: dict, specs: dict) -> None:
     A process that died without a result raises, so that Tune retries the trial (from its checkpoint)."""
     from ray import tune
 
-    from auv_mujoco.train.sweep.trial import exit_text, spawn, stop
+    from auv_mujoco.train.sweep.workers import exit_text, spawn, stop
 
     tdir = Path(config["trial_dir"])
     if not (tdir / "trial.json").exists():  # a node that does not share the sweep directory
         tdir.mkdir(parents=True, exist_ok=True)
         (tdir / "trial.json").write_text(json.dumps(specs[config["trial_dir"]], indent=1))
-    proc = spawn(tdir)
+    proc = spawn(tdir, forked=False)  # Ray's worker processes are Ray's to manage: a plain interpreter
     try:
         rc = proc.wait()
     finally:  # Tune stopping the trial: let the worker save its checkpoint

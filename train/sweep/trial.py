@@ -1,5 +1,7 @@
 """One trial of a sweep, the same on every backend: train (or resume) the run directory, evaluate it on the held-out
-seeds and write ``result.json``. ``python -m auv_mujoco.train.sweep.trial TRIAL_DIR`` is every backend's worker.
+seeds and write ``result.json``. :func:`main` is every backend's worker, started by
+:func:`~auv_mujoco.train.sweep.workers.spawn`: ``python -m auv_mujoco.train.sweep.trial TRIAL_DIR`` (Ray; the local
+backend off Linux), or forked from a preloaded server (the local backend on Linux).
 
 ``TRIAL_DIR/trial.json`` says what to run (written by the sweep). The trial directory is an ordinary run directory;
 when it already holds a checkpoint (a worker that died, a sweep that was stopped) training continues from there
@@ -13,7 +15,6 @@ import json
 import os
 import signal
 import socket
-import subprocess
 import sys
 import time
 import traceback
@@ -21,7 +22,14 @@ from pathlib import Path
 
 from auv_mujoco.train.commands import shown_path
 from auv_mujoco.train.rundir import RunDir, atomic_write
-from auv_mujoco.train.sweep.dirs import TRIAL_FILES, WORKER_MODULE, live_worker, read_attempts, steps_done
+from auv_mujoco.train.sweep.dirs import (
+    TRIAL_FILES,
+    WORKER_MODULE,
+    live_worker,
+    process_start,
+    read_attempts,
+    steps_done,
+)
 from auv_mujoco.train.sweep.metrics import flatten_summary
 
 
@@ -48,38 +56,6 @@ def _wall_flags(spec: dict) -> list[str]:
     return flags + ([] if spec.get("min_timesteps") is None else ["--min-timesteps", str(spec["min_timesteps"])])
 
 
-def spawn(trial_dir) -> subprocess.Popen:
-    """Start ``python -m auv_mujoco.train.sweep.trial TRIAL_DIR`` (output appended to ``trial.log``), in its own
-    session so that a terminal's Ctrl-C reaches it only through the sweep, once."""
-    trial_dir = Path(trial_dir)
-    env = dict(os.environ, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"),
-               MKL_NUM_THREADS=os.environ.get("MKL_NUM_THREADS", "1"))
-    with open(trial_dir / "trial.log", "ab") as log:
-        return subprocess.Popen([sys.executable, "-m", WORKER_MODULE, str(trial_dir)], stdout=log,
-                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env, start_new_session=True)
-
-
-def stop(proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
-    """SIGINT (the runner stops at the next step and saves its checkpoint), then SIGKILL after ``timeout_s``."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-
-
-def exit_text(rc: int) -> str:
-    """A worker's exit status in words: ``exit code N`` or ``killed by SIGNAME``."""
-    if rc < 0:
-        try:
-            return f"killed by {signal.Signals(-rc).name}"
-        except ValueError:
-            return f"killed by signal {-rc}"
-    return f"exit code {rc}"
-
-
 def _start_attempt(trial_dir: Path, spec: dict, wait_s: float) -> int:
     """Wait for an earlier attempt still saving its checkpoint, claim the trial (``worker.pid``) and count this
     attempt (``attempts.json``); return its number."""
@@ -89,7 +65,7 @@ def _start_attempt(trial_dir: Path, spec: dict, wait_s: float) -> int:
             raise RuntimeError(f"trial {spec['trial_id']} is still running in process {pid}")
         time.sleep(0.5)
     (trial_dir / "result.json").unlink(missing_ok=True)
-    atomic_write(trial_dir / "worker.pid", f"{os.getpid()} {socket.gethostname()}\n")
+    atomic_write(trial_dir / "worker.pid", f"{os.getpid()} {socket.gethostname()} {process_start(os.getpid())}\n")
     attempts = (read_attempts(trial_dir) or 0) + 1
     atomic_write(trial_dir / "attempts.json", json.dumps(dict(attempts=attempts)))
     return attempts
