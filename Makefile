@@ -38,11 +38,13 @@ venv: $(FULL)
 # 22,500 files, most of which nothing imports (a fresh install here: 60 s with --no-compile, 134 s without).
 unexport PYTHONDONTWRITEBYTECODE
 # Before the suite, two processes (one per core) import what its workers and subprocesses import, the torch side and
-# the JAX side (20 s from nothing here): both workers would otherwise compile the same modules at the same moment. A
-# module missing from these lists is compiled by its first importer.
+# the JAX side (20 s from nothing here), and the second compiles the plugin's numba kernels into the user's cache
+# (28 s of CPU here where that cache has none, as on a CI machine): both workers would otherwise compile the same
+# modules, and the same kernels, at the same moment. A module missing from these lists is compiled by its first
+# importer.
 WARM = $(PY) -c "import auv_mujoco.cli, auv_mujoco.train.runner, torch._dynamo, rsl_rl, matplotlib.pyplot, pytest, \
 	xdist, hypothesis" & warm=$$!; $(PY) -c "import jax, flax, optax, tensorflow_probability.substrates.jax, ray.tune, \
-	mujoco_warp, scipy.stats" && wait $$warm
+	mujoco_warp, scipy.stats; from auv_mujoco import hydro; hydro.available()" && wait $$warm
 
 # The whole suite (what CI runs), on one worker per core.
 test: $(FULL)
