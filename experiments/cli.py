@@ -16,7 +16,8 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true", help="a minutes-long version (tiny budgets), used by the tests")
     p.add_argument("--out", metavar="DIR", help="results directory (default results/<paper>[-quick])")
     p.add_argument("--workers", type=int, help="paper001: trials at once (default: one per CPU); paper002: training "
-                                               "environments (default 2); paper000: evaluation processes (default 2)")
+                                               "environments (default 2); paper000: training runs and evaluation "
+                                               "processes at once (default 2)")
     p.add_argument("--docs", metavar="DIR", help="also copy the page and figures here (e.g. docs/results)")
     p.add_argument("--max-minutes", type=float, metavar="MIN",
                    help="paper000, paper002: wall-clock cap of each training run (default: the full budget; "
