@@ -13,6 +13,7 @@ installs, and saves its checkpoint.
 from __future__ import annotations
 
 import importlib.util
+import json
 import multiprocessing
 import os
 import signal
@@ -22,7 +23,8 @@ from pathlib import Path
 
 from auv_mujoco.train.sweep.dirs import WORKER_MODULE
 
-#: Imported once by the server, not by each trial (JAX's only where sbx is installed; imported, not initialised).
+#: Imported once by the server, not by each trial; JAX's too when the first trial it forks trains with sbx (imported,
+#: not initialised), as the trials of one sweep share their library.
 PRELOAD = ("auv_mujoco.train.sweep.trial", "auv_mujoco.train.runner", "auv_mujoco.train.evaluate", "torch._dynamo")
 SBX_PRELOAD = ("jax", "flax", "optax", "sbx")
 
@@ -34,13 +36,22 @@ def available() -> bool:
     return sys.platform.startswith("linux") and "forkserver" in multiprocessing.get_all_start_methods()
 
 
-def _server():
+def _server(trial_dir: Path):
     global _context
     if _context is None:
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(list(PRELOAD) + [m for m in SBX_PRELOAD if importlib.util.find_spec(m)])
+        sbx = "lib=sbx" in _trial_spec(trial_dir).get("overrides", ())
+        ctx.set_forkserver_preload(list(PRELOAD) + [m for m in SBX_PRELOAD if sbx and importlib.util.find_spec(m)])
         _context = ctx
     return _context
+
+
+def _trial_spec(trial_dir: Path) -> dict:
+    try:
+        spec = json.loads((trial_dir / "trial.json").read_text())
+    except (OSError, ValueError):
+        return {}  # the worker reports it
+    return spec if isinstance(spec, dict) else {}
 
 
 def _run(trial_dir: str, log_path: str, env: dict) -> None:
@@ -63,7 +74,8 @@ class Worker:
     """A forked trial worker behind the calls of :class:`subprocess.Popen` that the backends make."""
 
     def __init__(self, trial_dir, log_path, env: dict):
-        self._process = _server().Process(target=_run, args=(str(trial_dir), str(log_path), env), daemon=False)
+        server = _server(Path(trial_dir))
+        self._process = server.Process(target=_run, args=(str(trial_dir), str(log_path), env), daemon=False)
         self._process.start()
         self.pid = self._process.pid
 
