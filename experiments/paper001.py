@@ -162,6 +162,13 @@ def markdown(lines, report, pid_cmd, wall_s, quick: bool, figures, rows, release
     return "\n".join(md)
 
 
+def write_trials_record(path: Path, rows: list, progress: dict, budget: int, mss: dict) -> None:
+    """The record of the per-trial table and the MSS section (every number of theirs; the releases hold the
+    episodes): the study's trial results, progress and budget, and :func:`paper001_mss.run`'s record."""
+    path.write_text(json.dumps(dict(study=dict(rows=rows, progress=progress, budget=budget), mss=mss), indent=1,
+                               default=float))
+
+
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None) -> dict:
     """Run the study into ``out`` (re-running continues it) and write ``out/paper001.md`` with its figures;
     ``docs``: also copy the page and figures there (``docs/results``)."""
@@ -211,7 +218,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     (out / "paper001.md").write_text(page)
     paper001_table2.update_page(out / "paper001.md", table2, PAPER_TABLE2, PAPER_ALTITUDE_MSE)
     (out / "table2.json").write_text(json.dumps(lines, indent=1))
-    common.copy_to(docs, [out / "paper001.md", out / "paper001_table2.json", *figures])
+    write_trials_record(out / "paper001_trials.json", rows, progress, sweep.trials[0].spec["timesteps"], mss["record"])
+    common.copy_to(docs, [out / "paper001.md", out / "paper001_table2.json", out / "paper001_trials.json", *figures])
     return dict(dir=out, lines=lines, failed=report["failed"] + mss["failed"], page=out / "paper001.md",
                 figures=figures, released={**released, **mss["released"]})
 

@@ -41,7 +41,8 @@ def run(out: Path, quick: bool, workers: int | None, best: str | None, trial_pro
             "docs/results/paper001.md.")
     progress = {r["trial_id"]: trial_progress(out / "sweep_mss" / "trials" / r["trial_id"]) for r in rows}
     return dict(section=section(spec, rows, progress, pid["summary"], released, best), released=released,
-                failed=report["failed"], training_min=sum(p["training_min"] or 0 for p in progress.values()))
+                failed=report["failed"], training_min=sum(p["training_min"] or 0 for p in progress.values()),
+                record=dict(spec=spec, rows=rows, progress=progress, pid=pid["summary"], best=best))
 
 
 def section(spec: dict, rows: list[dict], progress: dict, pid: dict, released: dict, best: str | None) -> list[str]:

@@ -152,8 +152,14 @@ def meets(summary, episodes):
 
 
 def trials(files):
-    """The paper-001 sweep trials: ``{path: evaluations}``, without the criterion release."""
-    return {p: e for p, e in files.items() if "-fast-" not in p}
+    """The paper-001 architecture study's trials: ``{path: evaluations}``, without the criterion release and the
+    MSS-form trials."""
+    return {p: e for p, e in files.items() if "-fast-" not in p and "-mss-" not in p}
+
+
+def reached(files) -> int:
+    """Trials whose training evaluations met the criterion in every episode once."""
+    return sum(any(e["success_rate"] == 1.0 for e in ev) for ev in files.values())
 
 
 def wrong(d, key, what):
@@ -195,8 +201,11 @@ FIGURES = [
     Figure("paper-001 sweep trials", "experiments/policies/paper001-ddpg-*/evaluations.json",
            "each trained to our criterion or 300,000 steps ({reached} of {n} trials reached it), all {n} trials "
            "released",
-           {"reached": lambda f: sum(any(e["success_rate"] == 1.0 for e in ev) for ev in trials(f).values()),
-            "n": lambda f: len(trials(f))}),
+           {"reached": lambda f: reached(trials(f)), "n": lambda f: len(trials(f))}),
+    Figure("paper-001 MSS-form trials", "experiments/policies/paper001-ddpg-mss-400-300-*/evaluations.json",
+           "on the paper's own plant and step (`seafloor_following/paper_mss`, 1 s), 400-300 reached it in {reached} "
+           "of {n} seeds",
+           {"reached": reached, "n": len}),
     Figure("NPS AUV validation table", "docs/validation/nps_auv.json",
            "Measured: NPS {passed}/{rows} rows, {std} in our standard form and {mss} in MSS's rigid-body form against "
            "literal MSS (its stern-plane step within {mss_err:.3f} %)",

@@ -34,6 +34,9 @@ def test_reproduce_paper001_quick_writes_the_results_page(tmp_path):
     assert "`experiments/policies/paper001-ddpg-mss-400-300-s0` |" in mss
     pid_mss = json.loads((out / "pid_mss.json").read_text())
     assert pid_mss["task"] == "seafloor_following/paper_mss"
+    record = json.loads((docs / "paper001_trials.json").read_text())  # what the published page's test reads
+    assert len(record["study"]["rows"]) == 4 and len(record["mss"]["rows"]) == 1
+    assert record["mss"]["pid"] == pid_mss["summary"] and record["study"]["budget"] == 300
     assert "| 64-64 seed 0 | not reached in 300 |" in page and "`experiments/policies/paper001-ddpg-64-64-s0` |" in page
     assert "| DDPG 64-64 | 1 | 0 of 1 | – |" in page and "none (no seed reached the criterion)" in page
     _check_release(out / "sweep" / "trials" / "arch=64-64_s0", out / "policies" / "paper001-ddpg-64-64-s0",
@@ -397,13 +400,14 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper001 100-50-25          0         0              0               0
     paper001 256-256            0         0              0               0
     paper001 400-300            0         0              0               0
+    paper001 MSS form 400-300   0         0              0               0
     paper002 PPO (best)         2.5e-9    8.8e-9         0               –
     paper002 PPO (final)        1.6e-10   5.9e-8         0               –
     ==========================  ========  =============  ==============  ===========
 
-    The paper001 rows are the releases of the converged study (seed 0 of each architecture, trained with sbx),
-    re-run on a 2-core AMD EPYC (AVX2, no AVX-512) with its own kernels and the ``default``, AVX2 and SSE4.2 settings
-    above. (The stored paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that made
+    The paper001 rows are the releases of the converged study (seed 0 of each architecture, trained with sbx, and of
+    the MSS form at its 1 s step), re-run on a 2-core AMD EPYC (AVX2, no AVX-512) with its own kernels and the
+    ``default``, AVX2 and SSE4.2 settings above. (The stored paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that made
     them took those paths.) Stable loops (paper001, paper002, paper000 posture): 1e-5, over 100 times the
     largest difference. The paper000 position and trajectory episodes are chaotic (the trajectory's first episode
     moves by up to 2 standard deviations of its own 20 held-out episodes): return 0.5, length and times 0.25,
@@ -440,7 +444,7 @@ def test_released_folders_hold_no_pickle_and_user_commands():
     from auv_mujoco.train.policy import load_exported
 
     folders = sorted(p for p in POLICIES.iterdir() if p.is_dir())
-    assert len(folders) == 26
+    assert len(folders) == 29
     for rel in folders:
         assert not [p for p in rel.rglob("*") if p.suffix in (".zip", ".pkl")], rel.name
         load_exported(rel)

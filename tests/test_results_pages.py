@@ -18,9 +18,42 @@ def test_paper002_page_matches_its_record_and_the_released_evaluations():
 def test_paper001_table2_matches_its_record_and_the_releases():
     data = json.loads((DOCS / "paper001_table2.json").read_text())
     releases = {p.name: json.loads(next(p.glob("table2_*.json")).read_text())
-                for p in POLICIES.iterdir() if p.name.startswith("paper001-ddpg-") and "-fast-" not in p.name}
+                for p in POLICIES.iterdir()
+                if p.name.startswith("paper001-ddpg-") and "-fast-" not in p.name and "-mss-" not in p.name}
     assert len(releases) == 20
     check_paper001_table2((DOCS / "paper001.md").read_text(), data, releases)
+
+
+def test_paper001_trial_tables_match_their_record_and_the_releases():
+    """The per-trial table and the MSS-form section are the ones their record (``paper001_trials.json``) makes; its
+    held-out metrics are those of the episodes each release stores, and its steps to the criterion those of the
+    release's training evaluations."""
+    from auv_mujoco.experiments import paper001, paper001_mss
+    from auv_mujoco.train.sweep.metrics import flatten_summary
+
+    record, page = json.loads((DOCS / "paper001_trials.json").read_text()), (DOCS / "paper001.md").read_text()
+    study, mss = record["study"], record["mss"]
+
+    def released(rows, prefix):
+        return {r["trial_id"]: POLICIES / f"{prefix}{r['setting']['arch']}-s{r['seed']}" for r in rows}
+
+    lines = paper001._trial_rows(study["rows"], released(study["rows"], "paper001-ddpg-"), study["progress"],
+                                 study["budget"])
+    lines += paper001_mss.section(mss["spec"], mss["rows"], mss["progress"], mss["pid"],
+                                  released(mss["rows"], "paper001-ddpg-mss-"), mss["best"])
+    missing = [ln for ln in lines if ln.strip() and ln not in page]
+    assert not missing, missing
+    assert len(study["rows"]) == 20 and len(mss["rows"]) == 3
+    for rows, progress, prefix in ((study["rows"], study["progress"], "paper001-ddpg-"),
+                                   (mss["rows"], mss["progress"], "paper001-ddpg-mss-")):
+        for r, folder in zip(rows, released(rows, prefix).values()):
+            stored = json.loads(next(folder.glob("eval_ddpg_*.json")).read_text())
+            assert flatten_summary(stored["summary"]) == r["metrics"], folder.name
+            evals = json.loads((folder / "evaluations.json").read_text())
+            first = next((e["timesteps"] for e in evals if e.get("success_rate") == 1.0), None)
+            assert progress[r["trial_id"]]["criterion_steps"] == first, folder.name
+    pid = json.loads(next((POLICIES / "paper001-ddpg-mss-400-300-s0").glob("eval_pid_*.json")).read_text())
+    assert pid["summary"] == mss["pid"] and pid["task"] == mss["spec"]["task"]
 
 
 def test_paper000_diagnosis_quoted_in_the_page_is_the_stored_one():

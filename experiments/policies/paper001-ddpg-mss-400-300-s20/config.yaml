@@ -1,0 +1,27 @@
+n_timesteps: 300000
+learning_rate: 0.0001
+critic_learning_rate: 0.001
+weight_decay: 0.0001
+tau: 0.001
+batch_size: 64
+buffer_size: 1000000
+learning_starts: 64
+gamma: 0.99
+train_freq: 1
+gradient_steps: 1
+net_arch: 400-300
+activation: relu
+noise:
+  type: decaying_ou
+  sigma: 0.3
+  theta: 0.15
+  decay: 1.0e-06
+  sigma_min: 0.02
+eval_freq: 6000
+eval_episodes: 3
+stop_on_success: true
+checkpoint_freq: 6000
+lib: sbx
+algo: ddpg
+task: seafloor_following/paper_mss
+config_source: ddpg.yml:paper001-ddpg
