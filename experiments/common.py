@@ -114,11 +114,16 @@ _PARENT = None
 
 
 def _worker_start(parent: int) -> None:
-    """In each worker: remember the parent, and on Linux get SIGINT when it dies (as a trial worker does)."""
+    """In each worker: remember the parent, take SIGINT as Ctrl-C even where it was ignored (a driver started in the
+    background, or under a test runner's worker, passes SIG_IGN down), and on Linux get it when the parent dies, as
+    a trial worker does."""
+    import signal
+
     global _PARENT
     _PARENT = parent
     from auv_mujoco.train.sweep.trial import die_with_parent
 
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     die_with_parent()
 
 

@@ -288,7 +288,9 @@ def test_a_stopped_pool_stops_its_jobs_and_starts_no_other(tmp_path, how):
     code = ("import sys; from auv_mujoco.experiments import common; import pool_jobs\n"
             f"common.run_all(pool_jobs.hold, {{k: dict(folder={str(tmp_path)!r}, key=k) for k in 'abc'}}, workers=2)")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
-    driver = subprocess.Popen([sys.executable, "-c", code], env=env, stderr=subprocess.PIPE, start_new_session=True)
+    # started with SIGINT ignored, as a background job (and a test runner's worker) passes it down
+    driver = subprocess.Popen([sys.executable, "-c", code], env=env, stderr=subprocess.PIPE, start_new_session=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     deadline = time.time() + 120
     while not all((tmp_path / f"started-{k}").exists() for k in "ab"):
         assert driver.poll() is None and time.time() < deadline, driver.stderr.read().decode()
