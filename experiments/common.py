@@ -138,6 +138,13 @@ def _job(fn, kwargs):
             os._exit(1)
 
 
+def training_minutes(run_dir: Path) -> float | None:
+    """The run's training clock at its last checkpoint, over every resume (evaluations after training not
+    included), in minutes; None without a checkpoint."""
+    state = RunDir(run_dir).checkpoint_state()
+    return None if state is None else state["elapsed_s"] / 60
+
+
 def training_episodes(run_dir: Path) -> int:
     """Episodes finished in training (all environments)."""
     from auv_mujoco.train.plots import monitor_episodes

@@ -102,7 +102,8 @@ def judged(task: str, result: dict) -> list[float]:
 
 def verdicts(lines: list[dict]) -> dict:
     """The bar over the table's lines: per task, the best learned policy's ratio to PID and whether it is within
-    :data:`WITHIN`; per policy label, the tasks it beats PID on; and whether one label beats PID on 2 of 3."""
+    :data:`WITHIN`; per algorithm (with or without corrections), the tasks on which one of its runs beats PID; and
+    whether the bar is met: within it on every task, and one algorithm better than PID on 2 of 3."""
     out, beats = {}, {}
     for task in TASKS:
         rows = [ln for ln in lines if ln["task"] == task]
@@ -141,8 +142,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     out, plan = common.start(out, QUICK if quick else FULL, "paper000", quick, max_minutes)
     plan["quick"] = quick
     runs = study(quick)
-    walls = common.run_all(_train, {r.name: dict(run=r, run_dir=str(out / r.name), plan=plan) for r in runs},
-                           workers=1 if quick else (workers or 2))
+    common.run_all(_train, {r.name: dict(run=r, run_dir=str(out / r.name), plan=plan) for r in runs},
+                   workers=1 if quick else (workers or 2))
     jobs = {r.name: dict(policy=str(out / r.name), task=r.task, episodes=plan["episodes"], seed_start=SEED_START,
                          json_path=str(out / f"{r.name}_eval.json"), task_kwargs=plan.get("eval_task_kwargs"))
             for r in runs}
@@ -156,7 +157,8 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
         lines.append(_line("PID", None, task, results[f"pid-{task}"]))
         for r in (r for r in runs if r.task == task):
             lines.append(_line(r.label, r.algo, task, results[r.name]))
-            trained[r.name] = dict(steps=RunDir(out / r.name).steps_done(), wall_s=walls[r.name],
+            trained[r.name] = dict(steps=RunDir(out / r.name).steps_done(),
+                                   training_min=common.training_minutes(out / r.name),
                                    episodes=common.training_episodes(out / r.name))
             _release(r, out, results[r.name], results[f"pid-{task}"], plan)
     figures = [paper000_page.figure(task, {r.label: str(out / r.name) for r in runs if r.task == task},

@@ -85,7 +85,7 @@ def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool,
     for task in dict.fromkeys(ln["task"] for ln in lines):
         err, unit = p.ERRORS[task]
         md += [f"## `{task}`", "", f"| policy | {_cell(p.JUDGED[task])} | max \\|{err}\\| ({unit}) "
-               "| time to success (s) | success | failure | training steps | training (min) | release |",
+               "| time to success (s) | success | failure | training steps | training clock (min) | release |",
                "|---|---|---|---|---|---|---|---|---|"]
         for ln in (x for x in lines if x["task"] == task):
             run = next((r for r in runs if r.label == ln["policy"] and r.task == task), None)
@@ -94,7 +94,8 @@ def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool,
                 ln["policy"], _fmt(ln["judged"], ln["judged_std"]),
                 *(_fmt(ln[k], ln[f"{k}_std"]) for k in (f"{err}_max_abs", "time_to_success_s")),
                 _fmt(ln["success_rate"]), _fmt(ln["failure_rate"]),
-                f"{t['steps']:,}" if t else "–", f"{t['wall_s'] / 60:.1f}" if t else "–",
+                f"{t['steps']:,}" if t else "–",
+                "–" if not t or t["training_min"] is None else f"{t['training_min']:.1f}",
                 f"`{run.release_name()}`" if run else "–"]) + " |")
         md.append("")
     md += [f"Releases are in `{release.PUBLISHED}/`, each with its held-out evaluations and PID's.", "",

@@ -56,11 +56,9 @@ def trial_progress(trial_dir: Path) -> dict:
     over every resume (the held-out evaluation not included), or None without one."""
     from auv_mujoco.train.rundir import RunDir
 
-    run = RunDir(trial_dir)
-    state = run.checkpoint_state()
-    return dict(criterion_steps=next((e["timesteps"] for e in run.evaluations() if e.get("success_rate") == 1.0),
-                                     None),
-                training_min=None if state is None else state["elapsed_s"] / 60)
+    evaluations = RunDir(trial_dir).evaluations()
+    return dict(criterion_steps=next((e["timesteps"] for e in evaluations if e.get("success_rate") == 1.0), None),
+                training_min=common.training_minutes(trial_dir))
 
 
 def table(rows, pid_summary, progress: dict) -> list[dict]:
