@@ -66,9 +66,9 @@ def run_all(fn, jobs: dict, workers: int = 1, first=None) -> dict:
     """``{key: fn(**kwargs)}`` for ``jobs`` (``{key: kwargs}``), in this process or ``workers`` fresh ones at once
     (started in the order ``first`` sorts the keys); the results in the order of ``jobs``.
 
-    A stop ends everything and starts nothing more: Ctrl-C, or SIGTERM to this process, reaches the running jobs as
-    SIGINT (a training saves its checkpoint) and no queued job starts; a worker whose parent died stops its job the
-    same way and starts no other."""
+    A stop ends everything and starts nothing more: Ctrl-C, SIGTERM to this process or a job's exception (raised
+    here) reaches the running jobs as SIGINT (a training saves its checkpoint) and no queued job starts; a worker
+    whose parent died stops its job the same way and starts no other."""
     order = sorted(jobs, key=first) if first else list(jobs)
     if workers <= 1 or len(jobs) <= 1:
         done = {k: fn(**jobs[k]) for k in order}
@@ -92,7 +92,7 @@ def run_all(fn, jobs: dict, workers: int = 1, first=None) -> dict:
             for f in finished:
                 results[running.pop(f)] = f.result()
     except BaseException:
-        for proc in list(getattr(pool, "_processes", {}).values()):
+        for proc in list(getattr(pool, "_processes", {}).values()):  # the executor's own table of its workers
             if proc.is_alive():
                 os.kill(proc.pid, signal.SIGINT)
         pool.shutdown(wait=True, cancel_futures=True)

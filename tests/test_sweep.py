@@ -258,6 +258,16 @@ def test_a_live_worker_is_one_process_by_pid_and_start_time(tmp_path):
     (tmp_path / "worker.pid").write_text(f"{pid} host {started}\n")
     assert live_worker(tmp_path) is None  # ended
     assert process_start(pid) == "-"
+    zombie = subprocess.Popen([sys.executable, "-c", "pass"])  # ended, not yet reaped: not a live worker either
+    try:
+        deadline = time.time() + 60
+        while (stat := Path(f"/proc/{zombie.pid}/stat").read_text()).split(") ")[1][0] != "Z":
+            assert time.time() < deadline
+            time.sleep(0.05)
+        (tmp_path / "worker.pid").write_text(f"{zombie.pid} host {stat.split(') ')[1].split()[19]}\n")
+        assert live_worker(tmp_path) is None
+    finally:
+        zombie.wait()
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forked workers are Linux's")

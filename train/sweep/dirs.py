@@ -13,7 +13,7 @@ from auv_mujoco.train.rundir import RunDir, atomic_write
 from auv_mujoco.train.sweep.expansion import Sweep, Trial, schedule_order
 
 #: The trial worker, run as ``python -m WORKER_MODULE TRIAL_DIR`` (also how an older sweep's live worker is
-#: recognised) or forked (:mod:`auv_mujoco.train.sweep.forked`).
+#: recognised) or forked (:mod:`auv_mujoco.train.sweep.workers`).
 WORKER_MODULE = "auv_mujoco.train.sweep.trial"
 #: Files a sweep keeps in a trial directory besides the run's own.
 TRIAL_FILES = ("trial.json", "trial.log", "attempts.json", "worker.pid", "result.json", "error.txt", "eval.json")
@@ -58,13 +58,14 @@ def failed_result(trial: Trial, error: str, timesteps: int | None, **extra) -> d
 
 
 def process_start(pid: int) -> str:
-    """When process ``pid`` started (clock ticks since boot, /proc/PID/stat), "-" where that cannot be read: with the
-    PID, it names one process (a PID is reused, the pair is not)."""
+    """When process ``pid`` started (clock ticks since boot, /proc/PID/stat), "-" where that cannot be read or the
+    process has ended (a zombie): with the PID, it names one live process (a PID is reused, the pair is not)."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
-        return stat[stat.rindex(")") + 2:].split()[19]
-    except (OSError, ValueError, IndexError):
+        fields = stat[stat.rindex(")") + 2:].split()
+    except (OSError, ValueError):
         return "-"
+    return "-" if len(fields) < 20 or fields[0] in ("Z", "X") else fields[19]
 
 
 def live_worker(trial_dir: Path) -> int | None:
