@@ -4,14 +4,19 @@ The study (:func:`study`): the paper's algorithm, DDPG (``paper000-ddpg``), on e
 SAC and PPO (``paper000-<algo>``, the same network and observation normalisation) with the task's corrections
 (:data:`CORRECTED`, from :mod:`auv_mujoco.tasks.eca_a9.corrections`). Each run trains to its step budget with no
 wall-clock cap, on 8 batched worlds (off-policy: sbx, the SB3 algorithms in JAX), keeping the model that did best on
-the validation seeds (500000..); that model and PID are then evaluated on the held-out seeds 400000..400099. Each
-task's judging quantity (:data:`JUDGED`) decides the bar (:func:`verdicts`). The paper gives its results as figures
-only, so the page sets ours beside PID's.
+the validation seeds (500000..); that model and PID are then evaluated on the held-out seeds 400000..400099 and released
+with its ``study.json``. Each task's judging quantity (:data:`JUDGED`) decides the bar (:func:`verdicts`). The paper
+gives its results as figures only, so the page sets ours beside PID's.
+
+The study takes many hours: a re-run keeps every run already released under the same plan (in the results
+directory or published in ``experiments/policies``), so it goes on from its committed releases in a later session,
+and the page is built from the releases alone.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +40,7 @@ ERRORS = {"eca_a9/posture": ("attitude_error", "deg"), "eca_a9/position": ("posi
           "eca_a9/trajectory": ("path_error", "m")}
 JUDGED = {"eca_a9/posture": "mean |attitude error| (deg)", "eca_a9/position": "time to the target (s), a miss "
           "counted at the time limit", "eca_a9/trajectory": "mean |path error| (m)"}
+STUDY_FILE = "study.json"  #: in each release: the plan it was made under, its steps and training clock
 WITHIN = 0.10  #: the bar: within 10 % of PID's judged number on every task, and better than PID on 2 of the 3
 # A full reproduction: steps per algorithm (on-policy PPO needs more samples), 100 held-out episodes per policy.
 FULL = dict(timesteps={"ddpg": 300_000, "td3": 300_000, "sac": 300_000, "ppo": 1_000_000}, max_minutes=None,
@@ -73,8 +79,13 @@ class Run:
         fixes = (f"task_kwargs.corrections=[{', '.join(self.corrections)}]",) if self.corrected else ()
         return (*plan.get("overrides", ()), *plan.get("algo_overrides", {}).get(self.algo, ()), *lib, *fixes)
 
-    def release_name(self) -> str:
-        return f"paper000-{self.algo}-{self.task.split('/')[1]}{'-corrected' if self.corrected else ''}-s0"
+    def release_name(self, plan: dict) -> str:
+        """``paper000-<algo>-<task>[-corrected]-<budget>-s0``: the budget (``300k``, ``1m``) tells the study's
+        releases from the earlier 60-minute ones (``paper000-ddpg-<task>-s0``)."""
+        steps = plan["timesteps"][self.algo]
+        budget = f"{steps // 1_000_000}m" if steps % 1_000_000 == 0 else \
+            f"{steps // 1000}k" if steps % 1000 == 0 else str(steps)
+        return f"paper000-{self.algo}-{self.task.split('/')[1]}{'-corrected' if self.corrected else ''}-{budget}-s0"
 
 
 def study(quick: bool = False) -> list[Run]:
@@ -84,11 +95,6 @@ def study(quick: bool = False) -> list[Run]:
     if quick:
         return [Run(TASKS[0], "ddpg", False), Run(TASKS[1], "sac", True), Run(TASKS[2], "ppo", True)]
     return [Run(t, "ddpg", False) for t in TASKS] + [Run(t, a, True) for a in CORRECTED_ORDER for t in TASKS]
-
-
-def _train(run: Run, run_dir: str, plan: dict) -> float:
-    own = dict(plan, timesteps=plan["timesteps"][run.algo], overrides=run.overrides(plan))
-    return common.train_to_budget(run.task, run.algo, f"paper000-{run.algo}", Path(run_dir), own)
 
 
 def judged(task: str, result: dict) -> list[float]:
@@ -135,50 +141,104 @@ def _line(run_label: str, algo: str | None, task: str, res: dict) -> dict:
     return row
 
 
+def plan_record(run: Run, plan: dict) -> dict:
+    """What a release of ``run`` is made under (``study.json``'s ``plan``): a study reuses a release only when its
+    own is the same."""
+    return dict(task=run.task, algo=run.algo, config=f"paper000-{run.algo}", corrections=list(run.corrections),
+                timesteps=plan["timesteps"][run.algo], max_minutes=plan.get("max_minutes"),
+                n_envs=plan["n_envs"], overrides=list(run.overrides(plan)), episodes=plan["episodes"],
+                seed_start=SEED_START, eval_task_kwargs=plan.get("eval_task_kwargs"))
+
+
+def find_release(run: Run, plan: dict, out: Path) -> Path | None:
+    """``run``'s release made under ``plan``: in ``out/policies``, else the published one; None if neither."""
+    from auv_mujoco import policies
+
+    for folder in (out / "policies" / run.release_name(plan), policies.folder() / run.release_name(plan)):
+        record = folder / STUDY_FILE
+        if record.is_file() and json.loads(record.read_text()).get("plan") == plan_record(run, plan):
+            return folder
+    return None
+
+
+def release_evaluation(folder: Path, who: str, plan: dict) -> dict:
+    """The held-out evaluation of ``who`` (an algorithm, or ``pid``) stored in a study release."""
+    return json.loads((folder / f"eval_{who}_{SEED_START}_{plan['episodes']}.json").read_text())
+
+
+def _pid(task: str, out: Path, plan: dict) -> dict:
+    """PID on the held-out seeds, evaluated once per results directory (an interrupted write leaves none)."""
+    from auv_mujoco.train.evaluate import evaluate
+
+    path = out / f"{task.split('/')[1]}-pid_eval.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    res = json.loads(json.dumps(evaluate("pid", task, plan["episodes"], SEED_START,
+                                         task_kwargs=plan.get("eval_task_kwargs")), default=float))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}")
+    tmp.write_text(json.dumps(res, indent=1))
+    tmp.replace(path)
+    return res
+
+
+def _run(run: Run, out: str, plan: dict) -> str:
+    """Train ``run`` to its budget (continuing an unfinished run), evaluate it and PID on the held-out seeds and
+    release it in ``out/policies`` with its ``study.json``; a release already made under the same plan is kept
+    (:func:`find_release`), so a study spans sessions through its committed releases. Returns the release."""
+    from auv_mujoco.train.evaluate import evaluate
+
+    out = Path(out)
+    found = find_release(run, plan, out)
+    if found is not None:
+        return str(found)
+    run_dir = out / run.name
+    own = dict(plan, timesteps=plan["timesteps"][run.algo], overrides=run.overrides(plan))
+    common.train_to_budget(run.task, run.algo, f"paper000-{run.algo}", run_dir, own)
+    res = evaluate(str(run_dir), run.task, plan["episodes"], SEED_START, json_path=out / f"{run.name}_eval.json",
+                   task_kwargs=plan.get("eval_task_kwargs"))
+    record = dict(plan=plan_record(run, plan), steps=RunDir(run_dir).steps_done(),
+                  training_min=common.training_minutes(run_dir), episodes=common.training_episodes(run_dir))
+    return str(_release(run, out, res, _pid(run.task, out, plan), plan, record))
+
+
 def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: Path | None = None,
               max_minutes: float | None = None) -> dict:
-    """Train (or continue) the study's runs, ``workers`` at a time (default 2), evaluate them and PID on the
-    held-out seeds, release each run and write ``out/paper000.md`` with its figures."""
+    """Train, evaluate and release the study's runs not yet released under this plan, ``workers`` at a time
+    (default 2), then write ``out/paper000.md`` and its figures from the releases."""
     out, plan = common.start(out, QUICK if quick else FULL, "paper000", quick, max_minutes)
     plan["quick"] = quick
     runs = study(quick)
-    common.run_all(_train, {r.name: dict(run=r, run_dir=str(out / r.name), plan=plan) for r in runs},
-                   workers=1 if quick else (workers or 2))
-    jobs = {r.name: dict(policy=str(out / r.name), task=r.task, episodes=plan["episodes"], seed_start=SEED_START,
-                         json_path=str(out / f"{r.name}_eval.json"), task_kwargs=plan.get("eval_task_kwargs"))
-            for r in runs}
-    for task in dict.fromkeys(r.task for r in runs):
-        jobs[f"pid-{task}"] = dict(policy="pid", task=task, episodes=plan["episodes"], seed_start=SEED_START,
-                                   json_path=str(out / f"{task.split('/')[1]}-pid_eval.json"),
-                                   task_kwargs=plan.get("eval_task_kwargs"))
-    results = common.evaluate_all(jobs, workers=1 if quick else (workers or 2))
+    folders = common.run_all(_run, {r.name: dict(run=r, out=str(out), plan=plan) for r in runs},
+                             workers=1 if quick else (workers or 2))
+    folders = {k: Path(v) for k, v in folders.items()}
     lines, trained = [], {}
     for task in dict.fromkeys(r.task for r in runs):
-        lines.append(_line("PID", None, task, results[f"pid-{task}"]))
-        for r in (r for r in runs if r.task == task):
-            lines.append(_line(r.label, r.algo, task, results[r.name]))
-            trained[r.name] = dict(steps=RunDir(out / r.name).steps_done(),
-                                   training_min=common.training_minutes(out / r.name),
-                                   episodes=common.training_episodes(out / r.name))
-            _release(r, out, results[r.name], results[f"pid-{task}"], plan)
-    figures = [paper000_page.figure(task, {r.label: str(out / r.name) for r in runs if r.task == task},
+        own = [r for r in runs if r.task == task]
+        lines.append(_line("PID", None, task, release_evaluation(folders[own[0].name], "pid", plan)))
+        for r in own:
+            lines.append(_line(r.label, r.algo, task, release_evaluation(folders[r.name], r.algo, plan)))
+            trained[r.name] = {k: v for k, v in json.loads((folders[r.name] / STUDY_FILE).read_text()).items()
+                               if k != "plan"}
+    figures = [paper000_page.figure(task, {r.label: str(folders[r.name]) for r in runs if r.task == task},
                                     out / f"paper000_{task.split('/')[1]}.png", SEED_START,
                                     plan.get("eval_task_kwargs"), ERRORS[task])
                for task in dict.fromkeys(r.task for r in runs)]
     verdict = verdicts(lines)
-    (out / "table.json").write_text(json.dumps(dict(lines=lines, verdicts=verdict, runs=trained), indent=1))
+    released = {r.name: str(folders[r.name]) for r in runs}
+    (out / "table.json").write_text(json.dumps(dict(lines=lines, verdicts=verdict, runs=trained,
+                                                    releases=released), indent=1))
     (out / "paper000.md").write_text(paper000_page.markdown(lines, runs, trained, verdict, quick, figures, plan,
                                                                  sys.modules[__name__]))
     common.copy_to(docs, [out / "paper000.md", *figures])
     return dict(dir=out, lines=lines, failed=[], page=out / "paper000.md", figures=figures)
 
 
-def _release(run: Run, out: Path, res: dict, pid: dict, plan: dict) -> Path:
+def _release(run: Run, out: Path, res: dict, pid: dict, plan: dict, record: dict) -> Path:
     err, unit = ERRORS[run.task]
     return release.release(
-        out / run.name, out / "policies" / run.release_name(), f"{run.label} (paper 000) on `{run.task}`",
+        out / run.name, out / "policies" / run.release_name(plan), f"{run.label} (paper 000) on `{run.task}`",
         {run.algo.upper(): res, "PID": pid},
         [(f"{err}_mean_abs", f"mean \\|{err}\\| ({unit})"), (f"{err}_max_abs", f"max \\|{err}\\| ({unit})"),
          ("time_to_success_s", "time to success (s)"), ("success_rate", "success rate"),
          ("failure_rate", "failure rate"), ("return", "return")],
-        f"From `{plan['command']}`: see docs/results/paper000.md.")
+        f"From `{plan['command']}`: see docs/results/paper000.md.", study=record)

@@ -96,7 +96,7 @@ def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool,
                 _fmt(ln["success_rate"]), _fmt(ln["failure_rate"]),
                 f"{t['steps']:,}" if t else "–",
                 "–" if not t or t["training_min"] is None else f"{t['training_min']:.1f}",
-                f"`{run.release_name()}`" if run else "–"]) + " |")
+                f"`{run.release_name(plan)}`" if run else "–"]) + " |")
         md.append("")
     md += [f"Releases are in `{release.PUBLISHED}/`, each with its held-out evaluations and PID's.", "",
            "## Figures", ""] + [f"![{Path(f).stem}]({Path(f).name})" for f in figures]

@@ -94,14 +94,15 @@ def _fmt(s) -> str:
 
 
 def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = "", trust: bool = False,
-            model: str = "best", extra: dict | None = None) -> Path:
+            model: str = "best", extra: dict | None = None, study: dict | None = None) -> Path:
     """Write the release folder ``dest`` of ``run_dir``'s best model (``model="final"``: its latest checkpoint).
 
     ``evaluations``: ``{label: evaluate() result}`` (the first is this policy's; others, e.g. PID on the same
     seeds, are shown beside it); ``metrics``: ``[(summary key, row label)]`` for the README table. ``trust``: export
     a best model this machine did not write (see :func:`_export_best`). ``extra``: ``{file stem: evaluate()
     result}`` stored beside them (other seeds or sensor settings), listed in the README. ``command.txt`` is copied
-    with each command as a user types it (:func:`user_command`).
+    with each command as a user types it (:func:`user_command`). ``study``: the study's record of the run (the plan
+    it was made under, its steps and training clock), stored as ``study.json``.
     """
     from auv_mujoco.train.policy import WEIGHTS
 
@@ -144,6 +145,8 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
     extra_files = {stem: f"{stem}.json" for stem in extra or {}}
     for stem, res in (extra or {}).items():
         (dest / extra_files[stem]).write_text(json.dumps(res, indent=1, default=float))
+    if study is not None:
+        (dest / "study.json").write_text(json.dumps(study, indent=1, default=float))
     evals = json.loads((run_dir / "evaluations.json").read_text()) if (run_dir / "evaluations.json").exists() else []
     steps = max((e["timesteps"] for e in evals), default=0)
     cmd = f"auv-mujoco evaluate {PUBLISHED}/{dest.name} --episodes {n} --seed-start {start}"
@@ -157,7 +160,8 @@ def release(run_dir, dest, title: str, evaluations: dict, metrics, notes: str = 
         md.append(f"| {label} | " + " | ".join(_fmt(r["summary"].get(key)) for r in evaluations.values()) + " |")
     md += ["", f"Files: {FILES_NOTE}, `config.yaml` (resolved configuration), "
            "`meta.json`, `command.txt`, `evaluations.json` and `training_curves.png` (the evaluation curve of the "
-           "run), " + ", ".join(f"`{f}` ({label}, every metric per episode)" for label, f in files.items()) + "."]
+           "run), " + ", ".join(f"`{f}` ({label}, every metric per episode)" for label, f in files.items())
+           + (", `study.json` (the study's plan for this run, its steps and training clock)" if study else "") + "."]
     if extra_files:
         md += ["", "Further evaluations, every metric per episode, each from the command beside it:", ""]
         md += [f"- `{f}`: `{_command(dest, extra[stem])}`" for stem, f in extra_files.items()]

@@ -1,6 +1,7 @@
 """``auv-mujoco reproduce paper001 --quick``: the whole pipeline (sweep, PID row, Table 2, Figures 7-8, page)."""
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -193,8 +194,44 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
     assert "## `eca_a9/trajectory`" in page and "| PID |" in page and "**Verdict: the bar is" in page
     for name in ("paper000_posture.png", "paper000_position.png", "paper000_trajectory.png"):
         assert (out / name).stat().st_size > 1000, name
-    _check_release(out / "posture-ddpg", out / "policies" / "paper000-ddpg-posture-s0", "eval_ddpg_400000_1.json")
-    assert (out / "policies" / "paper000-ppo-trajectory-corrected-s0" / "policy.safetensors").is_file()
+    rel = out / "policies" / "paper000-ddpg-posture-300-s0"
+    _check_release(out / "posture-ddpg", rel, "eval_ddpg_400000_1.json")
+    assert (out / "policies" / "paper000-ppo-trajectory-corrected-300-s0" / "policy.safetensors").is_file()
+    # each release records the plan it was made under, and the page's training figures are its record's
+    record = json.loads((rel / "study.json").read_text())
+    assert record["plan"]["timesteps"] == 300 and record["steps"] == table["runs"]["posture-ddpg"]["steps"] >= 300
+    assert "`study.json`" in (rel / "README.md").read_text()
+    # a second reproduce trains and evaluates nothing: it builds the same page from the releases
+    shutil.rmtree(out / "posture-ddpg")
+    assert cli.main(["reproduce", "paper000", "--quick", "--out", str(out)]) == 0
+    assert not (out / "posture-ddpg").exists()
+    assert json.loads((out / "table.json").read_text())["lines"] == lines
+
+
+def test_a_paper000_release_is_reused_only_under_its_own_plan(tmp_path, monkeypatch):
+    """A study run is skipped when its release (in the results directory, else the published one) was made under
+    the same plan; another budget, correction or evaluation makes it train again."""
+    from auv_mujoco import policies
+    from auv_mujoco.experiments import paper000
+
+    run, plan = paper000.Run("eca_a9/position", "sac", True), dict(paper000.FULL, quick=False)
+    published = tmp_path / "published"
+    monkeypatch.setattr(policies, "folder", lambda: published)
+    out = tmp_path / "out"
+    assert paper000.find_release(run, plan, out) is None
+    folder = published / run.release_name(plan)
+    folder.mkdir(parents=True)
+    assert folder.name == "paper000-sac-position-corrected-300k-s0"
+    (folder / "study.json").write_text(json.dumps(dict(plan=paper000.plan_record(run, plan), steps=1)))
+    assert paper000.find_release(run, plan, out) == folder
+    for other in (dict(plan, episodes=20), dict(plan, timesteps=dict(plan["timesteps"], sac=200_000)),
+                  dict(plan, max_minutes=30.0)):
+        assert paper000.find_release(run, other, out) is None
+    assert paper000.find_release(paper000.Run("eca_a9/position", "sac", False), plan, out) is None
+    local = out / "policies" / folder.name
+    shutil.copytree(folder, local)
+    assert paper000.find_release(run, plan, out) == local
+    assert paper000.Run("eca_a9/posture", "ppo", True).release_name(plan) == "paper000-ppo-posture-corrected-1m-s0"
 
 
 def _check_release(run_dir, rel, eval_file):
