@@ -6,28 +6,41 @@ PY     := $(VENV)/bin/python
 # torch 2.13.0 answers there); elsewhere, e.g. `make test TORCH_INDEX=https://download.pytorch.org/whl/cpu`, since
 # PyPI's torch for Linux is the multi-GB CUDA build.
 TORCH_INDEX ?=
+# The installer of everything after torch: uv (pinned, installed into the venv from the registry), which unpacks in
+# parallel: the suite's packages took 13.6 s here against pip's 53.5 s, the same versions. uv reads no pip.conf, so
+# torch (whose CPU wheel pip's configuration may point to) stays pip's; INSTALLER=pip uses pip throughout, e.g.
+# where a private index is configured for pip alone.
+INSTALLER ?= uv
+UV_VERSION := 0.13.15
 TORCH  := $(VENV)/.installed-torch
 CORE   := $(VENV)/.installed-core
 FULL   := $(VENV)/.installed-test
+ifeq ($(INSTALLER),uv)
+INSTALL = $(VENV)/bin/uv pip install -q --python $(PY)
+else ifeq ($(INSTALLER),pip)
+INSTALL = $(PY) -m pip install -q --no-compile
+else
+$(error INSTALLER must be uv or pip, got '$(INSTALLER)')
+endif
 
 .PHONY: venv test test-quick demo bench lint clean
 
 $(TORCH):
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
+	$(if $(filter pip,$(INSTALLER)),$(PY) -m pip install -q --upgrade pip,$(PY) -m pip install -q uv==$(UV_VERSION))
 	# CPU build of torch first: an unpinned torch would pull a multi-GB CUDA build.
 	$(PY) -m pip install -q --no-compile torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	touch $(TORCH)
 
 # The core package alone: what `make demo` (train, evaluate, render, validate) uses.
 $(CORE): pyproject.toml $(TORCH)
-	$(PY) -m pip install -q --no-compile -e .
+	$(INSTALL) -e .
 	touch $(CORE)
 
 # Everything the suite tests: the core, [dev] (pytest, xdist, ruff, hypothesis), [ray], [warp] and [sbx], in one
 # resolution.
 $(FULL): pyproject.toml $(TORCH)
-	$(PY) -m pip install -q --no-compile -e '.[dev,ray,warp,sbx]'
+	$(INSTALL) -e '.[dev,ray,warp,sbx]'
 	touch $(FULL) $(CORE)
 
 venv: $(FULL)
