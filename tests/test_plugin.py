@@ -242,20 +242,53 @@ def test_without_numba_the_python_path_runs_and_says_so_once(how):
     assert out.stdout.split() == ["Hydrodynamics", "1"]
 
 
-@pytest.mark.heavy
-def test_the_jit_cache_is_the_users_and_an_unwritable_one_still_runs(tmp_path, monkeypatch):
+TINY_KERNELS = """
+from auv_mujoco.hydro.jit import cfunc, njit
+
+@njit(cache=True, nogil=True)
+def twice(x):
+    return 2.0 * x
+
+@cfunc("float64(float64)", cache=True)
+def thrice(x):
+    return 3.0 * x
+"""
+
+
+def test_every_kernel_is_in_the_users_cache_keyed_by_what_it_froze_and_an_unwritable_one_still_runs(
+        tmp_path, monkeypatch):
+    """Every compiled function of the package (njit and cfunc) is cached in the user's folder named by the sources'
+    fingerprint, its index written there (by this process's compile, or the one it loaded). Where the cache cannot be
+    written, the package's decorators still compile and run (numba's next locator, or none): two small functions
+    through the same decorators, since compiling every kernel again from nothing costs ~40 s of CPU here."""
+    from numba.core.caching import Cache, _Cache
+
+    from auv_mujoco import hydro
     from auv_mujoco.hydro import jit
 
+    assert hydro.available()
+    root = Path(jit.cache_dir()) / jit.fingerprint()
+    caches = {}  # every dispatcher and cfunc defined in the package: numba's cache, or its NullCache
+    for name, module in list(sys.modules.items()):
+        for obj in vars(module).values() if name.startswith("auv_mujoco.hydro") else ():
+            fn = getattr(obj, "py_func", None) or getattr(obj, "_pyfunc", None)
+            if isinstance(getattr(obj, "_cache", None), _Cache) and getattr(fn, "__module__", None) == name:
+                caches[f"{name}.{fn.__name__}"] = obj._cache
+    assert "auv_mujoco.hydro.plugin.engine._compute" in caches and "auv_mujoco.hydro.plugin.tau.tau" in caches
+    uncached = [k for k, c in caches.items() if not isinstance(c, Cache)]
+    elsewhere = [k for k, c in caches.items() if k not in uncached and not (
+        Path(c._cache_file._index_path).is_relative_to(root) and Path(c._cache_file._index_path).is_file())]
+    assert not uncached and not elsewhere, (uncached, elsewhere)
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert jit.cache_dir() == str(tmp_path / "auv_mujoco" / "numba")
-    code = "from auv_mujoco import hydro; print(hydro.available())"
-    for cache in (str(tmp_path / "fresh"), "/dev/null/not-a-directory"):
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
-                             env={**os.environ, "NUMBA_CACHE_DIR": cache})
-        assert out.returncode == 0 and out.stdout.split() == ["True"], out.stderr
-    assert list((tmp_path / "fresh").iterdir()) == [tmp_path / "fresh" / jit.fingerprint()]  # keyed by what it froze
-    assert any((tmp_path / "fresh").rglob("*.nbi"))
+    (tmp_path / "mod").mkdir()
+    (tmp_path / "mod" / "tiny_kernels.py").write_text(TINY_KERNELS)
+    code = "import tiny_kernels as k; print(k.twice(2.0), k.thrice.ctypes(2.0))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path,
+                         env={**os.environ, "NUMBA_CACHE_DIR": "/dev/null/not-a-directory",
+                              "PYTHONPATH": str(tmp_path / "mod")})
+    assert out.returncode == 0 and out.stdout.split() == ["4.0", "6.0"], out.stderr
 
 
 def test_an_offset_that_disagrees_with_the_bindings_is_caught(monkeypatch):
