@@ -43,8 +43,10 @@ def test_a_local_path_of_a_release_s_name_takes_precedence(tmp_path, monkeypatch
 
 
 def test_source_errors_list_the_names():
-    with pytest.raises(ValueError, match=r"released policy's name: paper000-ddpg-position-s0, .*paper002-ppo-s0"):
+    with pytest.raises(ValueError, match="released policy's name: ") as err:
         policy_mod.source_kind("no-such-run")
+    listed = str(err.value).split("released policy's name: ", 1)[1].split(", ")
+    assert listed == sorted(policies.names()) and {"paper000-ddpg-position-s0", "paper002-ppo-s0"} <= set(listed)
     with pytest.raises(ValueError, match="no released policy named 'paper002-ppo-s7'"):
         policy_mod.source_kind("paper002-ppo-s7")
 

@@ -21,7 +21,7 @@ VEHICLES = sorted(auv_mujoco.VEHICLES)
 SCENES = sorted(MODELS_DIR.glob("*/scene*.xml"))
 #: Warp (float32) against C (float64), 25 steps from the keyframe or the task's start: qpos within WARP_ATOL (m,
 #: rad). Measured on the 2-core x86 VM with warp-lang 1.20.1: at most 3.6e-6 (model scenes) and 2.8e-5 (obstacle
-#: course). A cold Warp kernel cache (~/.cache/warp) adds about a minute of compilation to the first run.
+#: course). A cold Warp kernel cache (~/.cache/warp) adds about 40 s of compilation to the first run.
 WARP_STEPS, WARP_ATOL = 25, 3e-4
 needs_mjx = pytest.mark.skipif(importlib.util.find_spec("mujoco.mjx") is None,
                                reason="MJX (pip install mujoco-mjx) is not installed; not a project dependency")
@@ -167,13 +167,20 @@ def test_mujoco_warp_loads_every_scene_and_task_scene_and_steps_as_c_mujoco():
     wp.config.quiet = True
     wp.set_device("cpu")
     worst = {}
-    for name, m, d in _scenes() + _task_scenes():
-        mw, dw = mjw.put_model(m), mjw.put_data(m, d)
-        for _ in range(WARP_STEPS):
-            mjw.step(mw, dw)
-        mujoco.mj_step(m, d, WARP_STEPS)
-        qpos = dw.qpos.numpy()[0]
-        assert np.all(np.isfinite(qpos)), name
-        worst[name] = float(np.abs(qpos - d.qpos).max())
+    # The scenes need kernels (contacts, heightfields) that no other test compiles, and 25 steps of each: at -O0
+    # (kept apart in the kernel cache by its key) they compile in half the time (37 s against 74 s of a cold cache
+    # here) and run as fast as at Warp's CPU default, -O2.
+    level, wp.config.optimization_level = wp.config.optimization_level, 0
+    try:
+        for name, m, d in _scenes() + _task_scenes():
+            mw, dw = mjw.put_model(m), mjw.put_data(m, d)
+            for _ in range(WARP_STEPS):
+                mjw.step(mw, dw)
+            mujoco.mj_step(m, d, WARP_STEPS)
+            qpos = dw.qpos.numpy()[0]
+            assert np.all(np.isfinite(qpos)), name
+            worst[name] = float(np.abs(qpos - d.qpos).max())
+    finally:
+        wp.config.optimization_level = level
     assert len(worst) == len(SCENES) + len(tasks.ALL_TASKS)
     assert max(worst.values()) < WARP_ATOL, worst
