@@ -23,7 +23,7 @@ else
 $(error INSTALLER must be uv or pip, got '$(INSTALLER)')
 endif
 
-.PHONY: venv test test-quick demo bench lint clean
+.PHONY: venv test test-all demo bench lint clean
 
 $(TORCH):
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -59,15 +59,18 @@ WARM = $(PY) -c "import auv_mujoco.cli, auv_mujoco.train.runner, torch._dynamo, 
 	xdist, hypothesis" & warm=$$!; $(PY) -c "import jax, flax, optax, tensorflow_probability.substrates.jax, ray.tune, \
 	mujoco_warp, scipy.stats; from auv_mujoco import hydro; hydro.available()" && wait $$warm
 
-# The whole suite (what CI runs), on one worker per core.
+# The suite on one worker per core, in two tiers. `make test`, a contributor's check: every test but the `heavy`
+# ones (whole pipelines, clusters, installs, kills: 15 tests, about 300 s of the suite's ~930 s of test time here).
+# `make test-all`, what CI runs: everything, the heavy ones included.
+PYTEST = MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal --durations=15
+
 test: $(FULL)
 	$(WARM)
-	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal --durations=15
+	$(PYTEST) -m 'not slow and not heavy'
 
-# The quick tier, for the edit-test loop: the suite without the tests marked `heavy` (CI runs them all).
-test-quick: $(FULL)
+test-all: $(FULL)
 	$(WARM)
-	MUJOCO_GL=egl $(PY) -m pytest -q -n auto --dist worksteal -m 'not slow and not heavy'
+	$(PYTEST)
 
 # The main job on defaults: a short DDPG run on seafloor following (5 minutes of wall clock, with progress lines),
 # then the released paper-001 policy (trained to the criterion), the PID baseline and the short run evaluated on

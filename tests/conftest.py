@@ -3,6 +3,8 @@
 import fcntl
 import os
 import shutil
+import signal
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -33,3 +35,32 @@ def build_once(tmp_path_factory):
                 done.touch()
         return folder
     return once
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """``run_cli(*argv, timeout=120)``: ``auv-mujoco ARGV`` in the test's process, as a ``CompletedProcess``
+    (returncode, stdout, stderr). A call still running after ``timeout`` seconds (an open that blocks, a hang) raises
+    ``TimeoutError`` from a SIGALRM, so a hang fails the test instead of stalling the suite, without a subprocess and
+    its interpreter's imports (4-5 s of CPU each here)."""
+    from auv_mujoco import cli
+
+    def expired(signum, frame):
+        raise TimeoutError("auv-mujoco " + " ".join(map(str, current)) + " still running after its timeout")
+
+    def call(*argv, timeout: float = 120):
+        nonlocal current
+        current = argv
+        capsys.readouterr()
+        previous = signal.signal(signal.SIGALRM, expired)  # main thread only: ValueError elsewhere
+        signal.setitimer(signal.ITIMER_REAL, timeout)
+        try:
+            rc = cli.main([str(a) for a in argv])
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+        out, err = capsys.readouterr()
+        return subprocess.CompletedProcess(["auv-mujoco", *map(str, argv)], rc, out, err)
+
+    current = ()
+    return call

@@ -365,19 +365,22 @@ BOMB = "[&a0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1], " + ", ".join(
     f"&a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)) + "]"
 
 
-def _cli(*argv, timeout=180):
-    """``auv-mujoco ARGV`` in a subprocess: a hang fails the test at ``timeout`` instead of stalling the suite."""
-    code = "import sys; from auv_mujoco import cli; sys.exit(cli.main(sys.argv[1:]))"
-    return subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, timeout=timeout)
+def test_run_cli_fails_a_hang_at_its_timeout(run_cli, monkeypatch):
+    """The guard the in-process command tests below rely on: a command that hangs raises, the alarm is cleared."""
+    monkeypatch.setattr(cli, "main", lambda argv: time.sleep(60))
+    started = time.monotonic()
+    with pytest.raises(TimeoutError, match="auv-mujoco list still running"):
+        run_cli("list", timeout=0.5)
+    assert time.monotonic() - started < 30 and signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
 
 
-def test_yaml_aliases_are_refused_in_task_kwargs_and_run_configurations(run):
-    proc = _cli("evaluate", "--policy", "zero", "--task", TASK, "--episodes", "1", "--task-kwarg", f"bogus={BOMB}")
+def test_yaml_aliases_are_refused_in_task_kwargs_and_run_configurations(run, run_cli):
+    proc = run_cli("evaluate", "--policy", "zero", "--task", TASK, "--episodes", "1", "--task-kwarg", f"bogus={BOMB}")
     assert proc.returncode == 2 and "--task-kwarg bogus uses a YAML anchor or alias" in proc.stderr, proc.stderr
     cfg = yaml.safe_load((run / "config.yaml").read_text())
     cfg.pop("task_kwargs", None)
     (run / "config.yaml").write_text(yaml.safe_dump(cfg) + f"task_kwargs: {{time_limit: 5, bogus: {BOMB}}}\n")
-    proc = _cli("evaluate", str(run), "--episodes", "1")
+    proc = run_cli("evaluate", str(run), "--episodes", "1")
     assert proc.returncode == 2 and "config.yaml' uses a YAML anchor or alias" in proc.stderr, proc.stderr
 
 
@@ -396,7 +399,7 @@ def _released_fifo(path: Path):
     return release
 
 
-def test_the_training_plots_read_the_runs_files_bounded(run, tmp_path):
+def test_the_training_plots_read_the_runs_files_bounded(run, tmp_path, run_cli):
     from auv_mujoco.train import plots
 
     out = tmp_path / "plots"
@@ -423,19 +426,16 @@ def test_the_training_plots_read_the_runs_files_bounded(run, tmp_path):
         plots.monitor_episodes(run)
     monitor.write_text('#{"t_start": 0}\nr,l,t\n-3.5,50,1.0\n')
     os.mkfifo(run / "evaluations.json")  # the command the review ran: no writer at all, it would block for ever
-    proc = _cli("evaluate", str(run), "--episodes", "1", "--plots", str(out))
+    proc = run_cli("evaluate", str(run), "--episodes", "1", "--plots", str(out))
     assert proc.returncode == 2 and "evaluations.json' is a FIFO, not a regular file" in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize("name", [".lock", "command.txt"])
-def test_a_fifo_in_the_run_directory_is_refused_not_waited_on(run, name, capsys):
+def test_a_fifo_in_the_run_directory_is_refused_not_waited_on(run, name, run_cli):
     """The lock and the command log are opened without blocking: a FIFO there (no writer, no reader) is named."""
     (run / name).unlink(missing_ok=True)
     os.mkfifo(run / name)
-    code = ("import sys; from auv_mujoco import cli; sys.exit(cli.main(['train', '--resume', sys.argv[1], "
-            "'--timesteps', '200', '--no-progress']))")
-    proc = subprocess.run([sys.executable, "-c", code, str(run)], capture_output=True, text=True, timeout=300,
-                          env=dict(os.environ))
+    proc = run_cli("train", "--resume", run, "--timesteps", "200", "--no-progress")
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert f"{name}' is a FIFO, not a regular file" in proc.stderr
 
