@@ -438,6 +438,7 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper000 posture 300k       0         1.3e-16        0               –
     paper000 position 300k      0         0              0               –
     paper000 trajectory 300k    0         0              0               –
+    paper000 posture PPO 1m     0         1.3e-16        0               –
     paper001 64-64              0         0              0               0
     paper001 100-50-25          0         0              0               0
     paper001 256-256            0         0              0               0
@@ -447,16 +448,17 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper002 PPO (final)        1.6e-10   5.9e-8         0               –
     ==========================  ========  =============  ==============  ===========
 
-    The 300k rows are the 300,000-step study's (trained with sbx), re-run on a 2-core AMD EPYC (AVX-512) with its
-    own kernels and the settings above. The paper001 rows are the releases of the converged study (seed 0 of each
-    architecture, trained with sbx, and of the MSS form at its 1 s step), re-run on a 2-core AMD EPYC (AVX2, no
-    AVX-512) with its own kernels and the ``default``, AVX2 and SSE4.2 settings above. (The stored paper002 episodes
-    are reproduced bit for bit with the SSE4.2 kernels: the machine that made them took those paths.) Stable loops
-    (paper001, paper002, paper000 posture and the 300k runs): 1e-5, over 100 times the largest difference. The first
-    episodes of the 60-minute paper000 position and trajectory releases are chaotic (the trajectory's first episode
-    moves by up to 2 standard deviations of its own 20 held-out episodes): return 0.5, length and times 0.25, errors
-    1.2, about twice what was measured; there the flags carry the check. Bit-exact comparisons are kept where they
-    hold by construction, in one process (``tests/test_policy.py``, ``_check_release``).
+    The 300k and 1m rows are the study's (DDPG trained with sbx, PPO with SB3), re-run on a 2-core AMD EPYC
+    (AVX-512) with its own kernels and the settings above. The paper001 rows are the releases of the converged study
+    (seed 0 of each architecture, trained with sbx, and of the MSS form at its 1 s step), re-run on a 2-core AMD
+    EPYC (AVX2, no AVX-512) with its own kernels and the ``default``, AVX2 and SSE4.2 settings above. (The stored
+    paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that made them took those
+    paths.) Stable loops (paper001, paper002, paper000 posture and the 300k runs): 1e-5, over 100 times the largest
+    difference. The first episodes of the 60-minute paper000 position and trajectory releases are chaotic (the
+    trajectory's first episode moves by up to 2 standard deviations of its own 20 held-out episodes): return 0.5,
+    length and times 0.25, errors 1.2, about twice what was measured; there the flags carry the check. Bit-exact
+    comparisons are kept where they hold by construction, in one process (``tests/test_policy.py``,
+    ``_check_release``).
     """
     from auv_mujoco.train.evaluate import evaluate
 
@@ -488,7 +490,7 @@ def test_released_folders_hold_no_pickle_and_user_commands():
     from auv_mujoco.train.policy import load_exported
 
     folders = sorted(p for p in POLICIES.iterdir() if p.is_dir())
-    assert len(folders) == 32
+    assert len(folders) == 33
     for rel in folders:
         assert not [p for p in rel.rglob("*") if p.suffix in (".zip", ".pkl")], rel.name
         load_exported(rel)
