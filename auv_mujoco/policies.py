@@ -64,13 +64,19 @@ def load(name: str):
 
 
 def evaluation(name_or_folder) -> Path:
-    """The release's own held-out evaluation (``eval_*.json`` of the policy, not a baseline's): the one over most
-    episodes. ValueError where it has none."""
+    """The release's own held-out evaluation (``eval_*.json`` of the policy, not a baseline's, on the task it was
+    trained on: its configuration's task arguments, a corrected task's included): the one over most episodes.
+    ValueError where it has none."""
+    from auv_mujoco.train import yamlio
+
     root = Path(resolve(name_or_folder))
+    cfg = yamlio.load(root / "config.yaml", "configuration") if (root / "config.yaml").is_file() else None
+    own = (cfg.get("task_kwargs") if isinstance(cfg, dict) else None) or {}
     best, most = None, -1
     for f in sorted(root.glob("eval*.json")):
         doc = safeio.load_json(f, "evaluation")
-        if not isinstance(doc, dict) or str(doc.get("policy")) in ("pid", "zero", "random") or doc.get("task_kwargs"):
+        if not isinstance(doc, dict) or str(doc.get("policy")) in ("pid", "zero", "random") or \
+                (doc.get("task_kwargs") or {}) != own:
             continue  # a baseline's, or one under other task arguments (a robustness row)
         n = doc.get("episodes") if isinstance(doc.get("episodes"), int) else -1
         if n > most:

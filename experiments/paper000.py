@@ -241,4 +241,14 @@ def _release(run: Run, out: Path, res: dict, pid: dict, plan: dict, record: dict
         [(f"{err}_mean_abs", f"mean \\|{err}\\| ({unit})"), (f"{err}_max_abs", f"max \\|{err}\\| ({unit})"),
          ("time_to_success_s", "time to success (s)"), ("success_rate", "success rate"),
          ("failure_rate", "failure rate"), ("return", "return")],
-        f"From `{plan['command']}`: see docs/results/paper000.md.", study=record)
+        _notes(run, plan), study=record)
+
+
+def _notes(run: Run, plan: dict) -> str:
+    """The release README's closing lines: where the page is, and for a corrected run what its return row means."""
+    notes = f"From `{plan['command']}`: see docs/results/paper000.md."
+    if run.corrected:
+        notes += (f" The return rows are two rewards: {run.algo.upper()}'s is the corrected task's "
+                  f"({', '.join(run.corrections)}), PID's the paper's task's (PID is evaluated on the task as the "
+                  f"paper sets it); the error, success and failure rows are the same quantities for both.")
+    return notes

@@ -74,6 +74,23 @@ def test_a_release_s_own_evaluation_is_its_policy_s_not_a_baseline_s():
         policies.evaluation(Path(__file__).parent)
 
 
+def test_a_corrected_task_s_release_evaluates_on_its_own_task_arguments(tmp_path):
+    """A release trained on a corrected task (its configuration's ``task_kwargs``) has its own evaluation under those
+    arguments; one under other arguments is a robustness row, not its own."""
+    import shutil
+
+    import yaml
+
+    rel = Path(shutil.copytree(RELEASED / "paper002-ppo-s0", tmp_path / "rel"))
+    cfg = yaml.safe_load((rel / "config.yaml").read_text())
+    (rel / "config.yaml").write_text(yaml.safe_dump({**cfg, "task_kwargs": {"corrections": ["fin_range"]}}))
+    assert pytest.raises(ValueError, policies.evaluation, rel).match("no evaluation")  # its files are uncorrected
+    own = json.loads((rel / "eval_ppo_300000_100.json").read_text())
+    own["task_kwargs"], own["episodes"] = {"corrections": ["fin_range"]}, 7
+    (rel / "eval_ppo_own_7.json").write_text(json.dumps(own))
+    assert policies.evaluation(rel) == rel / "eval_ppo_own_7.json"
+
+
 def test_the_command_lists_and_compares_by_name():
     run = [sys.executable, "-m", "auv_mujoco.cli"]
     out = subprocess.run([*run, "policies", "--json"], capture_output=True, text=True, cwd=ROOT, check=True)
