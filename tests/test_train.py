@@ -20,6 +20,25 @@ COMMON = ["--set", "task_kwargs.time_limit=20", "--set", "eval_episodes=1", "--n
 SHORT = COMMON + ["--set", "learning_starts=50"]
 
 
+@pytest.mark.parametrize("lib", ["sb3", "sbx"])
+def test_a_seeded_run_trained_again_is_the_same_bit_for_bit(lib, tmp_path):
+    """Same seed, same trajectory on one machine: one command run twice gives the same weights and the same
+    evaluations, and another seed other weights. (A resumed run is not the same: its checkpoint keeps the model and
+    the replay buffer, not the worlds' states or the generators; README, Training.)"""
+    if lib == "sbx":
+        pytest.importorskip("sbx", reason="sbx-rl (the [sbx] extra) is not installed")
+    runs = []
+    for k, seed in (("a", 0), ("b", 0), ("c", 1)):
+        out = tmp_path / k
+        assert cli.main(["train", "seafloor_following/fast", "--algo", "ddpg", "--arch", "16-16", "--n-envs", "2",
+                         "--timesteps", "300", "--seed", str(seed), "--out", str(out), "--set", f"lib={lib}",
+                         "--set", "eval_freq=150", *SHORT]) == 0
+        evals = [{k: e[k] for k in ("timesteps", "mean_return", "std_return", "success_rate")}
+                 for e in json.loads((out / "evaluations.json").read_text())]
+        runs.append(((RunDir(out).latest_checkpoint() / "policy.safetensors").read_bytes(), evals))
+    assert len(runs[0][1]) == 2 and runs[0] == runs[1] and runs[2][0] != runs[0][0]
+
+
 def test_paper001_configuration_is_table_1():
     c = config.resolve("ddpg", "seafloor_following/paper", "paper001-ddpg", arch="100-50-25")
     assert (c["learning_rate"], c["critic_learning_rate"], c["weight_decay"], c["tau"]) == (1e-4, 1e-3, 1e-4, 1e-3)
