@@ -443,7 +443,7 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper000 trajectory PPO 1m  0         0              0               –
     paper000 posture SAC 300k   0         2.7e-16        0               –
     paper000 position SAC 300k  0         0              0               –
-    paper000 trajectory SAC 300k0         0              0               –
+    paper000 trajectory SAC     0         0              0               –
     paper000 posture TD3 300k   0         2.4e-16        0               –
     paper001 64-64              0         0              0               0
     paper001 100-50-25          0         0              0               0
