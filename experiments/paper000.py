@@ -5,8 +5,9 @@ SAC and PPO (``paper000-<algo>``, the same network and observation normalisation
 (:data:`CORRECTED`, from :mod:`auv_mujoco.tasks.eca_a9.corrections`). Each run trains to its step budget with no
 wall-clock cap, on 8 batched worlds (off-policy: sbx, the SB3 algorithms in JAX), keeping the model that did best on
 the validation seeds (500000..); that model and PID are then evaluated on the held-out seeds 400000..400099 and released
-with its ``study.json``. Each task's judging quantity (:data:`JUDGED`) decides the bar (:func:`verdicts`). The paper
-gives its results as figures only, so the page sets ours beside PID's.
+with its ``study.json``. Each task's judging quantity (:data:`JUDGED`) decides the bar (:func:`verdicts`). The runs
+that beat PID are then trained again from other seeds (:data:`OTHER_SEEDS`). The paper gives its results as figures
+only, so the page sets ours beside PID's; its record (:data:`RECORD`) holds every number it quotes.
 
 The study takes many hours: a re-run keeps every run already released under the same plan (in the results
 directory or published in ``experiments/policies``), so it goes on from its committed releases in a later session,
@@ -40,7 +41,11 @@ ERRORS = {"eca_a9/posture": ("attitude_error", "deg"), "eca_a9/position": ("posi
           "eca_a9/trajectory": ("path_error", "m")}
 JUDGED = {"eca_a9/posture": "mean |attitude error| (deg)", "eca_a9/position": "time to the target (s), a miss "
           "counted at the time limit", "eca_a9/trajectory": "mean |path error| (m)"}
+RECORD = "paper000_table.json"  #: the page's record: its lines, verdicts, runs, plan and releases
 STUDY_FILE = "study.json"  #: in each release: the plan it was made under, its steps and training clock
+#: The runs that beat PID at seed 0, trained again from other seeds: one seed does not settle a verdict within a
+#: few per cent (two position runs under one plan and seed reached 62 and 100 of 100 targets).
+OTHER_SEEDS = {("eca_a9/position", "ppo"): (1, 2), ("eca_a9/posture", "sac"): (1, 2)}
 WITHIN = 0.10  #: the bar: within 10 % of PID's judged number on every task, and better than PID on 2 of the 3
 # A full reproduction: steps per algorithm (on-policy PPO needs more samples), 100 held-out episodes per policy.
 FULL = dict(timesteps={"ddpg": 300_000, "td3": 300_000, "sac": 300_000, "ppo": 1_000_000}, max_minutes=None,
@@ -58,6 +63,7 @@ class Run:
     task: str
     algo: str
     corrected: bool
+    seed: int = 0
 
     @property
     def corrections(self) -> tuple[str, ...]:
@@ -65,8 +71,9 @@ class Run:
 
     @property
     def name(self) -> str:
-        """Its run directory and release: ``<task>-<algo>[-corrected]``."""
-        return f"{self.task.split('/')[1]}-{self.algo}" + ("-corrected" if self.corrected else "")
+        """Its run directory: ``<task>-<algo>[-corrected][-s<seed>]`` (seed 0 unmarked)."""
+        return f"{self.task.split('/')[1]}-{self.algo}" + ("-corrected" if self.corrected else "") + \
+            (f"-s{self.seed}" if self.seed else "")
 
     @property
     def label(self) -> str:
@@ -80,12 +87,13 @@ class Run:
         return (*plan.get("overrides", ()), *plan.get("algo_overrides", {}).get(self.algo, ()), *lib, *fixes)
 
     def release_name(self, plan: dict) -> str:
-        """``paper000-<algo>-<task>[-corrected]-<budget>-s0``: the budget (``300k``, ``1m``) tells the study's
+        """``paper000-<algo>-<task>[-corrected]-<budget>-s<seed>``: the budget (``300k``, ``1m``) tells the study's
         releases from the earlier 60-minute ones (``paper000-ddpg-<task>-s0``)."""
         steps = plan["timesteps"][self.algo]
         budget = f"{steps // 1_000_000}m" if steps % 1_000_000 == 0 else \
             f"{steps // 1000}k" if steps % 1000 == 0 else str(steps)
-        return f"paper000-{self.algo}-{self.task.split('/')[1]}{'-corrected' if self.corrected else ''}-{budget}-s0"
+        return (f"paper000-{self.algo}-{self.task.split('/')[1]}{'-corrected' if self.corrected else ''}-{budget}"
+                f"-s{self.seed}")
 
 
 def study(quick: bool = False) -> list[Run]:
@@ -95,6 +103,12 @@ def study(quick: bool = False) -> list[Run]:
     if quick:
         return [Run(TASKS[0], "ddpg", False), Run(TASKS[1], "sac", True), Run(TASKS[2], "ppo", True)]
     return [Run(t, "ddpg", False) for t in TASKS] + [Run(t, a, True) for a in CORRECTED_ORDER for t in TASKS]
+
+
+def seed_runs(quick: bool = False) -> list[Run]:
+    """The runs trained again from other seeds (:data:`OTHER_SEEDS`), after the study; none for ``quick``."""
+    runs = [Run(t, a, True, s) for (t, a), seeds in OTHER_SEEDS.items() for s in seeds]
+    return [] if quick else sorted(runs, key=lambda r: r.seed)  # each run's second seed before any third
 
 
 def judged(task: str, result: dict) -> list[float]:
@@ -126,6 +140,34 @@ def verdicts(lines: list[dict]) -> dict:
                 and bool(two))
 
 
+def table(runs: list[Run], folders: dict, plan: dict) -> tuple[list[dict], dict]:
+    """The page's lines, from the releases (run name -> folder): per task PID (from its first run's release), then
+    each run; and each run's training record (its ``study.json`` but the plan)."""
+    lines, trained = [], {}
+    for task in dict.fromkeys(r.task for r in runs):
+        own = [r for r in runs if r.task == task]
+        lines.append(_line("PID", None, task, release_evaluation(folders[own[0].name], "pid", plan)))
+        for r in own:
+            lines.append(_line(r.label, r.algo, task, release_evaluation(folders[r.name], r.algo, plan)))
+            trained[r.name] = {k: v for k, v in json.loads((folders[r.name] / STUDY_FILE).read_text()).items()
+                               if k != "plan"}
+    return lines, trained
+
+
+def seed_table(again: list[Run], folders: dict, plan: dict) -> list[dict]:
+    """Per run trained from other seeds (:func:`seed_runs`), after its seed-0 run's: its line (as :func:`table`'s),
+    with ``seed``, ``release`` and its training record."""
+    out = []
+    for r in again:
+        for run in (Run(r.task, r.algo, r.corrected), r):
+            if not any(x["release"] == run.release_name(plan) for x in out):
+                folder = folders[run.name]
+                record = {k: v for k, v in json.loads((folder / STUDY_FILE).read_text()).items() if k != "plan"}
+                out.append(dict(_line(run.label, run.algo, run.task, release_evaluation(folder, run.algo, plan)),
+                                seed=run.seed, release=run.release_name(plan), trained=record))
+    return out
+
+
 def _line(run_label: str, algo: str | None, task: str, res: dict) -> dict:
     import numpy as np
 
@@ -144,10 +186,11 @@ def _line(run_label: str, algo: str | None, task: str, res: dict) -> dict:
 def plan_record(run: Run, plan: dict) -> dict:
     """What a release of ``run`` is made under (``study.json``'s ``plan``): a study reuses a release only when its
     own is the same."""
-    return dict(task=run.task, algo=run.algo, config=f"paper000-{run.algo}", corrections=list(run.corrections),
-                timesteps=plan["timesteps"][run.algo], max_minutes=plan.get("max_minutes"),
-                n_envs=plan["n_envs"], overrides=list(run.overrides(plan)), episodes=plan["episodes"],
-                seed_start=SEED_START, eval_task_kwargs=plan.get("eval_task_kwargs"))
+    record = dict(task=run.task, algo=run.algo, config=f"paper000-{run.algo}", corrections=list(run.corrections),
+                  timesteps=plan["timesteps"][run.algo], max_minutes=plan.get("max_minutes"),
+                  n_envs=plan["n_envs"], overrides=list(run.overrides(plan)), episodes=plan["episodes"],
+                  seed_start=SEED_START, eval_task_kwargs=plan.get("eval_task_kwargs"))
+    return record if not run.seed else dict(record, seed=run.seed)  # seed 0's releases predate the key
 
 
 def find_release(run: Run, plan: dict, out: Path) -> Path | None:
@@ -193,7 +236,7 @@ def _run(run: Run, out: str, plan: dict) -> str:
         return str(found)
     run_dir = out / run.name
     own = dict(plan, timesteps=plan["timesteps"][run.algo], overrides=run.overrides(plan))
-    common.train_to_budget(run.task, run.algo, f"paper000-{run.algo}", run_dir, own)
+    common.train_to_budget(run.task, run.algo, f"paper000-{run.algo}", run_dir, own, seed=run.seed)
     res = evaluate(str(run_dir), run.task, plan["episodes"], SEED_START, json_path=out / f"{run.name}_eval.json",
                    task_kwargs=plan.get("eval_task_kwargs"))
     record = dict(plan=plan_record(run, plan), steps=RunDir(run_dir).steps_done(),
@@ -207,29 +250,23 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     (default 2), then write ``out/paper000.md`` and its figures from the releases."""
     out, plan = common.start(out, QUICK if quick else FULL, "paper000", quick, max_minutes)
     plan["quick"] = quick
-    runs = study(quick)
-    folders = common.run_all(_run, {r.name: dict(run=r, out=str(out), plan=plan) for r in runs},
+    runs, again = study(quick), seed_runs(quick)
+    folders = common.run_all(_run, {r.name: dict(run=r, out=str(out), plan=plan) for r in runs + again},
                              workers=1 if quick else (workers or 2))
     folders = {k: Path(v) for k, v in folders.items()}
-    lines, trained = [], {}
-    for task in dict.fromkeys(r.task for r in runs):
-        own = [r for r in runs if r.task == task]
-        lines.append(_line("PID", None, task, release_evaluation(folders[own[0].name], "pid", plan)))
-        for r in own:
-            lines.append(_line(r.label, r.algo, task, release_evaluation(folders[r.name], r.algo, plan)))
-            trained[r.name] = {k: v for k, v in json.loads((folders[r.name] / STUDY_FILE).read_text()).items()
-                               if k != "plan"}
+    lines, trained = table(runs, folders, plan)
+    seeds = seed_table(again, folders, plan)
     figures = [paper000_page.figure(task, {r.label: str(folders[r.name]) for r in runs if r.task == task},
                                     out / f"paper000_{task.split('/')[1]}.png", SEED_START,
                                     plan.get("eval_task_kwargs"), ERRORS[task])
                for task in dict.fromkeys(r.task for r in runs)]
     verdict = verdicts(lines)
-    released = {r.name: str(folders[r.name]) for r in runs}
-    (out / "table.json").write_text(json.dumps(dict(lines=lines, verdicts=verdict, runs=trained,
-                                                    releases=released), indent=1))
+    record = out / RECORD
+    record.write_text(json.dumps(dict(lines=lines, verdicts=verdict, runs=trained, plan=plan, seeds=seeds,
+                                      releases={r.name: folders[r.name].name for r in runs + again}), indent=1))
     (out / "paper000.md").write_text(paper000_page.markdown(lines, runs, trained, verdict, quick, figures, plan,
-                                                                 sys.modules[__name__]))
-    common.copy_to(docs, [out / "paper000.md", *figures])
+                                                                 sys.modules[__name__], seeds))
+    common.copy_to(docs, [out / "paper000.md", record, *figures])
     return dict(dir=out, lines=lines, failed=[], page=out / "paper000.md", figures=figures)
 
 

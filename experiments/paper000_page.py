@@ -55,9 +55,33 @@ def _yes(flag: bool) -> str:
     return "**yes**" if flag else "no"
 
 
-def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool, figures, plan: dict, p) -> str:
+def seeds_section(seeds: list[dict], lines: list[dict], p) -> list[str]:
+    """The runs trained from other seeds (``seeds``: :func:`~auv_mujoco.experiments.paper000.seed_table`), per
+    seed and their mean, against PID's number of the task (in ``lines``)."""
+    if not seeds:
+        return []
+    md = ["## Other seeds", "", "The runs that beat PID at seed 0, trained again from other seeds under the same "
+          "plan and evaluated on the same held-out seeds:", "",
+          "| task | policy | seed | judged number | ratio to PID | training clock (min) | release |",
+          "|---|---|---|---|---|---|---|"]
+    for task, policy in dict.fromkeys((s["task"], s["policy"]) for s in seeds):
+        pid = next(ln["judged"] for ln in lines if ln["task"] == task and ln["policy"] == "PID")
+        own = [s for s in seeds if (s["task"], s["policy"]) == (task, policy)]
+        for s in own:
+            clock = s["trained"].get("training_min")
+            md.append(f"| `{task}` | {policy} | {s['seed']} | {_fmt(s['judged'], s['judged_std'])} | "
+                      f"{s['judged'] / pid:.3g} | {'–' if clock is None else f'{clock:.1f}'} | `{s['release']}` |")
+        mean = float(np.mean([s["judged"] for s in own]))
+        md.append(f"| `{task}` | {policy} | mean of {len(own)} | {_fmt(mean)} | {mean / pid:.3g} | | |")
+    md += ["", "Over its seeds, a mean ratio below 1 beats PID and one at most "
+           f"{1 + p.WITHIN:g} is within the bar's {p.WITHIN:.0%}.", ""]
+    return md
+
+
+def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool, figures, plan: dict, p,
+             seeds: list[dict] | None = None) -> str:
     """The page; ``p``: the study's module (:mod:`~auv_mujoco.experiments.paper000`: its seeds, errors, judged
-    numbers and bar)."""
+    numbers and bar); ``seeds``: the runs trained from other seeds (:func:`seeds_section`)."""
     n = lines[0]["episodes"]
     budgets = ", ".join(f"{a.upper()} {plan['timesteps'][a]:,}" for a in dict.fromkeys(r.algo for r in runs))
     md = ["# Paper 000 reproduced: learned 6-DOF control of the ECA A9 against PID" + (" (--quick)" if quick else ""),
@@ -81,10 +105,11 @@ def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool,
     md += ["", "Tasks on which each algorithm beats PID: " + "; ".join(
         f"{a.upper()} {len(set(ts))} ({', '.join(t.split('/')[1] for t in dict.fromkeys(ts)) or 'none'})"
         for a, ts in verdict["beats"].items()) + ".", "",
-        f"**Verdict: the bar is {'met' if verdict['met'] else 'not met'}.**", ""]
+        f"**Verdict (seed 0): the bar is {'met' if verdict['met'] else 'not met'}.**", ""]
+    md += seeds_section(seeds or [], lines, p)
     for task in dict.fromkeys(ln["task"] for ln in lines):
         err, unit = p.ERRORS[task]
-        md += [f"## `{task}`", "", f"| policy | {_cell(p.JUDGED[task])} | max \\|{err}\\| ({unit}) "
+        md += [f"## `{task}`", "", f"| policy | {_cell(p.JUDGED[task])} | max \\|{err.replace('_', ' ')}\\| ({unit}) "
                "| time to success (s) | success | failure | training steps | training clock (min) | release |",
                "|---|---|---|---|---|---|---|---|---|"]
         for ln in (x for x in lines if x["task"] == task):

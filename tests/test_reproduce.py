@@ -177,7 +177,7 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
 
     out = tmp_path / "paper000"
     assert cli.main(["reproduce", "paper000", "--quick", "--out", str(out)]) == 0
-    table = json.loads((out / "table.json").read_text())
+    table = json.loads((out / paper000.RECORD).read_text())
     lines = table["lines"]
     assert [(ln["task"], ln["policy"]) for ln in lines] == [
         ("eca_a9/posture", "PID"), ("eca_a9/posture", "DDPG (paper)"), ("eca_a9/position", "PID"),
@@ -191,7 +191,7 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
     assert sac["task_kwargs"]["corrections"] == ["arrival_bonus"]
     assert lines[3]["judged"] == pytest.approx(np.mean(paper000.judged("eca_a9/position", sac)))
     page = (out / "paper000.md").read_text()
-    assert "## `eca_a9/trajectory`" in page and "| PID |" in page and "**Verdict: the bar is" in page
+    assert "## `eca_a9/trajectory`" in page and "| PID |" in page and "**Verdict (seed 0): the bar is" in page
     for name in ("paper000_posture.png", "paper000_position.png", "paper000_trajectory.png"):
         assert (out / name).stat().st_size > 1000, name
     rel = out / "policies" / "paper000-ddpg-posture-300-s0"
@@ -205,7 +205,7 @@ def test_reproduce_paper000_quick_writes_the_results_page(tmp_path):
     shutil.rmtree(out / "posture-ddpg")
     assert cli.main(["reproduce", "paper000", "--quick", "--out", str(out)]) == 0
     assert not (out / "posture-ddpg").exists()
-    assert json.loads((out / "table.json").read_text())["lines"] == lines
+    assert json.loads((out / paper000.RECORD).read_text())["lines"] == lines
 
 
 def test_a_paper000_release_is_reused_only_under_its_own_plan(tmp_path, monkeypatch):
@@ -232,6 +232,37 @@ def test_a_paper000_release_is_reused_only_under_its_own_plan(tmp_path, monkeypa
     shutil.copytree(folder, local)
     assert paper000.find_release(run, plan, out) == local
     assert paper000.Run("eca_a9/posture", "ppo", True).release_name(plan) == "paper000-ppo-posture-corrected-1m-s0"
+
+
+def test_a_paper000_run_from_another_seed_is_its_own_run_and_release(tmp_path, monkeypatch):
+    """A run trained again from another seed trains in its own directory, with that seed, and is released under its
+    own name and plan; seed 0's release is never taken for it (nor it for seed 0's)."""
+    from auv_mujoco import policies
+    from auv_mujoco.experiments import common, paper000
+
+    plan = dict(paper000.FULL, quick=False)
+    again = paper000.seed_runs()
+    assert again and all(r.seed and r.corrected for r in again) and not paper000.seed_runs(quick=True)
+    run = again[0]
+    first = paper000.Run(run.task, run.algo, run.corrected)
+    assert run.name == first.name + f"-s{run.seed}"
+    assert run.release_name(plan) == first.release_name(plan)[:-1] + str(run.seed)
+    assert paper000.plan_record(run, plan) == dict(paper000.plan_record(first, plan), seed=run.seed)
+    monkeypatch.setattr(policies, "folder", lambda: tmp_path / "published")
+    folder = tmp_path / "published" / first.release_name(plan)
+    folder.mkdir(parents=True)
+    (folder / "study.json").write_text(json.dumps(dict(plan=paper000.plan_record(first, plan), steps=1)))
+    assert paper000.find_release(first, plan, tmp_path) == folder and paper000.find_release(run, plan, tmp_path) is None
+    seen = {}
+
+    def trained(task, algo, config, run_dir, plan, seed=0):  # records what would train, then stops the run
+        seen.update(dir=run_dir, seed=seed)
+        raise RuntimeError("stop")
+
+    monkeypatch.setattr(common, "train_to_budget", trained)
+    with pytest.raises(RuntimeError, match="stop"):
+        paper000._run(run, str(tmp_path / "out"), plan)
+    assert seen == dict(dir=tmp_path / "out" / run.name, seed=run.seed)
 
 
 def _check_release(run_dir, rel, eval_file):
