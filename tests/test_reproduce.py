@@ -484,6 +484,7 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper000 position PPO s1    0         0              0               –
     paper000 position PPO s2    0         0              0               –
     paper000 posture SAC s1     1.9e-16   0              0               –
+    paper000 posture SAC s2     0         3.9e-16        0               –
     paper001 64-64              0         0              0               0
     paper001 100-50-25          0         0              0               0
     paper001 256-256            0         0              0               0
@@ -535,7 +536,7 @@ def test_released_folders_hold_no_pickle_and_user_commands():
     from auv_mujoco.train.policy import load_exported
 
     folders = sorted(p for p in POLICIES.iterdir() if p.is_dir())
-    assert len(folders) == 47
+    assert len(folders) == 48
     for rel in folders:
         assert not [p for p in rel.rglob("*") if p.suffix in (".zip", ".pkl")], rel.name
         load_exported(rel)
