@@ -84,10 +84,12 @@ def markdown(lines: list[dict], runs, trained: dict, verdict: dict, quick: bool,
     numbers and bar); ``seeds``: the runs trained from other seeds (:func:`seeds_section`)."""
     n = lines[0]["episodes"]
     budgets = ", ".join(f"{a.upper()} {plan['timesteps'][a]:,}" for a in dict.fromkeys(r.algo for r in runs))
+    others = " and ".join(str(s) for s in sorted({s["seed"] for s in seeds or []} - {0}))
     md = ["# Paper 000 reproduced: learned 6-DOF control of the ECA A9 against PID" + (" (--quick)" if quick else ""),
           "", "The paper's DDPG (configuration `paper000-ddpg`) on each task as written, then DDPG, TD3, SAC and PPO "
           "(`paper000-<algo>`: the same 400-300 network and observation normalisation) with each task's corrections "
-          "(`task_kwargs.corrections`, `tasks/eca_a9/corrections.py`). Seed 0 each; budgets in environment steps, "
+          "(`task_kwargs.corrections`, `tasks/eca_a9/corrections.py`). Seed 0 each"
+          f"{f' (and seeds {others} of the runs under Other seeds)' if others else ''}; budgets in environment steps, "
           f"with no wall-clock cap: {budgets}; {plan['n_envs']} batched worlds per run"
           f"{', off-policy algorithms in sbx (JAX)' if not quick else ''}. Each run keeps the model that did best on "
           f"the validation seeds 500000..; that model and PID are evaluated on the held-out seeds "

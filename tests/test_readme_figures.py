@@ -167,6 +167,24 @@ def wrong(d, key, what):
     return sum(not r["passed"] for r in t["rows"]) if what == "failed" else len(t["rows"])
 
 
+def bar(d, task: str) -> dict:
+    """The paper-000 page record's verdict on ``eca_a9/<task>``: its best learned policy and ratio to PID."""
+    return d["verdicts"]["tasks"][f"eca_a9/{task}"]
+
+
+def seeds_ratio(d, task: str, policy: str) -> float:
+    """``policy``'s judged number on ``eca_a9/<task>``, averaged over its seeds (the record's), over PID's."""
+    pid = next(ln["judged"] for ln in d["lines"] if ln["task"] == f"eca_a9/{task}" and ln["policy"] == "PID")
+    own = [s["judged"] for s in d["seeds"] if s["task"] == f"eca_a9/{task}" and s["policy"] == policy]
+    assert len(own) == 3, own  # the README says three seeds
+    return sum(own) / len(own) / pid
+
+
+def best_algo(d, task: str) -> str:
+    """The algorithm of that best policy (its label's first word: ``SAC + progress_reward`` -> ``SAC``)."""
+    return bar(d, task)["best"].split(" ")[0]
+
+
 FIGURES = [
     Figure("learners: DDPG with SB3 and sbx", "benchmarks/bench_learners.json",
            "DDPG {sb3:.0f} env steps/s with SB3 on one env, {sbx:.0f} with sbx, {batched:.0f} with sbx on {w} batched "
@@ -206,6 +224,18 @@ FIGURES = [
            "on the paper's own plant and step (`seafloor_following/paper_mss`, 1 s), 400-300 reached it in {reached} "
            "of {n} seeds",
            {"reached": reached, "n": len}),
+    Figure("paper-000 study's bar", "docs/results/paper000_table.json",
+           "{posture} beats PID on posture ({posture_ratio:.2f} of its mean attitude error) and {position} on "
+           "position ({position_ratio:.2f} of its time to the target); on trajectory the best, {trajectory}, has "
+           "{trajectory_ratio:.1f} times PID's mean path error",
+           {"posture": lambda d: best_algo(d, "posture"), "posture_ratio": lambda d: bar(d, "posture")["ratio"],
+            "position": lambda d: best_algo(d, "position"), "position_ratio": lambda d: bar(d, "position")["ratio"],
+            "trajectory": lambda d: best_algo(d, "trajectory"),
+            "trajectory_ratio": lambda d: bar(d, "trajectory")["ratio"]}),
+    Figure("paper-000 study's other seeds", "docs/results/paper000_table.json",
+           "Over three seeds, SAC's mean is {sac:.2f} of PID's error and PPO's {ppo:.2f} of its time",
+           {"sac": lambda d: seeds_ratio(d, "posture", "SAC + progress_reward"),
+            "ppo": lambda d: seeds_ratio(d, "position", "PPO + arrival_bonus")}),
     Figure("NPS AUV validation table", "docs/validation/nps_auv.json",
            "Measured: NPS {passed}/{rows} rows, {std} in our standard form and {mss} in MSS's rigid-body form against "
            "literal MSS (its stern-plane step within {mss_err:.3f} %)",
