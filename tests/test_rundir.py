@@ -170,7 +170,7 @@ def test_a_second_training_in_the_same_directory_is_refused_naming_the_holder(tm
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=120)
-    assert proc.returncode == 130
+    assert proc.returncode == 130, proc.stdout.read().decode(errors="replace")[-4000:]
 
 
 def test_an_out_directory_that_is_not_a_run_is_refused_unless_empty(tmp_path, capsys):
