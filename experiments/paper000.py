@@ -6,7 +6,7 @@ SAC and PPO (``paper000-<algo>``, the same network and observation normalisation
 wall-clock cap, on 8 batched worlds (off-policy: sbx, the SB3 algorithms in JAX), keeping the model that did best on
 the validation seeds (500000..); that model and PID are then evaluated on the held-out seeds 400000..400099 and released
 with its ``study.json``. Each task's judging quantity (:data:`JUDGED`) decides the bar (:func:`verdicts`). The runs
-that beat PID are then trained again from other seeds (:data:`OTHER_SEEDS`). The paper gives its results as figures
+that beat PID are then trained again from other seeds (:data:`SEEDS_AGAIN`). The paper gives its results as figures
 only, so the page sets ours beside PID's; its record (:data:`RECORD`) holds every number it quotes.
 
 The study takes many hours: a re-run keeps every run already released under the same plan (in the results
@@ -43,9 +43,9 @@ JUDGED = {"eca_a9/posture": "mean |attitude error| (deg)", "eca_a9/position": "t
           "counted at the time limit", "eca_a9/trajectory": "mean |path error| (m)"}
 RECORD = "paper000_table.json"  #: the page's record: its lines, verdicts, runs, plan and releases
 STUDY_FILE = "study.json"  #: in each release: the plan it was made under, its steps and training clock
-#: The runs that beat PID at seed 0, trained again from other seeds: one seed does not settle a verdict within a
-#: few per cent (two position runs under one plan and seed reached 62 and 100 of 100 targets).
-OTHER_SEEDS = {("eca_a9/position", "ppo"): (1, 2), ("eca_a9/posture", "sac"): (1, 2)}
+#: The seeds each run that beats PID at seed 0 trains again from: one seed does not settle a verdict within a few
+#: per cent (two position runs under one plan and seed reached 62 and 100 of 100 targets).
+SEEDS_AGAIN = (1, 2)
 WITHIN = 0.10  #: the bar: within 10 % of PID's judged number on every task, and better than PID on 2 of the 3
 # A full reproduction: steps per algorithm (on-policy PPO needs more samples), 100 held-out episodes per policy.
 FULL = dict(timesteps={"ddpg": 300_000, "td3": 300_000, "sac": 300_000, "ppo": 1_000_000}, max_minutes=None,
@@ -105,10 +105,15 @@ def study(quick: bool = False) -> list[Run]:
     return [Run(t, "ddpg", False) for t in TASKS] + [Run(t, a, True) for a in CORRECTED_ORDER for t in TASKS]
 
 
-def seed_runs(quick: bool = False) -> list[Run]:
-    """The runs trained again from other seeds (:data:`OTHER_SEEDS`), after the study; none for ``quick``."""
-    runs = [Run(t, a, True, s) for (t, a), seeds in OTHER_SEEDS.items() for s in seeds]
-    return [] if quick else sorted(runs, key=lambda r: r.seed)  # each run's second seed before any third
+def seed_runs(runs: list[Run], lines: list[dict], quick: bool = False) -> list[Run]:
+    """The runs of ``runs`` that beat PID (by the table's ``lines``: :func:`table`), again from each of
+    :data:`SEEDS_AGAIN`, every run's first other seed before any second; none for ``quick``."""
+    if quick:
+        return []
+    pid = {ln["task"]: ln["judged"] for ln in lines if ln["policy"] == "PID"}
+    won = [r for r in runs for ln in lines if (ln["task"], ln["policy"]) == (r.task, r.label)
+           and ln["judged"] < pid[r.task]]
+    return [Run(r.task, r.algo, r.corrected, s) for s in SEEDS_AGAIN for r in won]
 
 
 def judged(task: str, result: dict) -> list[float]:
@@ -250,11 +255,13 @@ def reproduce(out: Path, quick: bool = False, workers: int | None = None, docs: 
     (default 2), then write ``out/paper000.md`` and its figures from the releases."""
     out, plan = common.start(out, QUICK if quick else FULL, "paper000", quick, max_minutes)
     plan["quick"] = quick
-    runs, again = study(quick), seed_runs(quick)
-    folders = common.run_all(_run, {r.name: dict(run=r, out=str(out), plan=plan) for r in runs + again},
-                             workers=1 if quick else (workers or 2))
-    folders = {k: Path(v) for k, v in folders.items()}
+    runs, workers = study(quick), 1 if quick else (workers or 2)
+    folders = {k: Path(v) for k, v in common.run_all(
+        _run, {r.name: dict(run=r, out=str(out), plan=plan) for r in runs}, workers=workers).items()}
     lines, trained = table(runs, folders, plan)
+    again = seed_runs(runs, lines, quick)  # known once the study's own runs are judged
+    folders.update({k: Path(v) for k, v in common.run_all(
+        _run, {r.name: dict(run=r, out=str(out), plan=plan) for r in again}, workers=workers).items()})
     seeds = seed_table(again, folders, plan)
     figures = [paper000_page.figure(task, {r.label: str(folders[r.name]) for r in runs if r.task == task},
                                     out / f"paper000_{task.split('/')[1]}.png", SEED_START,

@@ -241,9 +241,18 @@ def test_a_paper000_run_from_another_seed_is_its_own_run_and_release(tmp_path, m
     from auv_mujoco.experiments import common, paper000
 
     plan = dict(paper000.FULL, quick=False)
-    again = paper000.seed_runs()
-    assert again and all(r.seed and r.corrected for r in again) and not paper000.seed_runs(quick=True)
-    run = again[0]
+    runs = paper000.study()
+    # only the runs that beat PID train again, from each other seed, every run's first other seed first
+    lines = [dict(task="eca_a9/position", policy="PID", judged=10.0),
+             dict(task="eca_a9/position", policy="PPO + arrival_bonus", judged=9.0),
+             dict(task="eca_a9/position", policy="SAC + arrival_bonus", judged=10.0),
+             dict(task="eca_a9/trajectory", policy="PID", judged=1.0),
+             dict(task="eca_a9/trajectory", policy="DDPG (paper)", judged=0.5)]
+    again = paper000.seed_runs(runs, lines)
+    assert [(r.name, r.seed) for r in again] == [
+        (f"{n}-s{s}", s) for s in paper000.SEEDS_AGAIN for n in ("trajectory-ddpg", "position-ppo-corrected")]
+    assert not paper000.seed_runs(runs, lines, quick=True)
+    run = again[1]
     first = paper000.Run(run.task, run.algo, run.corrected)
     assert run.name == first.name + f"-s{run.seed}"
     assert run.release_name(plan) == first.release_name(plan)[:-1] + str(run.seed)

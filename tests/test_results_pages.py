@@ -128,7 +128,8 @@ def test_paper000_page_matches_its_record_and_the_releases():
 
     record, page = json.loads((DOCS / paper000.RECORD).read_text()), (DOCS / "paper000.md").read_text()
     plan = record["plan"]
-    runs, again = paper000.study(plan["quick"]), paper000.seed_runs(plan["quick"])
+    runs = paper000.study(plan["quick"])
+    again = paper000.seed_runs(runs, record["lines"], plan["quick"])
     assert not plan["quick"] and len(runs) == 15 and set(record["releases"]) == {r.name for r in runs + again}
     folders = {r.name: POLICIES / record["releases"][r.name] for r in runs + again}
     for r in runs + again:
