@@ -46,10 +46,10 @@ def candidates() -> dict:
     plan = dict(paper000.FULL, quick=False)
     out = {label: ("pid", kwargs, gains) for label, (kwargs, gains) in PID_VARIANTS.items()}
     for run in paper000.study():
-        record = policies.folder() / run.release_name(plan) / paper000.STUDY_FILE
-        if run.task == TASK and record.is_file() and \
-                json.loads(record.read_text())["plan"] == paper000.plan_record(run, plan):
-            out[run.label] = (str(record.parent), source_task_kwargs(str(record.parent)), None)
+        # out = the published folder's parent: only a published release is found
+        folder = paper000.find_release(run, plan, policies.folder().parent) if run.task == TASK else None
+        if folder is not None:
+            out[run.label] = (str(folder), source_task_kwargs(str(folder)), None)
     return out
 
 
