@@ -503,12 +503,13 @@ def test_released_policy_reproduces_its_first_evaluated_episode(rel):
     paper002 PPO (final)        1.6e-10   5.9e-8         0               –
     ==========================  ========  =============  ==============  ===========
 
-    The 300k and 1m rows are the study's (DDPG, SAC and TD3 trained with sbx, PPO with SB3), re-run on a 2-core AMD
-    EPYC (AVX-512) with its own kernels and the settings above. The paper001 rows are the releases of the converged
+    The paper000 rows after the first three are the study's (its 300k and 1m runs and those from seeds 1 and 2; DDPG,
+    SAC and TD3 trained with sbx, PPO with SB3), re-run on a 2-core AMD EPYC (AVX-512) with its own kernels and the
+    settings above. The paper001 rows are the releases of the converged
     study (seed 0 of each architecture, trained with sbx, and of the MSS form at its 1 s step), re-run on a 2-core
     AMD EPYC (AVX2, no AVX-512) with its own kernels and the ``default``, AVX2 and SSE4.2 settings above. (The
     stored paper002 episodes are reproduced bit for bit with the SSE4.2 kernels: the machine that made them took
-    those paths.) Stable loops (paper001, paper002, paper000 posture and the 300k runs): 1e-5, over 100 times the
+    those paths.) Stable loops (paper001, paper002, paper000 posture and the study's runs): 1e-5, over 100 times the
     largest difference. The first episodes of the 60-minute paper000 position and trajectory releases are chaotic
     (the trajectory's first episode moves by up to 2 standard deviations of its own 20 held-out episodes): return
     0.5, length and times 0.25, errors 1.2, about twice what was measured; there the flags carry the check.
